@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.22)
+project(comap VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(ComapHelpers)
+
+enable_testing()
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# The source tree's ../shared (floor plans, paper) is optional: tests that read it
+# skip with a message where it is absent. Nothing at run time depends on it.
+get_filename_component(COMAP_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" ABSOLUTE)
+set(COMAP_LOOPBACK_PROFILE "${CMAKE_CURRENT_SOURCE_DIR}/deploy/profiles/loopback.xml")
+
+add_subdirectory(core)
+add_subdirectory(idl)
+add_subdirectory(services)
+add_subdirectory(tests)

@@ -1,0 +1,47 @@
+# comap's default configuration: the paper's values (NeuralCoMapping, CVPR 2022,
+# section 5.1; "code" marks values from the authors' implementation).
+# Any key may be left out (it keeps this default); unknown keys are errors.
+# Override single keys on a command line with section.key=value.
+seed: 1
+map:                        # 480 x 480 cells of 10 cm (48 x 48 m)
+  size_cells: 480
+  resolution_m: 0.1
+robot:                      # TurtleBot-like disc
+  radius_m: 0.18
+  height_m: 0.5
+  forward_step_m: 0.065     # move_forward
+  turn_step_deg: 12.5       # turn_left / turn_right
+  actuation_noise: true     # Gaussian noise; the std values are comap's own
+  forward_noise_std_m: 0.01
+  turn_noise_std_deg: 1
+camera:                     # code: 90 deg HFOV, 96 x 96
+  width: 96
+  height: 96
+  hfov_deg: 90
+  max_range_m: 10
+  mount_height_m: 0.5
+mapping:
+  range_m: 3.2              # code: depth beyond 3.2 m is not mapped
+  floor_offset_m: 0.05      # code: obstacles start 5 cm above the floor
+  head_offset_m: 0.08       # code: ... and end 8 cm above the robot's head
+  frontier_clearance_m: 0.2 # code: frontier cells within 20 cm of obstacles dropped
+  frontier_node_spacing_m: 0.4  # code: one frontier node per 40 cm cell
+  tile_size_cells: 32       # map updates on the wire
+planning:
+  global_period_steps: 25   # a global plan every 25 steps
+  controller_threshold_deg: 12.5  # lambda_a
+  obstacle_resistance: true # eq. 7
+  fmm_epsilon: 0.001
+  fmm_tau: 4
+  fmm_lambda_o: 0.25
+  frontier_max_distance_m: 10     # code: farther frontiers masked
+episode:
+  robots: 3
+  spawn_radius_m: 3         # lambda_r
+  max_steps: 5000
+  max_steps_large: 10000    # scenes larger than large_scene_m2
+  large_scene_m2: 300
+  step_reward: -0.015
+  area_reward_per_m2: 0.005 # lambda_c
+log:
+  level: info               # trace, debug, info, warn, error, off

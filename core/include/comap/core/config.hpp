@@ -1,0 +1,215 @@
+#pragma once
+// Configuration: one plain struct per component, every field defaulted to the
+// paper's value (section 5.1 of NeuralCoMapping, or the authors' code where
+// marked), loadable from YAML and overridable by `key.path=value` strings.
+//
+// Each struct lists its fields once, in `visit()`, with the check a value must
+// pass; the YAML reader, the writer of the effective config and the override
+// parser are all visitors over that one list, so a new field is one line.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace comap {
+
+/// The check a config value must pass, with the words a user reads on failure.
+template <class T>
+struct Check {
+  std::function<bool(const T&)> ok;
+  std::string expected;  ///< e.g. "a number > 0"
+};
+
+std::string format_number(double v);
+
+template <class T>
+Check<T> any_value() {
+  return {[](const T&) { return true; }, ""};
+}
+template <class T>
+Check<T> at_least(T lo) {
+  return {[lo](const T& v) { return v >= lo; }, ">= " + format_number(static_cast<double>(lo))};
+}
+template <class T>
+Check<T> greater_than(T lo) {
+  return {[lo](const T& v) { return v > lo; }, "> " + format_number(static_cast<double>(lo))};
+}
+template <class T>
+Check<T> in_range(T lo, T hi) {
+  return {[lo, hi](const T& v) { return v >= lo && v <= hi; },
+          "in [" + format_number(static_cast<double>(lo)) + ", " + format_number(static_cast<double>(hi)) + "]"};
+}
+Check<std::string> one_of(std::vector<std::string> choices);
+
+/// The occupancy map (paper: 480 x 480 cells of 10 cm, 0.01 m² each).
+struct MapConfig {
+  int size_cells{480};
+  double resolution_m{0.1};
+
+  template <class V>
+  void visit(V& v) {
+    v.field("size_cells", size_cells, in_range(16, 4096));
+    v.field("resolution_m", resolution_m, in_range(0.01, 1.0));
+  }
+};
+
+/// A TurtleBot-like robot and its discrete actions (paper section 5.1).
+struct RobotConfig {
+  double radius_m{0.18};
+  double height_m{0.5};   ///< the camera sits on top (CameraConfig::mount_height_m)
+  double forward_step_m{0.065};  ///< move_forward
+  double turn_step_deg{12.5};    ///< turn_left / turn_right
+  /// Gaussian actuation noise. The paper inherits iGibson's; these are comap's
+  /// own values (about 15 % of a forward step, 1 degree per turn).
+  bool actuation_noise{true};
+  double forward_noise_std_m{0.01};
+  double turn_noise_std_deg{1.0};
+
+  template <class V>
+  void visit(V& v) {
+    v.field("radius_m", radius_m, in_range(0.05, 1.0));
+    v.field("height_m", height_m, in_range(0.1, 2.0));
+    v.field("forward_step_m", forward_step_m, in_range(0.001, 1.0));
+    v.field("turn_step_deg", turn_step_deg, in_range(0.1, 180.0));
+    v.field("actuation_noise", actuation_noise);
+    v.field("forward_noise_std_m", forward_noise_std_m, in_range(0.0, 0.5));
+    v.field("turn_noise_std_deg", turn_noise_std_deg, in_range(0.0, 45.0));
+  }
+};
+
+/// The depth camera on each robot (authors' code: 90 deg HFOV, 96 x 96).
+struct CameraConfig {
+  int width{96};
+  int height{96};
+  double hfov_deg{90.0};
+  double max_range_m{10.0};
+  double mount_height_m{0.5};
+
+  template <class V>
+  void visit(V& v) {
+    v.field("width", width, in_range(1, 4096));
+    v.field("height", height, in_range(1, 4096));
+    v.field("hfov_deg", hfov_deg, in_range(1.0, 179.0));
+    v.field("max_range_m", max_range_m, in_range(0.1, 100.0));
+    v.field("mount_height_m", mount_height_m, in_range(0.0, 3.0));
+  }
+};
+
+/// Depth -> occupancy and frontiers (paper section 5.1; offsets from the authors' code).
+struct MappingConfig {
+  double range_m{3.2};            ///< depth beyond this is discarded for mapping
+  double floor_offset_m{0.05};    ///< points above floor + this may be obstacles
+  double head_offset_m{0.08};     ///< ... and below the robot's head + this
+  double frontier_clearance_m{0.2};  ///< frontier cells this close to obstacles are dropped
+  double frontier_node_spacing_m{0.4};  ///< one frontier node per cell of this size
+  int tile_size_cells{32};        ///< map update tiles on the wire
+
+  template <class V>
+  void visit(V& v) {
+    v.field("range_m", range_m, in_range(0.1, 100.0));
+    v.field("floor_offset_m", floor_offset_m, in_range(0.0, 1.0));
+    v.field("head_offset_m", head_offset_m, in_range(0.0, 2.0));
+    v.field("frontier_clearance_m", frontier_clearance_m, in_range(0.0, 2.0));
+    v.field("frontier_node_spacing_m", frontier_node_spacing_m, in_range(0.1, 5.0));
+    v.field("tile_size_cells", tile_size_cells, in_range(4, 256));
+  }
+};
+
+/// Global and local planning (paper sections 4.3, 4.4 and 5.1).
+struct PlanningConfig {
+  int global_period_steps{25};       ///< a global plan every this many steps
+  double controller_threshold_deg{12.5};  ///< λ_a: forward when |angle| < this
+  bool obstacle_resistance{true};    ///< eq. 7 on the local planner's field
+  double fmm_epsilon{0.001};         ///< ε of eq. 7
+  double fmm_tau{4.0};               ///< τ of eq. 7
+  double fmm_lambda_o{0.25};         ///< λ_o of eq. 7
+  double frontier_max_distance_m{10.0};  ///< authors' code: farther frontiers are masked
+
+  template <class V>
+  void visit(V& v) {
+    v.field("global_period_steps", global_period_steps, in_range(1, 10000));
+    v.field("controller_threshold_deg", controller_threshold_deg, in_range(0.1, 180.0));
+    v.field("obstacle_resistance", obstacle_resistance);
+    v.field("fmm_epsilon", fmm_epsilon, greater_than(0.0));
+    v.field("fmm_tau", fmm_tau, greater_than(0.0));
+    v.field("fmm_lambda_o", fmm_lambda_o, greater_than(0.0));
+    v.field("frontier_max_distance_m", frontier_max_distance_m, greater_than(0.0));
+  }
+};
+
+/// One exploration episode (paper section 5.1).
+struct EpisodeConfig {
+  int robots{3};
+  double spawn_radius_m{3.0};       ///< λ_r: robots start within this geodesic distance
+  int max_steps{5000};              ///< horizon
+  int max_steps_large{10000};       ///< horizon for scenes larger than large_scene_m2
+  double large_scene_m2{300.0};
+  double step_reward{-0.015};       ///< paper: reward per step
+  double area_reward_per_m2{0.005}; ///< λ_c: reward per new explored m²
+
+  template <class V>
+  void visit(V& v) {
+    v.field("robots", robots, in_range(1, 256));
+    v.field("spawn_radius_m", spawn_radius_m, greater_than(0.0));
+    v.field("max_steps", max_steps, at_least(1));
+    v.field("max_steps_large", max_steps_large, at_least(1));
+    v.field("large_scene_m2", large_scene_m2, greater_than(0.0));
+    v.field("step_reward", step_reward);
+    v.field("area_reward_per_m2", area_reward_per_m2);
+  }
+};
+
+struct LogConfig {
+  std::string level{"info"};
+
+  template <class V>
+  void visit(V& v) {
+    v.field("level", level, one_of({"trace", "debug", "info", "warn", "error", "off"}));
+  }
+};
+
+/// Everything a run is configured by. Written beside every result.
+struct Config {
+  std::uint64_t seed{1};
+  MapConfig map;
+  RobotConfig robot;
+  CameraConfig camera;
+  MappingConfig mapping;
+  PlanningConfig planning;
+  EpisodeConfig episode;
+  LogConfig log;
+
+  template <class V>
+  void visit(V& v) {
+    v.field("seed", seed);
+    v.section("map", map);
+    v.section("robot", robot);
+    v.section("camera", camera);
+    v.section("mapping", mapping);
+    v.section("planning", planning);
+    v.section("episode", episode);
+    v.section("log", log);
+  }
+};
+
+/// Reads a YAML file over the defaults: keys it names replace the default,
+/// keys it omits keep it. Throws comap::Exception with one line naming the
+/// file, the key, the value and what was expected, for an unreadable file,
+/// an unknown key, a wrong type or an out-of-range value.
+Config load_config(const std::string& path);
+
+/// The same, from YAML text; `source` names it in messages.
+Config parse_config(const std::string& yaml_text, const std::string& source = "<string>");
+
+/// Applies the YAML text over an existing config.
+void merge_config(Config& config, const std::string& yaml_text, const std::string& source);
+
+/// Applies one `section.key=value` override (from a command line), with the
+/// same checks and messages as a file.
+void apply_override(Config& config, const std::string& assignment);
+
+/// The effective config as YAML (round-trips through parse_config).
+std::string to_yaml(const Config& config);
+
+}  // namespace comap

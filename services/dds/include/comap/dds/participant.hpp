@@ -1,0 +1,181 @@
+#pragma once
+// A DDS domain participant on a comap profile, with typed writers and readers.
+//
+// Every comap process talks DDS through these: the participant is created
+// from a Fast DDS XML profile (by default deploy/profiles/loopback.xml, which
+// keeps every byte on 127.0.0.1), topics and types are registered once, and
+// QoS comes from a few named presets matching DESIGN.md section 4.
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "comap/core/result.hpp"
+
+namespace comap::dds {
+
+/// The profile file used when none is given: $COMAP_DDS_PROFILE, else the
+/// loopback profile of this source tree.
+std::string default_profile_path();
+
+/// The participant profile name every comap profile file defines.
+inline constexpr const char* kParticipantProfile = "comap";
+
+/// QoS presets (DESIGN.md section 4).
+enum class Durability {
+  kState,   ///< reliable, transient local, keep last 1 per instance: late joiners get the latest
+  kStream,  ///< reliable, volatile, keep last `depth`: steady data every step
+};
+
+struct EndpointQos {
+  Durability durability{Durability::kStream};
+  int depth{16};
+};
+
+class Participant final {
+ public:
+  /// Loads `profile_path` (empty: default_profile_path()) and joins `domain_id`.
+  /// Throws comap::Exception naming the file or the domain when either fails;
+  /// a missing profile is an error, never a silent fall back to all interfaces.
+  Participant(std::uint32_t domain_id, const std::string& name, const std::string& profile_path = "");
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  std::uint32_t domain_id() const { return domain_id_; }
+
+  /// The topic `name` of type PubSub, registering the type on first use.
+  template <class PubSub>
+  eprosima::fastdds::dds::Topic* topic(const std::string& name) {
+    eprosima::fastdds::dds::TypeSupport type(new PubSub());
+    type.register_type(participant_);  // registering an already known type is a no-op
+    return find_or_create_topic(name, type.get_type_name());
+  }
+
+  static eprosima::fastdds::dds::DataWriterQos writer_qos(const EndpointQos& qos);
+  static eprosima::fastdds::dds::DataReaderQos reader_qos(const EndpointQos& qos);
+
+ private:
+  eprosima::fastdds::dds::Topic* find_or_create_topic(const std::string& name, const std::string& type_name);
+
+  std::uint32_t domain_id_;
+  eprosima::fastdds::dds::DomainParticipant* participant_{nullptr};
+  eprosima::fastdds::dds::Publisher* publisher_{nullptr};
+  eprosima::fastdds::dds::Subscriber* subscriber_{nullptr};
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+/// A typed DataWriter. PubSub is a fastddsgen PubSubType.
+template <class PubSub>
+class Writer final {
+ public:
+  using Message = typename PubSub::type;
+
+  Writer(Participant& participant, const std::string& topic_name, const EndpointQos& qos = {})
+      : participant_(participant) {
+    writer_ = participant.publisher()->create_datawriter(participant.topic<PubSub>(topic_name),
+                                                         Participant::writer_qos(qos));
+    if (!writer_) throw Exception(ErrorCode::kInternal, "cannot create a writer on topic '" + topic_name + "'");
+  }
+  ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  bool write(const Message& m) { return writer_->write(const_cast<Message*>(&m)); }
+  /// Disposes the instance with m's key (for keyed types: the thing is gone).
+  bool dispose(const Message& m) {
+    return writer_->dispose(const_cast<Message*>(&m), eprosima::fastrtps::rtps::InstanceHandle_t{}) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
+  int matched_readers() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return status.current_count;
+  }
+  /// Polls until at least `count` readers match; false on timeout.
+  bool wait_for_readers(int count, std::chrono::milliseconds timeout) const {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (matched_readers() < count) {
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return true;
+  }
+  /// Blocks until every matched reliable reader acknowledged every sample.
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) {
+    return writer_->wait_for_acknowledgments(to_duration(timeout)) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
+ private:
+  static eprosima::fastrtps::Duration_t to_duration(std::chrono::milliseconds d) {
+    return eprosima::fastrtps::Duration_t(static_cast<double>(d.count()) / 1000.0);
+  }
+
+  Participant& participant_;
+  eprosima::fastdds::dds::DataWriter* writer_{nullptr};
+};
+
+/// A typed DataReader, read from the caller's own thread (no listener callbacks).
+template <class PubSub>
+class Reader final {
+ public:
+  using Message = typename PubSub::type;
+
+  Reader(Participant& participant, const std::string& topic_name, const EndpointQos& qos = {})
+      : participant_(participant) {
+    reader_ = participant.subscriber()->create_datareader(participant.topic<PubSub>(topic_name),
+                                                          Participant::reader_qos(qos));
+    if (!reader_) throw Exception(ErrorCode::kInternal, "cannot create a reader on topic '" + topic_name + "'");
+  }
+  ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  /// Takes the next valid sample, if any (disposals and unregistrations are skipped).
+  std::optional<Message> take() {
+    Message m;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader_->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      if (info.valid_data) return m;
+    return std::nullopt;
+  }
+  /// Waits up to `timeout` for a sample and takes it.
+  std::optional<Message> take(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      if (auto m = take()) return m;
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return std::nullopt;
+      reader_->wait_for_unread_message(eprosima::fastrtps::Duration_t(static_cast<double>(left.count()) / 1000.0));
+    }
+  }
+
+  int matched_writers() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return status.current_count;
+  }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::DataReader* reader_{nullptr};
+};
+
+}  // namespace comap::dds

@@ -1,0 +1,78 @@
+#include "comap/dds/participant.hpp"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace comap::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+std::string default_profile_path() {
+  if (const char* env = std::getenv("COMAP_DDS_PROFILE"); env && *env) return env;
+  return COMAP_DEFAULT_PROFILE;
+}
+
+Participant::Participant(std::uint32_t domain_id, const std::string& name, const std::string& profile_path)
+    : domain_id_(domain_id) {
+  const std::string path = profile_path.empty() ? default_profile_path() : profile_path;
+  if (!std::filesystem::is_regular_file(path))
+    throw Exception(ErrorCode::kNotFound, "DDS profile '" + path + "': no such file");
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_file(path) != ReturnCode_t::RETCODE_OK)
+    throw Exception(ErrorCode::kParseError, "DDS profile '" + path + "': Fast DDS could not parse it");
+  if (domain_id > 232)  // the RTPS port formula overflows past 232
+    throw Exception(ErrorCode::kInvalidArgument, "DDS domain id must be in [0, 232], got " + std::to_string(domain_id));
+
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) != ReturnCode_t::RETCODE_OK)
+    throw Exception(ErrorCode::kNotFound, "DDS profile '" + path + "': defines no participant profile named '" +
+                                              kParticipantProfile + "'");
+  qos.name(name);
+  participant_ = factory->create_participant(domain_id, qos);
+  if (!participant_)
+    throw Exception(ErrorCode::kInternal, "cannot join DDS domain " + std::to_string(domain_id) + " with profile '" +
+                                              path + "'");
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) throw Exception(ErrorCode::kInternal, "cannot create a DDS publisher or subscriber");
+}
+
+Participant::~Participant() {
+  if (!participant_) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::find_or_create_topic(const std::string& name, const std::string& type_name) {
+  if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+  fdds::Topic* topic = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (!topic) throw Exception(ErrorCode::kInternal, "cannot create topic '" + name + "' of type " + type_name);
+  topics_.emplace(name, topic);
+  return topic;
+}
+
+namespace {
+
+// Writer and reader QoS carry the same three policies under the same names.
+template <class Qos>
+Qos with_preset(Qos qos, const EndpointQos& q) {
+  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  const bool state = q.durability == Durability::kState;
+  qos.durability().kind = state ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  qos.history().depth = state ? 1 : q.depth;
+  return qos;
+}
+
+}  // namespace
+
+fdds::DataWriterQos Participant::writer_qos(const EndpointQos& q) { return with_preset(fdds::DATAWRITER_QOS_DEFAULT, q); }
+
+fdds::DataReaderQos Participant::reader_qos(const EndpointQos& q) { return with_preset(fdds::DATAREADER_QOS_DEFAULT, q); }
+
+}  // namespace comap::dds

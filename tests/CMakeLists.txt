@@ -1,0 +1,2 @@
+add_subdirectory(unit/core)
+add_subdirectory(integration)

@@ -1,0 +1,106 @@
+// Two processes on the DDS loopback: a child process writes a keyed RobotInfo
+// and a DepthFrame; this process reads them back and compares every field.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <random>
+#include <string>
+
+#include "comap/dds/participant.hpp"
+#include "comap/dds/topics.hpp"
+#include "idl_smoke_samples.hpp"
+
+namespace comap {
+namespace {
+
+using namespace std::chrono_literals;
+
+/// A random domain id per test process, so parallel tests never cross-talk.
+std::uint32_t random_domain() {
+  std::random_device rd;
+  return 1 + rd() % 200;
+}
+
+pid_t spawn_writer(std::uint32_t domain) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string arg = std::to_string(domain);
+    execl(COMAP_SMOKE_WRITER, COMAP_SMOKE_WRITER, arg.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit_code(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+void expect_same_intrinsics(const msg::CameraIntrinsics& a, const msg::CameraIntrinsics& b) {
+  EXPECT_EQ(a.width(), b.width());
+  EXPECT_EQ(a.height(), b.height());
+  EXPECT_EQ(a.fx(), b.fx());
+  EXPECT_EQ(a.fy(), b.fy());
+  EXPECT_EQ(a.cx(), b.cx());
+  EXPECT_EQ(a.cy(), b.cy());
+  EXPECT_EQ(a.max_range_m(), b.max_range_m());
+  EXPECT_EQ(a.mount_height_m(), b.mount_height_m());
+}
+
+TEST(IdlLoopback, ASecondProcessReadsBackEveryField) {
+  const std::uint32_t domain = random_domain();
+  SCOPED_TRACE("DDS domain " + std::to_string(domain));
+  const pid_t writer = spawn_writer(domain);
+  ASSERT_GT(writer, 0);
+
+  {
+    dds::Participant participant(domain, "idl_loopback_test");
+    dds::Reader<msg::RobotInfoPubSubType> robots(participant, dds::topics::kRobots, {dds::Durability::kState});
+    dds::Reader<msg::DepthFramePubSubType> depth(participant, dds::topics::kDepth);
+
+    const auto info = robots.take(30s);
+    const auto frame = depth.take(30s);
+    ASSERT_TRUE(info.has_value()) << "no RobotInfo within 30 s";
+    ASSERT_TRUE(frame.has_value()) << "no DepthFrame within 30 s";
+
+    const msg::RobotInfo want_info = testing::smoke_robot_info();
+    EXPECT_EQ(info->robot_id(), want_info.robot_id());
+    EXPECT_EQ(info->source(), want_info.source());
+    EXPECT_EQ(info->body().radius_m(), want_info.body().radius_m());
+    EXPECT_EQ(info->body().height_m(), want_info.body().height_m());
+    expect_same_intrinsics(info->camera(), want_info.camera());
+    EXPECT_EQ(info->state(), want_info.state());
+
+    const msg::DepthFrame want_frame = testing::smoke_depth_frame();
+    EXPECT_EQ(frame->robot_id(), want_frame.robot_id());
+    EXPECT_EQ(frame->episode(), want_frame.episode());
+    EXPECT_EQ(frame->step(), want_frame.step());
+    EXPECT_EQ(frame->pose().x(), want_frame.pose().x());
+    EXPECT_EQ(frame->pose().y(), want_frame.pose().y());
+    EXPECT_EQ(frame->pose().theta(), want_frame.pose().theta());
+    expect_same_intrinsics(frame->intrinsics(), want_frame.intrinsics());
+    EXPECT_EQ(frame->depth_mm(), want_frame.depth_mm());
+  }  // leaving the domain tells the writer it may exit
+
+  EXPECT_EQ(wait_exit_code(writer), 0);
+}
+
+TEST(Participant, AMissingProfileIsNamedNotIgnored) {
+  try {
+    dds::Participant p(random_domain(), "t", "/nonexistent/profile.xml");
+    FAIL() << "a missing profile must not fall back to Fast DDS defaults";
+  } catch (const Exception& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("'/nonexistent/profile.xml'"));
+  }
+}
+
+TEST(Participant, RefusesDomainIdsPastTheRtpsPortRange) {
+  EXPECT_THROW(dds::Participant(233, "t", COMAP_LOOPBACK_PROFILE), Exception);
+}
+
+}  // namespace
+}  // namespace comap
