@@ -24,6 +24,7 @@ get_filename_component(COMAP_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" 
 set(COMAP_LOOPBACK_PROFILE "${CMAKE_CURRENT_SOURCE_DIR}/deploy/profiles/loopback.xml")
 
 add_subdirectory(core)
+add_subdirectory(fleet_sim)
 add_subdirectory(idl)
 add_subdirectory(services)
 add_subdirectory(tests)

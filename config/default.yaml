@@ -20,6 +20,11 @@ camera:                     # code: 90 deg HFOV, 96 x 96
   hfov_deg: 90
   max_range_m: 10
   mount_height_m: 0.5
+sim:                        # comap's Bullet simulator
+  renderer: embree          # depth backend: embree, or bullet (plain rayTest)
+  step_duration_s: 0.25
+  physics_substeps: 10
+  threads: 0                # rendering threads; 0 = every core
 mapping:
   range_m: 3.2              # code: depth beyond 3.2 m is not mapped
   floor_offset_m: 0.05      # code: obstacles start 5 cm above the floor

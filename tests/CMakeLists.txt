@@ -1,2 +1,3 @@
 add_subdirectory(unit/core)
+add_subdirectory(unit/sim)
 add_subdirectory(integration)

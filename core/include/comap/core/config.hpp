@@ -96,6 +96,22 @@ struct CameraConfig {
   }
 };
 
+/// The fleet simulator (comap's own; the paper used iGibson).
+struct SimConfig {
+  std::string renderer{"embree"};  ///< depth backend: embree (fast) or bullet (plain rayTest)
+  double step_duration_s{0.25};    ///< simulated time per action (6.5 cm at a TurtleBot's 0.26 m/s)
+  int physics_substeps{10};
+  int threads{0};                  ///< rendering threads; 0 = every core
+
+  template <class V>
+  void visit(V& v) {
+    v.field("renderer", renderer, one_of({"embree", "bullet"}));
+    v.field("step_duration_s", step_duration_s, in_range(0.01, 10.0));
+    v.field("physics_substeps", physics_substeps, in_range(1, 1000));
+    v.field("threads", threads, in_range(0, 256));
+  }
+};
+
 /// Depth -> occupancy and frontiers (paper section 5.1; offsets from the authors' code).
 struct MappingConfig {
   double range_m{3.2};            ///< depth beyond this is discarded for mapping
@@ -175,6 +191,7 @@ struct Config {
   MapConfig map;
   RobotConfig robot;
   CameraConfig camera;
+  SimConfig sim;
   MappingConfig mapping;
   PlanningConfig planning;
   EpisodeConfig episode;
@@ -186,6 +203,7 @@ struct Config {
     v.section("map", map);
     v.section("robot", robot);
     v.section("camera", camera);
+    v.section("sim", sim);
     v.section("mapping", mapping);
     v.section("planning", planning);
     v.section("episode", episode);

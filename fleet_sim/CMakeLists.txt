@@ -1,0 +1,18 @@
+# comap::sim: scenes, Bullet physics, depth cameras. No DDS.
+find_package(yaml-cpp REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
+find_package(Bullet REQUIRED)
+
+# Debian's BulletConfig gives paths relative to its root and no imported targets.
+add_library(comap_bullet INTERFACE)
+target_include_directories(comap_bullet SYSTEM INTERFACE "${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR}")
+target_link_libraries(comap_bullet INTERFACE BulletDynamics BulletCollision LinearMath)
+
+comap_add_library(sim
+  SOURCES
+    src/scene_analysis.cpp src/scene_generator.cpp src/map_loader.cpp src/scene_image.cpp
+    src/camera.cpp src/embree_renderer.cpp src/bullet_renderer.cpp src/fleet_sim.cpp
+  PUBLIC_DEPS comap::core
+  PRIVATE_DEPS comap_bullet embree TBB::tbb yaml-cpp ${OpenCV_LIBS})

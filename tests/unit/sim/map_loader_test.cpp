@@ -1,0 +1,158 @@
+#include "comap/sim/map_loader.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "comap/core/result.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <unistd.h>
+
+#include "comap/sim/scene_analysis.hpp"
+
+namespace comap::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+const std::string kShared = COMAP_SHARED_DIR;
+
+/// Free pixels of a binary PGM (P5, 8-bit), read without OpenCV, as map_server classifies them.
+std::size_t free_pixels(const std::string& pgm, double free_thresh) {
+  std::ifstream in(pgm, std::ios::binary);
+  std::string magic;
+  in >> magic;
+  auto next_int = [&] {
+    in >> std::ws;
+    while (in.peek() == '#') {
+      std::string line;
+      std::getline(in, line);
+      in >> std::ws;
+    }
+    int v;
+    in >> v;
+    return v;
+  };
+  const int w = next_int(), h = next_int();
+  next_int();
+  in.get();
+  std::vector<unsigned char> px(static_cast<std::size_t>(w) * h);
+  in.read(reinterpret_cast<char*>(px.data()), static_cast<std::streamsize>(px.size()));
+  std::size_t n = 0;
+  for (unsigned char v : px) n += (255.0 - v) / 255.0 < free_thresh;
+  return n;
+}
+
+class TempDir {
+ public:
+  TempDir() : path_(fs::temp_directory_path() / ("comap_map_test_" + std::to_string(::getpid()))) {
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string write(const std::string& name, const std::string& content) const {
+    std::ofstream(path_ / name, std::ios::binary) << content;
+    return (path_ / name).string();
+  }
+  std::string pgm(const std::string& name, int w, int h, const std::function<unsigned char(int, int)>& value) const {
+    std::string data = "P5\n" + std::to_string(w) + " " + std::to_string(h) + "\n255\n";
+    for (int r = 0; r < h; ++r)
+      for (int c = 0; c < w; ++c) data.push_back(static_cast<char>(value(c, r)));
+    return write(name, data);
+  }
+
+ private:
+  fs::path path_;
+};
+
+std::string error_of(const std::string& yaml_path, const MapLoadOptions& options = {}) {
+  try {
+    load_ros_map(yaml_path, {}, {}, options);
+  } catch (const Exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(MapLoader, RealMapsKeepTheirFreeAreaWithinTwoPercent) {
+  if (!fs::exists(kShared + "/scenes/real")) GTEST_SKIP() << "../shared/scenes/real is absent";
+  for (const std::string name : {"bookstore", "small-house"}) {
+    SCOPED_TRACE(name);
+    const std::string dir = kShared + "/scenes/real/" + name;
+    const Scene s = load_ros_map(dir + "/map.yaml");
+    const double image_free_m2 = free_pixels(dir + "/map.pgm", 0.196) * 0.05 * 0.05;
+    const auto solid = rasterize(s.boxes, s.grid, 0.0, 1e9);
+    const double scene_free_m2 = (s.grid.cell_count() - count_nonzero(solid)) * s.grid.cell_area();
+    EXPECT_NEAR(scene_free_m2, image_free_m2, 0.02 * image_free_m2);
+    EXPECT_LE(s.grid.width, 480);
+    EXPECT_EQ(s.name, name);
+    // Most of the free space is one explorable building.
+    EXPECT_GT(s.explorable_area_m2, 0.85 * image_free_m2);
+    EXPECT_LE(s.explorable_area_m2, scene_free_m2 + 1e-9);
+  }
+}
+
+TEST(MapLoader, SyntheticRoomBecomesWallsAroundFreeFloor) {
+  TempDir tmp;
+  // 80 x 60 pixels of 5 cm: a free 3 x 2 m room inside a one-pixel wall, unknown (205) outside.
+  tmp.pgm("room.pgm", 80, 60, [](int c, int r) -> unsigned char {
+    if (c < 10 || c >= 70 || r < 10 || r >= 50) return 205;
+    if (c == 10 || c == 69 || r == 10 || r == 49) return 0;
+    return 254;
+  });
+  const std::string yaml = tmp.write("room.yaml", "image: room.pgm\nresolution: 0.05\norigin: [-2.0, -1.5, 0.0]\n"
+                                                  "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  const Scene s = load_ros_map(yaml);
+  const auto solid = rasterize(s.boxes, s.grid, 0.0, 1e9);
+  // 58 x 38 free pixels = 5.51 m². Its walls fall mid-cell, so resampling may
+  // move each by at most half a cell: at most half a cell times the perimeter.
+  const double free_m2 = (s.grid.cell_count() - count_nonzero(solid)) * s.grid.cell_area();
+  EXPECT_NEAR(free_m2, 58 * 38 * 0.0025, 0.5 * 0.1 * 2 * (2.9 + 1.9) + 1e-9);
+  for (const Box& b : s.boxes) EXPECT_DOUBLE_EQ(b.max_z, 2.5);
+  // The room's centre (world (0, 0)) is free and spawnable.
+  EXPECT_TRUE(s.spawn_region[s.grid.world_to_cell({0.0, 0.0})]);
+  EXPECT_NEAR(s.explorable_area_m2, free_m2, 0.05);
+}
+
+TEST(MapLoader, BadInputNamesTheFileAndTheField) {
+  TempDir tmp;
+  tmp.pgm("ok.pgm", 20, 20, [](int, int) { return 254; });
+  tmp.write("corrupt.pgm", "P5\nthis is not an image");
+  EXPECT_THAT(error_of("/nonexistent/map.yaml"), AllOf(HasSubstr("'/nonexistent/map.yaml'"), HasSubstr("no such file")));
+  EXPECT_THAT(error_of(tmp.write("a.yaml", "image: ok.pgm\norigin: [0, 0, 0]\n")), HasSubstr("missing field 'resolution'"));
+  EXPECT_THAT(error_of(tmp.write("b.yaml", "image: ok.pgm\nresolution: -0.05\norigin: [0, 0, 0]\n")),
+              HasSubstr("'resolution' must be > 0, got -0.05"));
+  EXPECT_THAT(error_of(tmp.write("c.yaml", "image: gone.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")),
+              AllOf(HasSubstr("c.yaml"), HasSubstr("gone.pgm"), HasSubstr("does not exist")));
+  EXPECT_THAT(error_of(tmp.write("d.yaml", "image: corrupt.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")),
+              AllOf(HasSubstr("corrupt.pgm"), HasSubstr("not a readable")));
+  EXPECT_THAT(error_of(tmp.write("e.yaml", "resolution: 0.05\norigin: [0, 0, 0]\n")), HasSubstr("missing field 'image'"));
+  EXPECT_THAT(error_of(tmp.write("f.yaml", "image: ok.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: weird\n")),
+              HasSubstr("'mode' must be trinary, scale or raw"));
+  EXPECT_THAT(error_of(tmp.write("g.yaml", "image: ok.pgm\nresolution: 0.05\norigin: oops\n")),
+              HasSubstr("'origin' must be [x, y, yaw]"));
+  EXPECT_THAT(error_of(tmp.write("h.yaml", "image: ok.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9\n")),
+              HasSubstr("free_thresh < occupied_thresh"));
+  EXPECT_THAT(error_of(tmp.write("i.yaml", "image: [unclosed\n")), HasSubstr("invalid YAML"));
+}
+
+TEST(MapLoader, RefusesMapsLargerThanTheGridUnlessCropped) {
+  TempDir tmp;
+  // 1100 x 1100 pixels of 5 cm: 55 m of free floor, more than the 48 m map.
+  tmp.pgm("big.pgm", 1100, 1100, [](int c, int r) -> unsigned char {
+    return (c == 0 || r == 0 || c == 1099 || r == 1099) ? 0 : 254;
+  });
+  const std::string yaml = tmp.write("big.yaml", "image: big.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n");
+  EXPECT_THAT(error_of(yaml), AllOf(HasSubstr("big.yaml"), HasSubstr("more than the 47 m the map holds")));
+  MapLoadOptions crop;
+  crop.crop = true;
+  const Scene s = load_ros_map(yaml, {}, {}, crop);
+  EXPECT_LE(s.grid.width, 480);
+  EXPECT_LE(s.grid.height, 480);
+}
+
+}  // namespace
+}  // namespace comap::sim
