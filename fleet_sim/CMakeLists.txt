@@ -16,3 +16,8 @@ comap_add_library(sim
     src/camera.cpp src/embree_renderer.cpp src/bullet_renderer.cpp src/fleet_sim.cpp
   PUBLIC_DEPS comap::core
   PRIVATE_DEPS comap_bullet embree TBB::tbb yaml-cpp ${OpenCV_LIBS})
+
+find_package(CLI11 REQUIRED)
+add_executable(comap-scene tools/scene_preview.cpp)
+target_link_libraries(comap-scene PRIVATE comap::sim CLI11::CLI11)
+comap_warnings(comap-scene)

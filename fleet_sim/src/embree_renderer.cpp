@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
+#include <optional>
 
 #include "comap/core/result.hpp"
 #include "comap/sim/camera.hpp"
@@ -39,6 +41,31 @@ inline float hit_cylinder(const float o[3], const float d[3], const Cylinder& c,
     if (t > 0.0f && t < best && x * x + y * y <= r * r) best = t;
   }
   return best;
+}
+
+/// A robot body and the image columns [u0, u1] it may cover.
+struct Span {
+  int u0, u1;
+  Cylinder body;
+};
+
+/// The columns a cylinder can cover in a camera at `pose`, or nothing when it
+/// is out of range or behind the camera.
+std::optional<Span> columns_of(const CameraModel& cam, const Pose2& pose, const Cylinder& body, double reach) {
+  const Point2 rel = body.center - pose.translation();
+  const double dist = rel.norm();
+  if (dist > reach + body.radius_m) return std::nullopt;
+  if (dist <= 1.05 * body.radius_m) return Span{0, cam.width - 1, body};  // touching the camera
+  const double forward = rel.x * std::cos(pose.theta) + rel.y * std::sin(pose.theta);
+  const double right = rel.x * std::sin(pose.theta) - rel.y * std::cos(pose.theta);
+  const double bearing = std::atan2(right, forward), half = std::asin(body.radius_m / dist);
+  constexpr double kEdge = std::numbers::pi / 2 - 1e-3;
+  const double a0 = std::max(bearing - half, -kEdge), a1 = std::min(bearing + half, kEdge);
+  if (a0 > a1) return std::nullopt;  // behind the camera
+  const int u0 = static_cast<int>(std::floor(cam.cx + cam.fx * std::tan(a0))) - 1;
+  const int u1 = static_cast<int>(std::ceil(cam.cx + cam.fx * std::tan(a1))) + 1;
+  if (u1 < 0 || u0 > cam.width - 1) return std::nullopt;
+  return Span{std::max(u0, 0), std::min(u1, cam.width - 1), body};
 }
 
 class EmbreeRenderer final : public DepthRenderer {
@@ -73,16 +100,17 @@ class EmbreeRenderer final : public DepthRenderer {
               std::vector<DepthImage>& out) override {
     out.resize(views.size());
     for (auto& img : out) img.assign(static_cast<std::size_t>(cam.width) * cam.height, 0.0f);
-    // Per view, the cylinders that could appear in it.
-    std::vector<std::vector<Cylinder>> nearby(views.size());
+    // Per view, the cylinders in range and the image columns each can cover:
+    // with many robots, testing every cylinder on every ray would cost more
+    // than the BVH traversal itself.
+    std::vector<std::vector<Span>> nearby(views.size());
     const double reach =
         cam.max_range_m * std::sqrt(1.0 + std::pow(cam.cx / cam.fx, 2) + std::pow(cam.cy / cam.fy, 2));
     for (std::size_t i = 0; i < views.size(); ++i)
       for (std::size_t k = 0; k < robots.size(); ++k) {
         if (static_cast<int>(k) == views[i].self) continue;
-        const Point2 rel = robots[k].center - views[i].camera.pose.translation();
-        if (rel.norm() <= reach + robots[k].radius_m)
-          nearby[i].push_back(robots[k]);
+        const auto span = columns_of(cam, views[i].camera.pose, robots[k], reach);
+        if (span) nearby[i].push_back(*span);
       }
     const std::size_t rows = views.size() * static_cast<std::size_t>(cam.height);
     arena_.execute([&] {
@@ -96,8 +124,11 @@ class EmbreeRenderer final : public DepthRenderer {
   }
 
  private:
-  void render_row(const CameraModel& cam, const View& view, const std::vector<Cylinder>& cyl, int v,
+  /// Renders one image row in packets of 16 coherent rays (one AVX-512
+  /// traversal, or two AVX2 ones, per packet).
+  void render_row(const CameraModel& cam, const View& view, const std::vector<Span>& cyl, int v,
                   DepthImage& img) const {
+    constexpr int kLanes = 16;
     const double th = view.camera.pose.theta;
     const float c = static_cast<float>(std::cos(th)), s = static_cast<float>(std::sin(th));
     const float o[3] = {static_cast<float>(view.camera.pose.x), static_cast<float>(view.camera.pose.y),
@@ -106,23 +137,32 @@ class EmbreeRenderer final : public DepthRenderer {
     const float t_max = static_cast<float>(cam.max_range_m);
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    for (int u = 0; u < cam.width; ++u) {
-      const float xc = static_cast<float>((u - cam.cx) / cam.fx);
-      // Unnormalised so that its forward component is 1: then t is the depth.
-      const float d[3] = {c + xc * s, s - xc * c, -yc};
-      RTCRayHit rh;
-      rh.ray.org_x = o[0], rh.ray.org_y = o[1], rh.ray.org_z = o[2];
-      rh.ray.dir_x = d[0], rh.ray.dir_y = d[1], rh.ray.dir_z = d[2];
-      rh.ray.tnear = 0.0f;
-      rh.ray.tfar = t_max;
-      rh.ray.mask = 0xFFFFFFFF;
-      rh.ray.flags = 0;
-      rh.ray.time = 0.0f;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(scene_, &ctx, &rh);
-      float t = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar : std::numeric_limits<float>::infinity();
-      for (const Cylinder& cy : cyl) t = hit_cylinder(o, d, cy, t);
-      img[static_cast<std::size_t>(v) * cam.width + u] = t <= t_max ? t : 0.0f;
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    for (int u0 = 0; u0 < cam.width; u0 += kLanes) {
+      alignas(64) RTCRayHit16 rh;
+      alignas(64) int valid[kLanes];
+      for (int k = 0; k < kLanes; ++k) {
+        const int u = u0 + k;
+        valid[k] = u < cam.width ? -1 : 0;
+        const float xc = static_cast<float>((u - cam.cx) / cam.fx);
+        // Unnormalised so that its forward component is 1: then t is the depth.
+        rh.ray.org_x[k] = o[0], rh.ray.org_y[k] = o[1], rh.ray.org_z[k] = o[2];
+        rh.ray.dir_x[k] = c + xc * s, rh.ray.dir_y[k] = s - xc * c, rh.ray.dir_z[k] = -yc;
+        rh.ray.tnear[k] = 0.0f;
+        rh.ray.tfar[k] = t_max;
+        rh.ray.mask[k] = 0xFFFFFFFF;
+        rh.ray.flags[k] = 0;
+        rh.ray.time[k] = 0.0f;
+        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      }
+      rtcIntersect16(valid, scene_, &ctx, &rh);
+      for (int k = 0; k < kLanes && u0 + k < cam.width; ++k) {
+        const float d[3] = {rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]};
+        float t = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar[k] : std::numeric_limits<float>::infinity();
+        for (const Span& sp : cyl)
+          if (u0 + k >= sp.u0 && u0 + k <= sp.u1) t = hit_cylinder(o, d, sp.body, t);
+        img[static_cast<std::size_t>(v) * cam.width + u0 + k] = t <= t_max ? t : 0.0f;
+      }
     }
   }
 

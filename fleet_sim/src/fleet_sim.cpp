@@ -166,22 +166,31 @@ Result<Pose2> FleetSim::choose_spawn_pose(const SpawnRequest& request, Rng& rng)
   } else {
     for (const auto& r : robots_) anchors.push_back(r->state.pose.translation());
   }
-  std::vector<double> worst(g.cell_count(), 0.0);
+  // Geodesic distance to the farthest and to the nearest anchor, per cell.
+  std::vector<double> farthest(g.cell_count(), 0.0);
+  std::vector<double> nearest(g.cell_count(), anchors.empty() ? 0.0 : std::numeric_limits<double>::infinity());
   for (const Point2& a : anchors) {
     const auto d = geodesic_from(a, config_.episode.spawn_radius_m);
-    for (std::size_t i = 0; i < worst.size(); ++i) worst[i] = std::max(worst[i], d[i]);
+    for (std::size_t i = 0; i < d.size(); ++i) farthest[i] = std::max(farthest[i], d[i]), nearest[i] = std::min(nearest[i], d[i]);
   }
-  std::vector<std::size_t> candidates;
-  for (std::size_t i = 0; i < g.cell_count(); ++i) {
-    if (!scene_.spawn_region.data()[i] || !std::isfinite(worst[i])) continue;
-    const Pose2 p(g.cell_center(g.cell_of_index(i)).x, g.cell_center(g.cell_of_index(i)).y, 0.0);
-    if (check_pose_free(p)) candidates.push_back(i);
-  }
+  auto spots = [&](const std::vector<double>& dist) {
+    std::vector<std::size_t> out;
+    for (std::size_t i = 0; i < g.cell_count(); ++i) {
+      if (!scene_.spawn_region.data()[i] || !std::isfinite(dist[i])) continue;
+      const Point2 c = g.cell_center(g.cell_of_index(i));
+      if (check_pose_free(Pose2(c.x, c.y, 0.0))) out.push_back(i);
+    }
+    return out;
+  };
+  // Within the radius of every robot (the paper's start); once the fleet is
+  // too large for that, within the radius of at least one, so it stays one group.
+  std::vector<std::size_t> candidates = spots(farthest);
+  if (candidates.empty() && anchors.size() > 1) candidates = spots(nearest);
   if (candidates.empty())
     return make_error(ErrorCode::kFailedPrecondition,
                       anchors.empty() ? std::string("no free spot in the scene to spawn a robot")
                                       : "no free spot within " + format_number(config_.episode.spawn_radius_m) +
-                                            " m geodesic of " + (request.near ? "'" + request.near->str() + "'" : "every robot"));
+                                            " m geodesic of " + (request.near ? "'" + request.near->str() + "'" : "any robot"));
   const std::size_t pick = candidates[rng.uniform_int(0, static_cast<std::int64_t>(candidates.size()) - 1)];
   const Point2 c = g.cell_center(g.cell_of_index(pick));
   return Pose2(c.x, c.y, rng.uniform(-std::numbers::pi, std::numbers::pi));

@@ -27,7 +27,8 @@ namespace comap::sim {
 
 /// How to place a new robot. With neither pose nor near: the first robot goes
 /// to a random free pose, later ones within spawn_radius_m geodesic of every
-/// robot already there (paper: λ_r = 3 m).
+/// robot already there (paper: λ_r = 3 m), or, once the fleet is too large for
+/// that, of at least one of them.
 struct SpawnRequest {
   std::optional<RobotId> id{};     ///< empty: the simulator names it robot_<n>
   std::optional<Pose2> pose{};     ///< an exact pose, checked for collisions

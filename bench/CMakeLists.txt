@@ -1,0 +1,9 @@
+# Benchmarks print tables (median of repeats, ratios against the named anchor).
+# Run them with ./dev bench; never from ctest.
+add_executable(bench_depth bench_depth.cpp)
+target_link_libraries(bench_depth PRIVATE comap::sim)
+comap_warnings(bench_depth)
+
+add_executable(bench_sim_step bench_sim_step.cpp)
+target_link_libraries(bench_sim_step PRIVATE comap::sim)
+comap_warnings(bench_sim_step)
