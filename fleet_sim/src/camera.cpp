@@ -47,8 +47,12 @@ TriangleMesh scene_mesh(const Scene& scene) {
     quad(v[0], v[4], v[6], v[2]);  // -x
     quad(v[1], v[3], v[7], v[5]);  // +x
   }
+  // The floor reaches well past the scene, so that a camera anywhere in it
+  // sees floor out to its range.
   const auto& g = scene.grid;
-  const double x0 = g.origin.x, y0 = g.origin.y, x1 = x0 + g.width_m(), y1 = y0 + g.height_m();
+  constexpr double kFloorMargin = 50.0;
+  const double x0 = g.origin.x - kFloorMargin, y0 = g.origin.y - kFloorMargin;
+  const double x1 = g.origin.x + g.width_m() + kFloorMargin, y1 = g.origin.y + g.height_m() + kFloorMargin;
   quad(vertex(x0, y0, 0), vertex(x1, y0, 0), vertex(x1, y1, 0), vertex(x0, y1, 0));
   return mesh;
 }
