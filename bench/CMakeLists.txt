@@ -13,3 +13,8 @@ add_executable(bench_mapping bench_mapping.cpp)
 target_link_libraries(bench_mapping PRIVATE comap::mapping comap::sim ${OCTOMAP_LIBRARIES})
 target_include_directories(bench_mapping SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 comap_warnings(bench_mapping)
+
+add_executable(bench_fmm bench_fmm.cpp)
+target_link_libraries(bench_fmm PRIVATE comap::planning comap::sim)
+target_compile_definitions(bench_fmm PRIVATE COMAP_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+comap_warnings(bench_fmm)

@@ -1,2 +1,3 @@
 add_subdirectory(dds)
 add_subdirectory(mapping)
+add_subdirectory(planning)

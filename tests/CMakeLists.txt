@@ -1,4 +1,5 @@
 add_subdirectory(unit/core)
 add_subdirectory(unit/sim)
 add_subdirectory(unit/mapping)
+add_subdirectory(unit/planning)
 add_subdirectory(integration)

@@ -27,16 +27,7 @@ GridMap<std::uint8_t> rasterize(const std::vector<Box>& boxes, const GridGeometr
 }
 
 GridMap<std::uint8_t> body_free_centres(const GridMap<std::uint8_t>& blocked, double radius) {
-  const double res = blocked.resolution();
-  // Offsets (dx, dy) of the cells whose square comes within `radius` of a cell centre.
-  std::vector<Cell> stencil;
-  const int reach = static_cast<int>(std::ceil(radius / res)) + 1;
-  for (int dy = -reach; dy <= reach; ++dy)
-    for (int dx = -reach; dx <= reach; ++dx) {
-      const double nx = std::max(0.0, (std::abs(dx) - 0.5) * res);
-      const double ny = std::max(0.0, (std::abs(dy) - 0.5) * res);
-      if (nx * nx + ny * ny < radius * radius) stencil.push_back({dx, dy});
-    }
+  const std::vector<Cell> stencil = disc_stencil(radius, blocked.resolution());
   GridMap<std::uint8_t> free(blocked.geometry(), 1);
   const int w = blocked.width(), h = blocked.height();
   for (int y = 0; y < h; ++y)

@@ -107,4 +107,19 @@ class GridMap {
   std::vector<T> data_;
 };
 
+/// Offsets (dx, dy) of the cells whose square comes closer than `radius` to
+/// the centre of cell (0, 0): the cells a disc of that radius centred on a
+/// cell centre touches. Used to inflate obstacles by a robot's radius.
+inline std::vector<Cell> disc_stencil(double radius, double resolution) {
+  std::vector<Cell> stencil;
+  const int reach = static_cast<int>(std::ceil(radius / resolution)) + 1;
+  for (int dy = -reach; dy <= reach; ++dy)
+    for (int dx = -reach; dx <= reach; ++dx) {
+      const double nx = std::max(0.0, (std::abs(dx) - 0.5) * resolution);
+      const double ny = std::max(0.0, (std::abs(dy) - 0.5) * resolution);
+      if (nx * nx + ny * ny < radius * radius) stencil.push_back({dx, dy});
+    }
+  return stencil;
+}
+
 }  // namespace comap

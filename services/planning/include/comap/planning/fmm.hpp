@@ -1,0 +1,64 @@
+#pragma once
+// Geodesic distance fields on the occupancy grid, by the fast marching method.
+//
+// The solver is first-order upwind on two stencils, the axis neighbours and
+// the diagonal ones (multi-stencil FMM), with an untidy bucket queue (Yatziv, Bartesaghi and Sapiro, 2006): cells are
+// frozen in buckets a quarter of a cell wide instead of in exact order, which
+// makes the march linear in the number of cells at a bounded, small cost in
+// accuracy (docs/planning.md compares it with scikit-fmm). Distances are in
+// metres; cells that cannot be reached read kUnreachable.
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "comap/core/grid_map.hpp"
+#include "comap/core/occupancy_map.hpp"
+
+namespace comap::planning {
+
+inline constexpr float kUnreachable = std::numeric_limits<float>::infinity();
+
+/// A reusable solver: it keeps its buffers between calls. Not thread-safe;
+/// use one per thread.
+class FastMarching {
+ public:
+  /// Distances from `sources` through cells where `passable` is nonzero. A
+  /// source on an impassable cell still spreads into its passable
+  /// neighbours (a robot may stand on an inflated cell). The march stops past
+  /// `max_distance_m`; farther cells read kUnreachable.
+  void solve(const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources, GridMap<float>& out,
+             float max_distance_m = kUnreachable);
+
+  GridMap<float> solve(const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources,
+                       float max_distance_m = kUnreachable) {
+    GridMap<float> out;
+    solve(passable, sources, out, max_distance_m);
+    return out;
+  }
+
+ private:
+  std::vector<float> t_, tf_;      // tentative and frozen values, padded: one border cell all around
+  std::vector<std::uint8_t> state_;
+  std::vector<std::vector<std::uint32_t>> buckets_;
+};
+
+/// Where a robot's centre may go: a disc of `robot_radius_m` around the cell's
+/// centre touches no occupied cell and, unless `unknown_passable`, the cell
+/// is explored.
+struct PassableOptions {
+  double robot_radius_m{0.18};
+  bool unknown_passable{true};
+};
+GridMap<std::uint8_t> passable_cells(const OccupancyMap& map, const PassableOptions& options = {});
+
+/// Distance in cells from every cell to the nearest occupied cell (D_o of
+/// eq. 7), capped at `cap_cells`.
+GridMap<float> obstacle_distance_cells(const OccupancyMap& map, float cap_cells);
+
+/// Eq. 7 of the paper, in place: D <- D / (epsilon + min(tau, D_o) * lambda_o),
+/// with D_o in cells. Amplifies distances near obstacles so that paths keep off them.
+void apply_obstacle_resistance(GridMap<float>& field, const GridMap<float>& obstacle_distance, double epsilon,
+                               double tau, double lambda_o);
+
+}  // namespace comap::planning
