@@ -18,3 +18,7 @@ add_executable(bench_fmm bench_fmm.cpp)
 target_link_libraries(bench_fmm PRIVATE comap::planning comap::sim)
 target_compile_definitions(bench_fmm PRIVATE COMAP_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 comap_warnings(bench_fmm)
+
+add_executable(bench_planning bench_planning.cpp)
+target_link_libraries(bench_planning PRIVATE comap::planning comap::sim)
+comap_warnings(bench_planning)

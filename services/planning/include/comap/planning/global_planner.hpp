@@ -1,0 +1,89 @@
+#pragma once
+// Global planning: every global_period_steps steps, each robot is given a
+// frontier to go to (paper 4.2, 5.2). Every planner, classic or learned,
+// implements GlobalPlanner and is created by name from the registry; one
+// conformance suite runs over all of them (tests/unit/planning).
+//
+// The input carries what the learned planner needs as well (NEURAL.md): the
+// map, the robots, their positions at earlier planning cycles and the earlier
+// goals, the frontier nodes, and one geodesic distance field per robot,
+// computed once per cycle by prepare_planning_input and shared by every
+// consumer.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "comap/core/config.hpp"
+#include "comap/core/ids.hpp"
+#include "comap/core/occupancy_map.hpp"
+#include "comap/mapping/frontiers.hpp"
+
+namespace comap::planning {
+
+struct RobotInput {
+  RobotId id;
+  Pose2 pose;
+};
+
+struct PlanningInput {
+  OccupancyMap map;                       ///< the fused map, robots in it
+  OccupancyMap static_map;                ///< the same with the robots' cells open
+  std::vector<RobotInput> robots;
+  std::vector<std::vector<Point2>> past_positions;  ///< per robot, at earlier cycles (oldest first)
+  std::vector<Point2> past_goals;         ///< every goal chosen so far this episode
+  mapping::Frontiers frontiers;           ///< from static_map
+  GridMap<std::uint8_t> passable;         ///< where a body's centre may go in static_map (unknown passable)
+  /// Per robot (same order as robots): geodesic distance in metres from the
+  /// robot over the cells its body may reach, unknown counted passable (the
+  /// termination criterion's convention), other robots' bodies blocked.
+  std::vector<GridMap<float>> robot_fields;
+  double robot_radius_m{0.18};
+  int cycle{0};
+
+  /// Geodesic distance from robot r to frontier node n (kUnreachable if none).
+  float distance(std::size_t r, std::size_t n) const;
+  /// True when some robot can reach some frontier node (paper's termination test).
+  bool any_frontier_reachable() const;
+};
+
+struct PrepareOptions {
+  double robot_radius_m{0.18};
+  MappingConfig mapping;
+};
+
+/// Builds the input from the fused map and the robots: frontiers on the map
+/// with the robots' cells opened, and one distance field per robot.
+PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<RobotInput> robots,
+                                     const PrepareOptions& options = {});
+
+/// Per robot (input order): the goal, or none with the reason.
+struct Assignment {
+  std::vector<std::optional<Point2>> goals;
+  std::vector<int> nodes;            ///< the frontier node index of each goal, -1 for none
+  std::vector<std::string> reasons;  ///< empty for robots with a goal
+};
+
+/// What a planner promises, so the conformance suite knows what to check.
+struct PlannerTraits {
+  bool coordinates{true};  ///< distinct goals whenever there are at least as many frontier nodes as robots
+};
+
+class GlobalPlanner {
+ public:
+  virtual ~GlobalPlanner() = default;
+  virtual std::string name() const = 0;
+  virtual PlannerTraits traits() const { return {}; }
+  /// A goal for every robot that can reach a frontier node. Deterministic for
+  /// a given input and seed. Zero frontier nodes give no goals, each with its reason.
+  virtual Assignment plan(const PlanningInput& input) = 0;
+};
+
+/// "nearest", "greedy", "vorseg", "mtsp", "coscan" (and, once trained, "neural").
+std::vector<std::string> global_planner_names();
+/// Throws comap::Exception listing the valid names for an unknown one.
+std::unique_ptr<GlobalPlanner> make_global_planner(const std::string& name, std::uint64_t seed = 1);
+
+}  // namespace comap::planning

@@ -1,0 +1,83 @@
+#include "comap/planning/global_planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "comap/core/result.hpp"
+#include "comap/planning/fmm.hpp"
+
+namespace comap::planning {
+
+float PlanningInput::distance(std::size_t r, std::size_t n) const {
+  return robot_fields[r][frontiers.nodes[n].cell];
+}
+
+bool PlanningInput::any_frontier_reachable() const {
+  for (std::size_t r = 0; r < robots.size(); ++r)
+    for (std::size_t n = 0; n < frontiers.nodes.size(); ++n)
+      if (std::isfinite(distance(r, n))) return true;
+  return false;
+}
+
+namespace {
+
+/// Calls f(cell) for the cells of a disc.
+template <class F>
+void for_disc(const GridGeometry& g, Point2 c, double r, F f) {
+  const Cell a = g.world_to_cell({c.x - r, c.y - r}), b = g.world_to_cell({c.x + r, c.y + r});
+  for (int y = std::max(a.y, 0); y <= std::min(b.y, g.height - 1); ++y)
+    for (int x = std::max(a.x, 0); x <= std::min(b.x, g.width - 1); ++x)
+      if ((g.cell_center({x, y}) - c).norm() <= r) f(Cell{x, y});
+}
+
+}  // namespace
+
+PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<RobotInput> robots,
+                                     const PrepareOptions& options) {
+  PlanningInput in;
+  in.map = fused;
+  in.static_map = fused;
+  const auto& g = fused.geometry();
+  const double r = options.robot_radius_m;
+  // The cells under the robots are floor they stand on (the mapper marks them free once they leave).
+  for (const auto& robot : robots)
+    for_disc(g, robot.pose.translation(), r + g.resolution, [&](Cell c) { in.static_map.set(c, CellState::kFree); });
+  in.frontiers = mapping::extract_frontiers(in.static_map, options.mapping);
+
+  in.passable = passable_cells(in.static_map, {r, true});
+  FastMarching fm;
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    GridMap<std::uint8_t> passable = in.passable;
+    for (std::size_t j = 0; j < robots.size(); ++j)
+      if (j != i)  // another body blocks centres closer than two radii
+        for_disc(g, robots[j].pose.translation(), 2 * r, [&](Cell c) { passable[c] = 0; });
+    const Cell start = g.world_to_cell(robots[i].pose.translation());
+    in.robot_fields.push_back(fm.solve(passable, g.contains(start) ? std::vector<Cell>{start} : std::vector<Cell>{}));
+  }
+  in.robots = std::move(robots);
+  in.robot_radius_m = r;
+  in.past_positions.resize(in.robots.size());
+  return in;
+}
+
+// The classic planners live in classic_planners.cpp.
+std::unique_ptr<GlobalPlanner> make_nearest_planner();
+std::unique_ptr<GlobalPlanner> make_greedy_planner();
+std::unique_ptr<GlobalPlanner> make_vorseg_planner();
+std::unique_ptr<GlobalPlanner> make_mtsp_planner();
+std::unique_ptr<GlobalPlanner> make_coscan_planner(std::uint64_t seed);
+
+std::vector<std::string> global_planner_names() { return {"nearest", "greedy", "vorseg", "mtsp", "coscan"}; }
+
+std::unique_ptr<GlobalPlanner> make_global_planner(const std::string& name, std::uint64_t seed) {
+  if (name == "nearest") return make_nearest_planner();
+  if (name == "greedy") return make_greedy_planner();
+  if (name == "vorseg") return make_vorseg_planner();
+  if (name == "mtsp") return make_mtsp_planner();
+  if (name == "coscan") return make_coscan_planner(seed);
+  std::string valid;
+  for (const auto& n : global_planner_names()) valid += (valid.empty() ? "" : ", ") + n;
+  throw Exception(ErrorCode::kNotFound, "unknown global planner '" + name + "' (valid: " + valid + ")");
+}
+
+}  // namespace comap::planning
