@@ -17,6 +17,8 @@ struct Case {
   int robots;
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.planner << " with " << c.robots << " robots"; }
+
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {
   return info.param.planner + "_" + std::to_string(info.param.robots) + "_robots";
 }
