@@ -1,3 +1,5 @@
 add_subdirectory(dds)
 add_subdirectory(mapping)
 add_subdirectory(planning)
+add_subdirectory(episode)
+add_subdirectory(cli)

@@ -43,8 +43,30 @@ PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<Robo
   for (const auto& robot : robots)
     for_disc(g, robot.pose.translation(), r + g.resolution, [&](Cell c) { in.static_map.set(c, CellState::kFree); });
   in.frontiers = mapping::extract_frontiers(in.static_map, options.mapping);
+  if (!options.excluded.empty()) {
+    auto& nodes = in.frontiers.nodes;
+    nodes.erase(std::remove_if(nodes.begin(), nodes.end(),
+                               [&](const mapping::FrontierNode& n) {
+                                 for (const Point2& e : options.excluded)
+                                   if ((n.position - e).norm() <= options.excluded_radius_m) return true;
+                                 return false;
+                               }),
+                nodes.end());
+  }
 
   in.passable = passable_cells(in.static_map, {r, true});
+  // Unknown space counts as passable, but only near what is known: a path to
+  // a frontier has no reason to wander far into the unknown, and the fields
+  // stay small while the map is.
+  constexpr double kUnknownMargin = 2.0;
+  int x0 = g.width, x1 = -1, y0 = g.height, y1 = -1;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x)
+      if (in.static_map.explored()(x, y)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  const int m = static_cast<int>(std::ceil(kUnknownMargin / g.resolution));
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x)
+      if (x < x0 - m || x > x1 + m || y < y0 - m || y > y1 + m) in.passable(x, y) = 0;
   FastMarching fm;
   for (std::size_t i = 0; i < robots.size(); ++i) {
     GridMap<std::uint8_t> passable = in.passable;

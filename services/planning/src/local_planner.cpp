@@ -52,10 +52,14 @@ struct Crop {
     const Cell hi = g.world_to_cell({std::max(robot.x, goal.x) + margin, std::max(robot.y, goal.y) + margin});
     x0 = std::clamp(lo.x, 0, g.width - 1), y0 = std::clamp(lo.y, 0, g.height - 1);
     const int x1 = std::clamp(hi.x, 0, g.width - 1), y1 = std::clamp(hi.y, 0, g.height - 1);
-    map = OccupancyMap(GridGeometry{x1 - x0 + 1, y1 - y0 + 1, g.resolution,
+    const int w = x1 - x0 + 1;
+    map = OccupancyMap(GridGeometry{w, y1 - y0 + 1, g.resolution,
                                     {g.origin.x + x0 * g.resolution, g.origin.y + y0 * g.resolution}});
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) map.set({x - x0, y - y0}, full.state({x, y}));
+    for (int y = y0; y <= y1; ++y) {
+      const std::size_t from = static_cast<std::size_t>(y) * g.width + x0, to = static_cast<std::size_t>(y - y0) * w;
+      std::copy_n(full.explored().data().begin() + from, w, map.explored().data().begin() + to);
+      std::copy_n(full.occupied().data().begin() + from, w, map.occupied().data().begin() + to);
+    }
     const auto& cg = map.geometry();
     auto disc = [&](Point2 c, double r, CellState s) {
       const Cell a = cg.world_to_cell({c.x - r, c.y - r}), b = cg.world_to_cell({c.x + r, c.y + r});
@@ -110,22 +114,34 @@ class FmmLocalPlanner final : public LocalPlanner {
         if (dx * dx + dy * dy <= 4 && g.contains(c) && passable[c]) sources.push_back(c);
       }
     fm_.solve(passable, sources, field_);
-    GridMap<float> plain = field_;
-    if (o_.obstacle_resistance)
-      apply_obstacle_resistance(field_, obstacle_distance_cells(crop.map, static_cast<float>(o_.tau)), o_.epsilon,
-                                o_.tau, o_.lambda_o);
     // The lowest value within the lookahead: with eq. 7 first; where that
-    // finds no step down (a local minimum the division can make), the plain field.
+    // finds no step down (a local minimum the division can make), the plain
+    // field. Eq. 7 only matters where a waypoint is chosen, so D_o (the
+    // distance to the nearest obstacle, capped at tau cells) is taken there
+    // only, by looking at the occupied cells around each candidate.
     const Cell rc = g.world_to_cell(r.robot.translation());
     const int reach = static_cast<int>(std::ceil(o_.lookahead_m / g.resolution));
-    for (const GridMap<float>* f : {&field_, &plain}) {
+    const int cap = static_cast<int>(std::ceil(o_.tau));
+    auto resisted = [&](Cell c) {
+      if (!o_.obstacle_resistance) return field_[c];
+      double d2 = o_.tau * o_.tau;
+      for (int dy = -cap; dy <= cap; ++dy)
+        for (int dx = -cap; dx <= cap; ++dx) {
+          const Cell o{c.x + dx, c.y + dy};
+          if (g.contains(o) && crop.map.occupied()[o]) d2 = std::min(d2, static_cast<double>(dx * dx + dy * dy));
+        }
+      return static_cast<float>(field_[c] / (o_.epsilon + std::sqrt(d2) * o_.lambda_o));
+    };
+    for (const bool with_resistance : {true, false}) {
+      auto value = [&](Cell c) { return with_resistance ? resisted(c) : field_[c]; };
       std::optional<Cell> best;
-      float best_v = (*f)[rc];
+      float best_v = value(rc);
       for (int dy = -reach; dy <= reach; ++dy)
         for (int dx = -reach; dx <= reach; ++dx) {
           const Cell c{rc.x + dx, rc.y + dy};
-          if (!g.contains(c) || dx * dx + dy * dy > reach * reach || !passable[c]) continue;
-          if ((*f)[c] < best_v) best_v = (*f)[c], best = c;
+          if (!g.contains(c) || dx * dx + dy * dy > reach * reach || !passable[c] || !std::isfinite(field_[c])) continue;
+          const float v = value(c);
+          if (v < best_v) best_v = v, best = c;
         }
       if (best) return LocalPlan{g.cell_center(*best), false};
     }
@@ -224,6 +240,7 @@ Action Navigator::next_action(const OccupancyMap& map, const Pose2& pose, bool b
                               const std::optional<Point2>& goal, const std::vector<Point2>& other_robots) {
   bumps_in_a_row_ = bumped ? bumps_in_a_row_ + 1 : 0;
   error_.reset();
+  at_goal_ = false;
   if (!recovery_.empty()) {
     // A bump while backing out ends the manoeuvre: plan afresh from here.
     if (!(bumped && recovery_.front() == Action::kMoveForward)) {
@@ -254,7 +271,10 @@ Action Navigator::next_action(const OccupancyMap& map, const Pose2& pose, bool b
     error_ = plan.error();
     return Action::kStop;
   }
-  if (plan->reached) return Action::kStop;
+  if (plan->reached) {
+    at_goal_ = true;
+    return Action::kTurnLeft;
+  }
   waypoint_ = plan->waypoint;
   return control_action(pose, plan->waypoint, threshold_deg_);
 }

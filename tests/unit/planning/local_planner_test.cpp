@@ -104,7 +104,7 @@ TEST(Navigator, DrivesASimulatedRobotToItsGoal) {
     for (int t = 0; t < 400 && !arrived; ++t) {
       const auto r = *fleet.robot(id);
       const Action a = nav.next_action(map, r.pose, r.bumped, goal, {});
-      arrived = a == Action::kStop && !nav.last_error() && (r.pose.translation() - goal).norm() < 0.3;
+      arrived = nav.at_goal() && (r.pose.translation() - goal).norm() < 0.3;
       ASSERT_FALSE(nav.last_error().has_value()) << nav.last_error()->message;
       fleet.step({{id, a}});
     }

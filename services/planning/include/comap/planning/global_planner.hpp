@@ -35,7 +35,8 @@ struct PlanningInput {
   std::vector<std::vector<Point2>> past_positions;  ///< per robot, at earlier cycles (oldest first)
   std::vector<Point2> past_goals;         ///< every goal chosen so far this episode
   mapping::Frontiers frontiers;           ///< from static_map
-  GridMap<std::uint8_t> passable;         ///< where a body's centre may go in static_map (unknown passable)
+  GridMap<std::uint8_t> passable;         ///< where a body's centre may go in static_map (unknown passable
+                                          ///< within 2 m of the explored part's bounding box)
   /// Per robot (same order as robots): geodesic distance in metres from the
   /// robot over the cells its body may reach, unknown counted passable (the
   /// termination criterion's convention), other robots' bodies blocked.
@@ -52,6 +53,11 @@ struct PlanningInput {
 struct PrepareOptions {
   double robot_radius_m{0.18};
   MappingConfig mapping;
+  /// Frontier nodes within excluded_radius_m of these points are left out
+  /// (goals the fleet gave up on: frontiers that cannot be seen from where a
+  /// robot can go).
+  std::vector<Point2> excluded;
+  double excluded_radius_m{0.5};
 };
 
 /// Builds the input from the fused map and the robots: frontiers on the map

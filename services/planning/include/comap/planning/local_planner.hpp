@@ -60,19 +60,23 @@ std::vector<std::string> local_planner_names();
 /// A robot's driver: local planner, controller and stuck recovery. After
 /// `stuck_after` bumps in a row it turns away (about 90 degrees, to the
 /// side its waypoint was not on) and drives on a few steps before planning
-/// again, as any practical explorer must.
+/// again, as any practical explorer must. At its goal it turns in place,
+/// looking around (a frontier is often behind the camera when the robot
+/// gets there), until it is given another goal.
 class Navigator {
  public:
   Navigator(std::unique_ptr<LocalPlanner> planner, double controller_threshold_deg, int stuck_after = 3);
 
-  /// The action for this step; kStop when there is no goal, the goal is
-  /// reached, or no path exists (with the reason in last_error()).
+  /// The action for this step: kStop when there is no goal or no path
+  /// exists (with the reason in last_error()), kTurnLeft at the goal.
   Action next_action(const OccupancyMap& map, const Pose2& pose, bool bumped, const std::optional<Point2>& goal,
                      const std::vector<Point2>& other_robots);
 
   const std::optional<Point2>& last_waypoint() const { return waypoint_; }
   const std::optional<Error>& last_error() const { return error_; }
   bool recovering() const { return !recovery_.empty(); }
+  /// At the goal of the last call (and looking around).
+  bool at_goal() const { return at_goal_; }
 
  private:
   std::unique_ptr<LocalPlanner> planner_;
@@ -82,6 +86,7 @@ class Navigator {
   std::vector<Action> recovery_;
   std::optional<Point2> waypoint_;
   std::optional<Error> error_;
+  bool at_goal_{false};
 };
 
 }  // namespace comap::planning

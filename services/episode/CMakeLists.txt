@@ -1,0 +1,9 @@
+# comap::episode: whole episodes in process (sim + mapping + planning) and
+# the evaluation harness. No DDS.
+find_package(nlohmann_json REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+
+comap_add_library(episode
+  SOURCES src/episode.cpp src/eval.cpp
+  PUBLIC_DEPS comap::sim comap::mapping comap::planning
+  PRIVATE_DEPS nlohmann_json::nlohmann_json ${OpenCV_LIBS})

@@ -1,0 +1,340 @@
+#include "comap/episode/eval.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <thread>
+
+#include "comap/core/rng.hpp"
+#include "comap/mapping/map_image.hpp"
+#include "comap/sim/map_loader.hpp"
+#include "comap/sim/scene_generator.hpp"
+
+namespace comap::episode {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// The config as JSON, through the same field list as the YAML reader and writer.
+struct JsonWriter {
+  nlohmann::json* out;
+  template <class T>
+  void field(const char* key, const T& value, const Check<T>& = any_value<T>()) {
+    (*out)[key] = value;
+  }
+  template <class S>
+  void section(const char* key, S& s) {
+    JsonWriter w{&(*out)[key]};
+    s.visit(w);
+  }
+};
+
+void write_file(const fs::path& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  if (!f) throw Exception(ErrorCode::kIoError, "cannot write '" + path.string() + "'");
+}
+
+std::string fixed(double v, int digits) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
+struct Bin {
+  std::string label;
+  double lo, hi;
+};
+
+std::vector<Bin> bins_of(const EvalSpec& spec) {
+  switch (spec.binning) {
+    case Binning::kGibson: return {{"Small (< 35 m²)", 0, 35}, {"Middle (35-70 m²)", 35, 70}, {"Large (> 70 m²)", 70, 1e9}};
+    case Binning::kMatterport:
+      return {{"Small (< 100 m²)", 0, 100}, {"Middle (100-300 m²)", 100, 300}, {"Large (> 300 m²)", 300, 1e9}};
+    case Binning::kPerScene: break;
+  }
+  return {};
+}
+
+}  // namespace
+
+SceneSource resolve_scene(const std::string& spec, const Config& config) {
+  if (spec.size() > 5 && (spec.ends_with(".yaml") || spec.ends_with(".yml"))) {
+    if (!fs::is_regular_file(spec)) throw Exception(ErrorCode::kNotFound, "scene file '" + spec + "': no such file");
+    // Load once now, so that a broken file fails before any episode runs.
+    const Scene scene = sim::load_ros_map(spec, config.robot, config.mapping);
+    return {scene.name, [scene] { return scene; }};
+  }
+  const auto colon = spec.find(':');
+  const std::string preset = spec.substr(0, colon);
+  sim::find_scene_preset(preset);  // throws, listing the valid names
+  std::uint64_t seed = 1;
+  if (colon != std::string::npos) {
+    const std::string s = spec.substr(colon + 1);
+    if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
+      throw Exception(ErrorCode::kInvalidArgument, "scene '" + spec + "': the seed after ':' must be a number");
+    seed = std::stoull(s);
+  }
+  const std::string name = preset + ":" + std::to_string(seed);
+  return {name, [preset, seed, config] { return sim::generate_scene(preset, seed, config.robot, config.mapping); }};
+}
+
+std::vector<SceneSource> suite_scenes(const std::string& suite, int per_bin, const std::string& shared_dir,
+                                      const Config& config) {
+  std::vector<SceneSource> out;
+  if (suite == "gibson-like" || suite == "mp3d-like") {
+    const std::string prefix = suite == "gibson-like" ? "gibson-" : "mp3d-";
+    for (const char* size : {"small", "middle", "large"})
+      for (int s = 1; s <= per_bin; ++s) out.push_back(resolve_scene(prefix + size + ":" + std::to_string(s), config));
+    return out;
+  }
+  if (suite == "real") {
+    const fs::path dir = fs::path(shared_dir) / "scenes" / "real";
+    if (!fs::is_directory(dir))
+      throw Exception(ErrorCode::kNotFound, "suite real: no folder '" + dir.string() + "' (the shared floor plans)");
+    std::vector<fs::path> maps;
+    for (const auto& e : fs::directory_iterator(dir))
+      if (fs::is_regular_file(e.path() / "map.yaml")) maps.push_back(e.path() / "map.yaml");
+    std::sort(maps.begin(), maps.end());
+    for (const auto& m : maps) out.push_back(resolve_scene(m.string(), config));
+    if (out.empty()) throw Exception(ErrorCode::kNotFound, "suite real: no */map.yaml under '" + dir.string() + "'");
+    return out;
+  }
+  throw Exception(ErrorCode::kNotFound, "unknown suite '" + suite + "' (valid: gibson-like, mp3d-like, real)");
+}
+
+std::uint64_t episode_seed(std::uint64_t seed, int scene, int e) {
+  return Rng(seed).fork(static_cast<std::uint64_t>(scene) * 100003ULL + static_cast<std::uint64_t>(e)).next_u64() >> 16;
+}
+
+EvalResult run_eval(const EvalSpec& spec, const std::function<void(int, int, const EpisodeRow&)>& on_done) {
+  struct Item {
+    int scene, planner, episode;
+  };
+  std::vector<Item> items;
+  for (int s = 0; s < static_cast<int>(spec.scenes.size()); ++s)
+    for (int p = 0; p < static_cast<int>(spec.planners.size()); ++p)
+      for (int e = 0; e < spec.episodes; ++e) items.push_back({s, p, e});
+  // Scenes are built once each, up front: every planner runs on the same one.
+  std::vector<Scene> scenes;
+  for (const auto& src : spec.scenes) scenes.push_back(src.build());
+  if (!spec.figures_dir.empty()) fs::create_directories(spec.figures_dir);
+
+  EvalResult result;
+  result.rows.resize(items.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex report;
+  int done = 0;
+  std::exception_ptr failure;
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < items.size();) {
+      try {
+        const Item it = items[i];
+        EpisodeOptions o;
+        o.config = spec.config;
+        o.config.seed = episode_seed(spec.config.seed, it.scene, it.episode);
+        o.config.sim.threads = 1;  // parallelism comes from --jobs
+        o.global_planner = spec.planners[it.planner];
+        o.local_planner = spec.local_planner;
+        o.max_steps = spec.max_steps;
+        Episode episode(scenes[it.scene], o);
+        EpisodeRow row{episode.run(), it.scene, it.episode};
+        if (!spec.figures_dir.empty() && it.episode == 0) {
+          std::string file = row.result.scene + "__" + row.result.planner + ".png";
+          std::replace(file.begin(), file.end(), ':', '-');
+          write_trajectory_figure(episode.map(), row.result, (fs::path(spec.figures_dir) / file).string());
+        }
+        std::lock_guard lock(report);
+        result.rows[i] = std::move(row);
+        ++done;
+        if (on_done) on_done(done, static_cast<int>(items.size()), result.rows[i]);
+      } catch (...) {
+        std::lock_guard lock(report);
+        if (!failure) failure = std::current_exception();
+        next = items.size();
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int j = 1; j < std::max(1, spec.jobs); ++j) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+  return result;
+}
+
+std::string results_table(const EvalSpec& spec, const EvalResult& result) {
+  // Columns: the size bins, or one per scene.
+  std::vector<Bin> bins = bins_of(spec);
+  std::vector<std::vector<int>> column_of_scene(spec.scenes.size());
+  if (bins.empty())
+    for (std::size_t s = 0; s < spec.scenes.size(); ++s) bins.push_back({spec.scenes[s].name, 0, 0});
+  auto column = [&](const EpisodeRow& row) {
+    if (spec.binning == Binning::kPerScene) return row.scene_index;
+    for (std::size_t b = 0; b < bins.size(); ++b)
+      if (row.result.scene_area_m2 >= bins[b].lo && row.result.scene_area_m2 < bins[b].hi) return static_cast<int>(b);
+    return static_cast<int>(bins.size()) - 1;
+  };
+  // Means per (planner, column).
+  const std::size_t P = spec.planners.size(), B = bins.size();
+  std::vector<std::vector<double>> cov(P, std::vector<double>(B, 0)), steps(P, std::vector<double>(B, 0));
+  std::vector<std::vector<int>> n(P, std::vector<int>(B, 0));
+  for (const auto& row : result.rows) {
+    const auto p = std::find(spec.planners.begin(), spec.planners.end(), row.result.planner) - spec.planners.begin();
+    const int b = column(row);
+    cov[p][b] += row.result.coverage_pct, steps[p][b] += row.result.steps, ++n[p][b];
+  }
+  std::ostringstream t;
+  t << "| Method |";
+  for (const auto& b : bins) t << " " << b.label << " Cov. (%) | Time (#steps) | vs best other |";
+  t << "\n|---|";
+  for (std::size_t b = 0; b < B; ++b) t << "---|---|---|";
+  t << "\n";
+  for (std::size_t p = 0; p < P; ++p) {
+    t << "| " << spec.planners[p] << " |";
+    for (std::size_t b = 0; b < B; ++b) {
+      if (!n[p][b]) {
+        t << " - | - | - |";
+        continue;
+      }
+      const double c = cov[p][b] / n[p][b], s = steps[p][b] / n[p][b];
+      double best_other = 0;
+      for (std::size_t q = 0; q < P; ++q)
+        if (q != p && n[q][b] && (best_other == 0 || steps[q][b] / n[q][b] < best_other)) best_other = steps[q][b] / n[q][b];
+      t << " " << fixed(c, 1) << " | " << fixed(s, 1) << " | ";
+      if (best_other > 0) t << (s > best_other ? "+" : "") << fixed(100.0 * (s - best_other) / best_other, 1) << " %";
+      else t << "-";
+      t << " |";
+    }
+    t << "\n";
+  }
+  int episodes_per_cell = spec.episodes;
+  t << "\n" << spec.config.episode.robots << " robots; means over " << episodes_per_cell
+    << " episode(s) per scene; \"vs best other\" compares the mean steps with the best other planner's.\n";
+  return t.str();
+}
+
+std::string write_results(const EvalSpec& spec, const EvalResult& result, const std::string& dir) {
+  fs::create_directories(dir);
+  nlohmann::json j;
+  Config copy = spec.config;
+  JsonWriter w{&j["config"]};
+  copy.visit(w);
+  j["config"]["eval"] = {{"planners", spec.planners},
+                         {"local_planner", spec.local_planner},
+                         {"episodes", spec.episodes},
+                         {"max_steps", spec.max_steps},
+                         {"jobs", spec.jobs},
+                         {"suite", spec.suite}};
+  for (const auto& s : spec.scenes) j["config"]["eval"]["scenes"].push_back(s.name);
+  j["episodes"] = nlohmann::json::array();
+  std::ostringstream csv;
+  csv << "scene,scene_area_m2,planner,robots,seed,episode,coverage_pct,steps,terminated_by,global_plan_ms_mean,bumps\n";
+  for (const auto& row : result.rows) {
+    const auto& r = row.result;
+    j["episodes"].push_back({{"scene", r.scene},
+                             {"scene_area_m2", r.scene_area_m2},
+                             {"planner", r.planner},
+                             {"robots", r.robots},
+                             {"seed", r.seed},
+                             {"episode", row.episode},
+                             {"coverage_pct", r.coverage_pct},
+                             {"steps", r.steps},
+                             {"terminated_by", r.terminated_by},
+                             {"global_plan_ms_mean", r.global_plan_ms_mean},
+                             {"bumps", r.bumps}});
+    csv << r.scene << "," << fixed(r.scene_area_m2, 2) << "," << r.planner << "," << r.robots << "," << r.seed << ","
+        << row.episode << "," << fixed(r.coverage_pct, 3) << "," << r.steps << "," << r.terminated_by << ","
+        << fixed(r.global_plan_ms_mean, 3) << "," << r.bumps << "\n";
+  }
+  write_file(fs::path(dir) / "results.json", j.dump(2) + "\n");
+  write_file(fs::path(dir) / "results.csv", csv.str());
+  const std::string table = results_table(spec, result);
+  write_file(fs::path(dir) / "table.md", table);
+  return table;
+}
+
+void write_trajectory_figure(const OccupancyMap& map, const EpisodeResult& result, const std::string& path) {
+  mapping::MapDrawing d;
+  d.crop_to_explored = true;
+  d.pixels_per_cell = 3;
+  for (const auto& rec : result.robot_records) {
+    std::vector<Point2> trajectory;
+    for (const Pose2& p : rec.trajectory) trajectory.push_back(p.translation());
+    d.robots.push_back({rec.trajectory.back(), trajectory, rec.goals});
+  }
+  mapping::write_map_png(map, path, d);
+}
+
+void write_coverage_figure(const std::string& title, const std::vector<std::string>& planners,
+                           const std::vector<std::vector<std::vector<double>>>& curves, const std::string& path) {
+  const int W = 720, H = 420, left = 60, right = 170, top = 40, bottom = 50;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  std::size_t longest = 1;
+  for (const auto& per_planner : curves)
+    for (const auto& c : per_planner) longest = std::max(longest, c.size());
+  const int pw = W - left - right, ph = H - top - bottom;
+  auto px = [&](double step, double pct) {
+    return cv::Point(left + static_cast<int>(pw * step / (longest - 1 ? longest - 1 : 1)),
+                     top + static_cast<int>(ph * (1.0 - pct / 100.0)));
+  };
+  const cv::Scalar grey(200, 200, 200), black(0, 0, 0);
+  for (int pct = 0; pct <= 100; pct += 20) {
+    cv::line(img, px(0, pct), px(longest - 1, pct), grey, 1);
+    cv::putText(img, std::to_string(pct), px(0, pct) + cv::Point(-35, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1);
+  }
+  for (int k = 0; k <= 4; ++k) {
+    const double step = (longest - 1) * k / 4.0;
+    cv::putText(img, std::to_string(static_cast<int>(step)), px(step, 0) + cv::Point(-10, 20), cv::FONT_HERSHEY_SIMPLEX,
+                0.45, black, 1);
+  }
+  cv::rectangle(img, px(0, 100), px(longest - 1, 0), black, 1);
+  cv::putText(img, title, {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1);
+  cv::putText(img, "steps", {left + pw / 2 - 20, H - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1);
+  cv::putText(img, "cov. %", {5, top - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1);
+  static const cv::Scalar kColours[] = {{214, 112, 31}, {44, 160, 44}, {40, 39, 214}, {189, 103, 148},
+                                        {75, 86, 140},  {194, 119, 227}, {34, 189, 188}, {207, 190, 23}};
+  for (std::size_t p = 0; p < planners.size(); ++p) {
+    if (curves[p].empty()) continue;
+    // The mean over episodes; an episode that ended keeps its final coverage.
+    std::vector<double> mean(longest, 0.0);
+    for (const auto& c : curves[p])
+      for (std::size_t t = 0; t < longest; ++t) mean[t] += (t < c.size() ? c[t] : c.back()) / curves[p].size();
+    const cv::Scalar colour = kColours[p % std::size(kColours)];
+    for (std::size_t t = 1; t < longest; ++t) cv::line(img, px(t - 1, mean[t - 1]), px(t, mean[t]), colour, 2, cv::LINE_AA);
+    const int y = top + 20 + static_cast<int>(p) * 22;
+    cv::line(img, {W - right + 15, y - 5}, {W - right + 40, y - 5}, colour, 3);
+    cv::putText(img, planners[p], {W - right + 48, y}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1);
+  }
+  if (!cv::imwrite(path, img)) throw Exception(ErrorCode::kIoError, "cannot write '" + path + "'");
+}
+
+void write_coverage_figures(const EvalSpec& spec, const EvalResult& result) {
+  if (spec.figures_dir.empty()) return;
+  for (std::size_t s = 0; s < spec.scenes.size(); ++s) {
+    std::vector<std::vector<std::vector<double>>> curves(spec.planners.size());
+    for (const auto& row : result.rows)
+      if (row.scene_index == static_cast<int>(s)) {
+        const auto p = std::find(spec.planners.begin(), spec.planners.end(), row.result.planner) - spec.planners.begin();
+        curves[p].push_back(row.result.coverage_curve);
+      }
+    std::string file = spec.scenes[s].name + "__coverage.png";
+    std::replace(file.begin(), file.end(), ':', '-');
+    write_coverage_figure("coverage on " + spec.scenes[s].name + " (" + std::to_string(spec.config.episode.robots) +
+                              " robots)",
+                          spec.planners, curves, (fs::path(spec.figures_dir) / file).string());
+  }
+}
+
+}  // namespace comap::episode
