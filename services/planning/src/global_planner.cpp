@@ -67,14 +67,13 @@ PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<Robo
   for (int y = 0; y < g.height; ++y)
     for (int x = 0; x < g.width; ++x)
       if (x < x0 - m || x > x1 + m || y < y0 - m || y > y1 + m) in.passable(x, y) = 0;
+  // The other robots are no obstacles here: they move on, and a robot
+  // standing in a corridor would otherwise cut the fleet off from everything
+  // behind it (and end the episode early). The local planner keeps bodies apart.
   FastMarching fm;
   for (std::size_t i = 0; i < robots.size(); ++i) {
-    GridMap<std::uint8_t> passable = in.passable;
-    for (std::size_t j = 0; j < robots.size(); ++j)
-      if (j != i)  // another body blocks centres closer than two radii
-        for_disc(g, robots[j].pose.translation(), 2 * r, [&](Cell c) { passable[c] = 0; });
     const Cell start = g.world_to_cell(robots[i].pose.translation());
-    in.robot_fields.push_back(fm.solve(passable, g.contains(start) ? std::vector<Cell>{start} : std::vector<Cell>{}));
+    in.robot_fields.push_back(fm.solve(in.passable, g.contains(start) ? std::vector<Cell>{start} : std::vector<Cell>{}));
   }
   in.robots = std::move(robots);
   in.robot_radius_m = r;

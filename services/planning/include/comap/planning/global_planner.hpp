@@ -39,7 +39,7 @@ struct PlanningInput {
                                           ///< within 2 m of the explored part's bounding box)
   /// Per robot (same order as robots): geodesic distance in metres from the
   /// robot over the cells its body may reach, unknown counted passable (the
-  /// termination criterion's convention), other robots' bodies blocked.
+  /// termination criterion's convention). Other robots do not block: they move.
   std::vector<GridMap<float>> robot_fields;
   double robot_radius_m{0.18};
   int cycle{0};

@@ -1,0 +1,21 @@
+# The comap command as a user runs it: the demo end to end, and its messages for bad input.
+set(comap_cli $<TARGET_FILE:comap>)
+
+add_test(NAME cli.demo_writes_results
+  COMMAND ${CMAKE_COMMAND} -DCOMAP=${comap_cli} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/demo
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.cmake)
+
+function(comap_cli_error name pattern)
+  add_test(NAME cli.${name} COMMAND ${comap_cli} ${ARGN})
+  set_tests_properties(cli.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${pattern}" LABELS e2e)
+endfunction()
+comap_cli_error(unknown_planner "unknown global planner 'oracle' \\(valid: nearest, greedy, vorseg, mtsp, coscan\\)"
+  eval --scene gibson-small:1 --planner greedy,oracle)
+comap_cli_error(unknown_scene "unknown scene preset 'gibson-huge' \\(valid: gibson-small"
+  eval --scene gibson-huge:1 --planner greedy)
+comap_cli_error(unreadable_scene "scene file '/nonexistent/map.yaml': no such file"
+  eval --scene /nonexistent/map.yaml --planner greedy)
+comap_cli_error(zero_robots "--robots: Value 0 not in range"
+  eval --scene gibson-small:1 --planner greedy --robots 0)
+comap_cli_error(bad_override "key 'planning.global_period_steps' = '-3': expected an integer in \\[1, 10000\\]"
+  eval --scene gibson-small:1 --planner greedy --set planning.global_period_steps=-3)
