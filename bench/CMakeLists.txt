@@ -22,3 +22,7 @@ comap_warnings(bench_fmm)
 add_executable(bench_planning bench_planning.cpp)
 target_link_libraries(bench_planning PRIVATE comap::planning comap::sim)
 comap_warnings(bench_planning)
+
+add_executable(bench_episode bench_episode.cpp)
+target_link_libraries(bench_episode PRIVATE comap::episode)
+comap_warnings(bench_episode)

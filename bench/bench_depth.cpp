@@ -16,8 +16,7 @@ using namespace comap::sim;
 int main(int argc, char** argv) {
   const std::string spec = argc > 1 ? argv[1] : "mp3d-middle:1";
   const int n_views = argc > 2 ? std::stoi(argv[2]) : 32;
-  const auto colon = spec.find(':');
-  const Scene scene = generate_scene(spec.substr(0, colon), colon == std::string::npos ? 0 : std::stoull(spec.substr(colon + 1)));
+  const Scene scene = bench::scene_of(spec);
   const CameraModel cam = CameraModel::from_config({});
 
   // Views at random spawnable cells, each robot visible to the others.

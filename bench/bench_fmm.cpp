@@ -16,9 +16,7 @@ using namespace comap;
 
 int main(int argc, char** argv) {
   const std::string spec = argc > 1 ? argv[1] : "mp3d-large:3";
-  const auto colon = spec.find(':');
-  const Scene scene =
-      sim::generate_scene(spec.substr(0, colon), colon == std::string::npos ? 0 : std::stoull(spec.substr(colon + 1)));
+  const Scene scene = bench::scene_of(spec);
   // The scene's drivable cells, placed in the 480 x 480 map; the source in its middle.
   const GridGeometry g = scene.map_geometry(480);
   GridMap<std::uint8_t> passable(g, 0);

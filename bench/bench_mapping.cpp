@@ -21,9 +21,7 @@ using namespace comap;
 int main(int argc, char** argv) {
   const std::string spec = argc > 1 ? argv[1] : "mp3d-middle:1";
   const int steps = argc > 2 ? std::stoi(argv[2]) : 300;
-  const auto colon = spec.find(':');
-  const Scene scene =
-      sim::generate_scene(spec.substr(0, colon), colon == std::string::npos ? 0 : std::stoull(spec.substr(colon + 1)));
+  const Scene scene = bench::scene_of(spec);
   const GridGeometry geometry = scene.map_geometry(480);
 
   // Frames of 3 robots wandering (forward, turning away after a bump).

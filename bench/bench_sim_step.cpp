@@ -16,8 +16,7 @@ using namespace comap::sim;
 int main(int argc, char** argv) {
   const std::string spec = argc > 1 ? argv[1] : "mp3d-middle:1";
   const int steps = argc > 2 ? std::stoi(argv[2]) : 200;
-  const auto colon = spec.find(':');
-  const Scene scene = generate_scene(spec.substr(0, colon), colon == std::string::npos ? 0 : std::stoull(spec.substr(colon + 1)));
+  const Scene scene = bench::scene_of(spec);
   std::printf("scene %s (%.0f m²), %d steps per fleet, renderer embree, all cores\n\n", scene.name.c_str(),
               scene.explorable_area_m2, steps);
   std::printf("| robots | physics ms/step | depth ms/step | total ms/step | per robot ms |\n|---|---|---|---|---|\n");

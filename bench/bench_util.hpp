@@ -8,7 +8,15 @@
 #include <string>
 #include <vector>
 
+#include "comap/sim/scene_generator.hpp"
+
 namespace comap::bench {
+
+/// The procedural scene of a "preset:seed" spec (seed 0 when none is given).
+inline Scene scene_of(const std::string& spec) {
+  const auto colon = spec.find(':');
+  return sim::generate_scene(spec.substr(0, colon), colon == std::string::npos ? 0 : std::stoull(spec.substr(colon + 1)));
+}
 
 /// Runs `f` `repeats` times and returns the median wall time in seconds.
 inline double median_seconds(int repeats, const std::function<void()>& f) {

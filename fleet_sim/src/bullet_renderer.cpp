@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "bullet_scene.hpp"
 #include "comap/sim/camera.hpp"
 
 namespace comap::sim {
@@ -27,15 +28,8 @@ struct SkipSelf : btCollisionWorld::ClosestRayResultCallback {
 class BulletRenderer final : public DepthRenderer {
  public:
   explicit BulletRenderer(const Scene& scene)
-      : mesh_(scene_mesh(scene)),
-        dispatcher_(&config_),
-        world_(&dispatcher_, &broadphase_, &config_) {
-    triangles_ = std::make_unique<btTriangleIndexVertexArray>(
-        static_cast<int>(mesh_.indices.size() / 3), reinterpret_cast<int*>(mesh_.indices.data()),
-        3 * static_cast<int>(sizeof(std::uint32_t)), static_cast<int>(mesh_.vertices.size() / 3), mesh_.vertices.data(),
-        3 * static_cast<int>(sizeof(float)));
-    shape_ = std::make_unique<btBvhTriangleMeshShape>(triangles_.get(), true);
-    static_object_.setCollisionShape(shape_.get());
+      : statics_(scene), dispatcher_(&config_), world_(&dispatcher_, &broadphase_, &config_) {
+    static_object_.setCollisionShape(statics_.shape.get());
     world_.addCollisionObject(&static_object_);
   }
   ~BulletRenderer() override {
@@ -103,13 +97,11 @@ class BulletRenderer final : public DepthRenderer {
     world_.updateAabbs();
   }
 
-  TriangleMesh mesh_;
+  BulletSceneShape statics_;
   btDefaultCollisionConfiguration config_;
   btCollisionDispatcher dispatcher_;
   btDbvtBroadphase broadphase_;
   btCollisionWorld world_;
-  std::unique_ptr<btTriangleIndexVertexArray> triangles_;
-  std::unique_ptr<btBvhTriangleMeshShape> shape_;
   btCollisionObject static_object_;
   std::vector<Body> robots_;
 };

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <queue>
 
+#include "bullet_scene.hpp"
 #include "comap/sim/scene_analysis.hpp"
 
 namespace comap::sim {
@@ -19,29 +19,21 @@ constexpr double kSpawnClearance = 0.05;
 
 struct FleetSim::Physics {
   explicit Physics(const Scene& scene)
-      : mesh(scene_mesh(scene)), dispatcher(&collision_config),
-        world(&dispatcher, &broadphase, &solver, &collision_config) {
+      : statics_shape(scene), dispatcher(&collision_config), world(&dispatcher, &broadphase, &solver, &collision_config) {
     world.setGravity(btVector3(0, 0, 0));
-    triangles = std::make_unique<btTriangleIndexVertexArray>(
-        static_cast<int>(mesh.indices.size() / 3), reinterpret_cast<int*>(mesh.indices.data()),
-        3 * static_cast<int>(sizeof(std::uint32_t)), static_cast<int>(mesh.vertices.size() / 3), mesh.vertices.data(),
-        3 * static_cast<int>(sizeof(float)));
-    shape = std::make_unique<btBvhTriangleMeshShape>(triangles.get(), true);
-    btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, shape.get());
+    btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, statics_shape.shape.get());
     info.m_friction = 0.0;
     statics = std::make_unique<btRigidBody>(info);
     world.addRigidBody(statics.get());
   }
   ~Physics() { world.removeRigidBody(statics.get()); }
 
-  TriangleMesh mesh;
+  BulletSceneShape statics_shape;
   btDefaultCollisionConfiguration collision_config;
   btCollisionDispatcher dispatcher;
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
   btDiscreteDynamicsWorld world;
-  std::unique_ptr<btTriangleIndexVertexArray> triangles;
-  std::unique_ptr<btBvhTriangleMeshShape> shape;
   std::unique_ptr<btRigidBody> statics;
 };
 
@@ -121,33 +113,14 @@ Result<void> FleetSim::check_pose_free(const Pose2& pose) const {
 }
 
 std::vector<double> FleetSim::geodesic_from(Point2 start, double max_distance) const {
-  // Dijkstra over spawnable cells, 8-connected: a path a robot body can drive.
+  // A path a robot body can drive: through body-free centres.
   const auto& g = scene_.grid;
-  std::vector<double> dist(g.cell_count(), std::numeric_limits<double>::infinity());
+  GridMap<std::uint8_t> seed(g, 0), blocked(g, 0);
   const Cell s = g.world_to_cell(start);
-  if (!g.contains(s)) return dist;
-  using Item = std::pair<double, std::size_t>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
-  dist[g.index(s)] = 0;
-  open.push({0.0, g.index(s)});
-  while (!open.empty()) {
-    const auto [d, i] = open.top();
-    open.pop();
-    if (d > dist[i]) continue;
-    const Cell c = g.cell_of_index(i);
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const Cell n{c.x + dx, c.y + dy};
-        if ((!dx && !dy) || !g.contains(n) || !body_free_[n]) continue;
-        const double nd = d + g.resolution * ((dx && dy) ? std::numbers::sqrt2 : 1.0);
-        const std::size_t j = g.index(n);
-        if (nd <= max_distance && nd < dist[j]) {
-          dist[j] = nd;
-          open.push({nd, j});
-        }
-      }
-  }
-  return dist;
+  if (!g.contains(s)) return std::vector<double>(g.cell_count(), std::numeric_limits<double>::infinity());
+  seed[s] = 1;
+  for (std::size_t i = 0; i < g.cell_count(); ++i) blocked.data()[i] = !body_free_.data()[i] && i != g.index(s);
+  return path_distances(seed, blocked, max_distance);
 }
 
 Result<Pose2> FleetSim::choose_spawn_pose(const SpawnRequest& request, Rng& rng) const {

@@ -79,8 +79,8 @@ GridMap<std::uint8_t> largest_component(const GridMap<std::uint8_t>& mask) {
   return out;
 }
 
-GridMap<std::uint8_t> grow_through_free(const GridMap<std::uint8_t>& seeds, const GridMap<std::uint8_t>& blocked,
-                                        double max_distance) {
+std::vector<double> path_distances(const GridMap<std::uint8_t>& seeds, const GridMap<std::uint8_t>& blocked,
+                                   double max_distance) {
   const auto& g = seeds.geometry();
   std::vector<double> dist(g.cell_count(), std::numeric_limits<double>::infinity());
   using Item = std::pair<double, std::size_t>;
@@ -110,7 +110,13 @@ GridMap<std::uint8_t> grow_through_free(const GridMap<std::uint8_t>& seeds, cons
         }
       }
   }
-  GridMap<std::uint8_t> out(g, 0);
+  return dist;
+}
+
+GridMap<std::uint8_t> grow_through_free(const GridMap<std::uint8_t>& seeds, const GridMap<std::uint8_t>& blocked,
+                                        double max_distance) {
+  const auto dist = path_distances(seeds, blocked, max_distance);
+  GridMap<std::uint8_t> out(seeds.geometry(), 0);
   for (std::size_t i = 0; i < dist.size(); ++i) out.data()[i] = std::isfinite(dist[i]);
   return out;
 }

@@ -50,6 +50,17 @@ int argmin(const std::vector<double>& v, const std::function<bool(int)>& allowed
   return best;
 }
 
+/// Robots still without a node take the nearest node nobody has, else the
+/// nearest node at all (more robots than nodes).
+void give_the_rest_nearest(const Matrix& d, std::vector<int>& node, std::vector<char>& taken) {
+  for (std::size_t r = 0; r < node.size(); ++r) {
+    if (node[r] >= 0) continue;
+    node[r] = argmin(d[r], [&](int n) { return !taken[n]; });
+    if (node[r] < 0) node[r] = argmin(d[r]);
+    if (node[r] >= 0) taken[node[r]] = 1;
+  }
+}
+
 /// Orders `stops` into a short open path that starts with the fixed cost
 /// `first[s]` of reaching each stop and continues with `between(a, b)`:
 /// nearest neighbour, then 2-opt until no move improves it.
@@ -124,12 +135,7 @@ class Greedy final : public GlobalPlanner {
       node[r] = argmin(d[r], [&](int n) { return owner[n] == static_cast<int>(r); });
       if (node[r] >= 0) taken[node[r]] = 1;
     }
-    for (std::size_t r = 0; r < R; ++r)
-      if (node[r] < 0) {
-        node[r] = argmin(d[r], [&](int n) { return !taken[n]; });
-        if (node[r] < 0) node[r] = argmin(d[r]);
-        if (node[r] >= 0) taken[node[r]] = 1;
-      }
+    give_the_rest_nearest(d, node, taken);
     return make_assignment(in, node);
   }
 };
@@ -208,13 +214,7 @@ class CoScan final : public GlobalPlanner {
       node[r] = tour.front();
       taken[node[r]] = 1;
     }
-    // More robots than clusters (or unreachable clusters): the nearest untaken node.
-    for (std::size_t r = 0; r < R; ++r)
-      if (node[r] < 0) {
-        node[r] = argmin(d[r], [&](int n) { return !taken[n]; });
-        if (node[r] < 0) node[r] = argmin(d[r]);
-        if (node[r] >= 0) taken[node[r]] = 1;
-      }
+    give_the_rest_nearest(d, node, taken);  // more robots than clusters, or unreachable ones
     return make_assignment(in, node);
   }
 
@@ -368,12 +368,7 @@ class Mtsp final : public GlobalPlanner {
       node[r] = stops[t.front()];
       taken[node[r]] = 1;
     }
-    for (std::size_t r = 0; r < R; ++r)
-      if (node[r] < 0) {
-        node[r] = argmin(d[r], [&](int n) { return !taken[n]; });
-        if (node[r] < 0) node[r] = argmin(d[r]);
-        if (node[r] >= 0) taken[node[r]] = 1;
-      }
+    give_the_rest_nearest(d, node, taken);
     return make_assignment(in, node);
   }
 

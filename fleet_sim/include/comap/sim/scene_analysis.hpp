@@ -33,6 +33,11 @@ GridMap<std::uint8_t> body_free_centres(const GridMap<std::uint8_t>& blocked, do
 /// The largest 4-connected component of nonzero cells (1 inside, 0 elsewhere).
 GridMap<std::uint8_t> largest_component(const GridMap<std::uint8_t>& mask);
 
+/// Shortest 8-connected path lengths (metres) from the seed cells through
+/// non-blocked cells, up to `max_distance` (infinity beyond and where unreached).
+std::vector<double> path_distances(const GridMap<std::uint8_t>& seeds, const GridMap<std::uint8_t>& blocked,
+                                   double max_distance);
+
 /// Non-blocked cells within `max_distance` of a seed cell, through non-blocked cells (8-connected).
 GridMap<std::uint8_t> grow_through_free(const GridMap<std::uint8_t>& seeds, const GridMap<std::uint8_t>& blocked,
                                         double max_distance);
