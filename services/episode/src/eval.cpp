@@ -213,8 +213,13 @@ std::string results_table(const EvalSpec& spec, const EvalResult& result) {
       for (std::size_t q = 0; q < P; ++q)
         if (q != p && n[q][b] && (best_other == 0 || steps[q][b] / n[q][b] < best_other)) best_other = steps[q][b] / n[q][b];
       t << " " << fixed(c, 1) << " | " << fixed(s, 1) << " | ";
-      if (best_other > 0) t << (s > best_other ? "+" : "") << fixed(100.0 * (s - best_other) / best_other, 1) << " %";
-      else t << "-";
+      if (best_other > 0) {
+        const double delta = 100.0 * (s - best_other) / best_other;
+        t << (delta >= 0.05 ? "+" : "") << fixed(std::abs(delta) < 0.05 ? 0.0 : delta, 1) << " %";
+      }
+      else {
+        t << "-";
+      }
       t << " |";
     }
     t << "\n";

@@ -15,6 +15,8 @@ namespace {
 // A point this close to another robot's centre (beyond its radius), and no
 // higher than its top plus this, lies on that robot's body.
 constexpr double kBodyMargin = 0.06;
+// How far an obstacle point is stepped into its surface (well under a cell).
+constexpr double kSurfaceStep = 0.02;
 
 }  // namespace
 
@@ -223,14 +225,23 @@ Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
   const double body_reach2 = std::pow(robot_.radius_m + kBodyMargin, 2), body_top = robot_.height_m + kBodyMargin;
   for (const pcl::PointXYZ& p : world.points) {
     if (!std::isfinite(p.x)) continue;
-    const Point2 at{p.x, p.y};
-    const Cell cell = g.world_to_cell(at);
-    if (!g.contains(cell)) continue;
+    Point2 at{p.x, p.y};
     bool on_robot = false;
     if (p.z <= body_top)
       for (const Point2& o : others) on_robot |= (at.x - o.x) * (at.x - o.x) + (at.y - o.y) * (at.y - o.y) <= body_reach2;
     if (on_robot || p.z > band_hi) continue;
     const bool obstacle = p.z >= band_lo;
+    if (obstacle) {
+      // A point on a surface lies on the border of the cell behind it: step
+      // it into the surface along the ray, so that it marks that cell and not
+      // the free one in front (which would thicken walls by a cell and close
+      // narrow passages in the map).
+      const Point2 ray = at - f.pose.translation();
+      const double len = ray.norm();
+      if (len > 1e-9) at = at + (kSurfaceStep / len) * ray;
+    }
+    const Cell cell = g.world_to_cell(at);
+    if (!g.contains(cell)) continue;
     std::uint8_t& e = static_.explored()[cell];
     std::uint8_t& o = static_.occupied()[cell];
     if (!e || (obstacle && !o)) {
