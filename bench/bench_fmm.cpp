@@ -77,6 +77,34 @@ int main(int argc, char** argv) {
       d.sum_rel += std::abs(a - b) / b;
     }
   }
+  // Where the straight segment from the source stays in passable cells, the
+  // geodesic distance is the Euclidean one: there both solvers can be held
+  // against the exact answer.
+  struct Exact {
+    double worst_rel = 0, sum_rel = 0;
+    std::size_t compared = 0;
+  };
+  Exact exact_ours, exact_sk;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      const std::size_t i = g.index({x, y});
+      const double e = std::hypot(x - source.x, y - source.y);
+      if (!passable(x, y) || e < 10 || !std::isfinite(sk[i])) continue;
+      bool visible = true;
+      const int n = static_cast<int>(std::ceil(e * 4));
+      for (int k = 1; k < n && visible; ++k) {
+        const double t = static_cast<double>(k) / n;
+        visible = passable(static_cast<int>(std::floor(source.x + 0.5 + t * (x - source.x))),
+                           static_cast<int>(std::floor(source.y + 0.5 + t * (y - source.y))));
+      }
+      if (!visible) continue;
+      for (auto [d, v] : {std::pair<Exact*, double>{&exact_ours, ours.data()[i] / g.resolution}, {&exact_sk, sk[i]}}) {
+        ++d->compared;
+        d->worst_rel = std::max(d->worst_rel, std::abs(v - e) / e);
+        d->sum_rel += std::abs(v - e) / e;
+      }
+    }
+
   std::printf("scene %s in a 480 x 480 map: %zu passable cells, source (%d, %d)\n\n", scene.name.c_str(), open, source.x,
               source.y);
   std::printf("| solver | ms | vs anchor |\n|---|---|---|\n");
@@ -86,5 +114,9 @@ int main(int argc, char** argv) {
   for (const Diff& d : diffs)
     std::printf("| from %.0f m out | %zu | %.2f %% | %.2f | %.2f %% |\n", d.from_cells * g.resolution, d.compared,
                 100 * d.worst_rel, d.worst_abs, 100 * d.sum_rel / std::max<std::size_t>(d.compared, 1));
-  std::printf("\nreachability differs on %zu cells\n", reach_mismatch);
+  std::printf("\nreachability differs on %zu cells\n\n", reach_mismatch);
+  std::printf("| against the exact distance (%zu cells in line of sight, from 1 m out) | largest | mean |\n|---|---|---|\n",
+              exact_ours.compared);
+  for (auto [name, d] : {std::pair<const char*, Exact*>{"scikit-fmm", &exact_sk}, {"comap FastMarching", &exact_ours}})
+    std::printf("| %s | %.2f %% | %.2f %% |\n", name, 100 * d->worst_rel, 100 * d->sum_rel / std::max<std::size_t>(d->compared, 1));
 }
