@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "comap/planning/fmm.hpp"
 
@@ -114,11 +115,10 @@ class FmmLocalPlanner final : public LocalPlanner {
         if (dx * dx + dy * dy <= 4 && g.contains(c) && passable[c]) sources.push_back(c);
       }
     fm_.solve(passable, sources, field_);
-    // The lowest value within the lookahead: with eq. 7 first; where that
-    // finds no step down (a local minimum the division can make), the plain
-    // field. Eq. 7 only matters where a waypoint is chosen, so D_o (the
-    // distance to the nearest obstacle, capped at tau cells) is taken there
-    // only, by looking at the occupied cells around each candidate.
+    // The waypoint: within the lookahead, the lowest value of the field with
+    // eq. 7 applied. Eq. 7 only matters where a waypoint is chosen, so D_o
+    // (the distance to the nearest obstacle, capped at tau cells) is taken
+    // there only, from the occupied cells around each candidate.
     const Cell rc = g.world_to_cell(r.robot.translation());
     const int reach = static_cast<int>(std::ceil(o_.lookahead_m / g.resolution));
     const int cap = static_cast<int>(std::ceil(o_.tau));
@@ -132,18 +132,26 @@ class FmmLocalPlanner final : public LocalPlanner {
         }
       return static_cast<float>(field_[c] / (o_.epsilon + std::sqrt(d2) * o_.lambda_o));
     };
+    // Candidates: passable cells of the window at least two cells out, on
+    // which the plain field has dropped by at least half their distance from
+    // the robot (real progress toward the goal). Eq. 7 then picks among them;
+    // without that, its division can make a cell next to the robot the
+    // lowest, and the robot turns on the spot.
+    const float here = field_[rc];
     for (const bool with_resistance : {true, false}) {
-      auto value = [&](Cell c) { return with_resistance ? resisted(c) : field_[c]; };
       std::optional<Cell> best;
-      float best_v = value(rc);
+      float best_v = std::numeric_limits<float>::infinity();
       for (int dy = -reach; dy <= reach; ++dy)
         for (int dx = -reach; dx <= reach; ++dx) {
           const Cell c{rc.x + dx, rc.y + dy};
-          if (!g.contains(c) || dx * dx + dy * dy > reach * reach || !passable[c] || !std::isfinite(field_[c])) continue;
-          const float v = value(c);
+          const int d2 = dx * dx + dy * dy;
+          if (!g.contains(c) || d2 > reach * reach || !passable[c] || !std::isfinite(field_[c])) continue;
+          if (with_resistance && (d2 < 4 || !(field_[c] <= here - 0.5f * std::sqrt(static_cast<float>(d2)) * g.resolution)))
+            continue;
+          const float v = with_resistance ? resisted(c) : field_[c];
           if (v < best_v) best_v = v, best = c;
         }
-      if (best) return LocalPlan{g.cell_center(*best), false};
+      if (best && (with_resistance || field_[*best] < here || !std::isfinite(here))) return LocalPlan{g.cell_center(*best), false};
     }
     return std::nullopt;
   }
