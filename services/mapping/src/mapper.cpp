@@ -223,7 +223,14 @@ Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
   for (const auto& [id, pose] : robots_)
     if (id != f.robot) others.push_back(pose.translation());
   const double body_reach2 = std::pow(robot_.radius_m + kBodyMargin, 2), body_top = robot_.height_m + kBodyMargin;
-  for (const pcl::PointXYZ& p : world.points) {
+  // Each column's ground direction, for stepping obstacle points into their surface.
+  std::vector<Point2> column_dir(k.width);
+  for (int u = 0; u < k.width; ++u) {
+    const double xc = (u - k.cx) / k.fx, dx = c + xc * s, dy = s - xc * c, n = std::hypot(dx, dy);
+    column_dir[u] = {dx / n, dy / n};
+  }
+  for (std::size_t i = 0; i < world.points.size(); ++i) {
+    const pcl::PointXYZ& p = world.points[i];
     if (!std::isfinite(p.x)) continue;
     Point2 at{p.x, p.y};
     bool on_robot = false;
@@ -236,9 +243,7 @@ Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
       // it into the surface along the ray, so that it marks that cell and not
       // the free one in front (which would thicken walls by a cell and close
       // narrow passages in the map).
-      const Point2 ray = at - f.pose.translation();
-      const double len = ray.norm();
-      if (len > 1e-9) at = at + (kSurfaceStep / len) * ray;
+      at = at + kSurfaceStep * column_dir[i % static_cast<std::size_t>(k.width)];
     }
     const Cell cell = g.world_to_cell(at);
     if (!g.contains(cell)) continue;
