@@ -65,18 +65,12 @@ void Mapper::refresh_cell(Cell c) {
 }
 
 void Mapper::stamp_robot(const Pose2& pose, int delta) {
-  const auto& g = static_.geometry();
-  const double r = robot_.radius_m;
-  const Cell lo = g.world_to_cell({pose.x - r, pose.y - r}), hi = g.world_to_cell({pose.x + r, pose.y + r});
-  for (int y = std::max(lo.y, 0); y <= std::min(hi.y, g.height - 1); ++y)
-    for (int x = std::max(lo.x, 0); x <= std::min(hi.x, g.width - 1); ++x) {
-      const Point2 c = g.cell_center({x, y});
-      if ((c - pose.translation()).norm() > r) continue;
-      // A robot stands on open floor: its cells are known free once it leaves.
-      static_.explored()(x, y) = 1;
-      robot_cover_(x, y) = static_cast<std::uint8_t>(robot_cover_(x, y) + delta);
-      refresh_cell({x, y});
-    }
+  for_each_cell_in_disc(static_.geometry(), pose.translation(), robot_.radius_m, [&](Cell c) {
+    // A robot stands on open floor: its cells are known free once it leaves.
+    static_.explored()[c] = 1;
+    robot_cover_[c] = static_cast<std::uint8_t>(robot_cover_[c] + delta);
+    refresh_cell(c);
+  });
 }
 
 Result<void> Mapper::add_robot(const RobotId& id, const Pose2& pose) {

@@ -186,7 +186,7 @@ void apply_obstacle_resistance(GridMap<float>& field, const GridMap<float>& obst
   const float* d = obstacle_distance.data().data();
   for (std::size_t i = 0; i < field.data().size(); ++i)
     if (std::isfinite(f[i]))
-      f[i] = static_cast<float>(f[i] / (epsilon + std::min(tau, static_cast<double>(d[i])) * lambda_o));
+      f[i] = static_cast<float>(obstacle_resistance(f[i], d[i], epsilon, tau, lambda_o));
 }
 
 }  // namespace comap::planning

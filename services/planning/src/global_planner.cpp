@@ -19,19 +19,6 @@ bool PlanningInput::any_frontier_reachable() const {
   return false;
 }
 
-namespace {
-
-/// Calls f(cell) for the cells of a disc.
-template <class F>
-void for_disc(const GridGeometry& g, Point2 c, double r, F f) {
-  const Cell a = g.world_to_cell({c.x - r, c.y - r}), b = g.world_to_cell({c.x + r, c.y + r});
-  for (int y = std::max(a.y, 0); y <= std::min(b.y, g.height - 1); ++y)
-    for (int x = std::max(a.x, 0); x <= std::min(b.x, g.width - 1); ++x)
-      if ((g.cell_center({x, y}) - c).norm() <= r) f(Cell{x, y});
-}
-
-}  // namespace
-
 PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<RobotInput> robots,
                                      const PrepareOptions& options) {
   PlanningInput in;
@@ -41,7 +28,8 @@ PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<Robo
   const double r = options.robot_radius_m;
   // The cells under the robots are floor they stand on (the mapper marks them free once they leave).
   for (const auto& robot : robots)
-    for_disc(g, robot.pose.translation(), r + g.resolution, [&](Cell c) { in.static_map.set(c, CellState::kFree); });
+    for_each_cell_in_disc(g, robot.pose.translation(), r + g.resolution,
+                          [&](Cell c) { in.static_map.set(c, CellState::kFree); });
   in.frontiers = mapping::extract_frontiers(in.static_map, options.mapping);
   if (!options.excluded.empty()) {
     auto& nodes = in.frontiers.nodes;

@@ -62,15 +62,10 @@ struct Crop {
       std::copy_n(full.occupied().data().begin() + from, w, map.occupied().data().begin() + to);
     }
     const auto& cg = map.geometry();
-    auto disc = [&](Point2 c, double r, CellState s) {
-      const Cell a = cg.world_to_cell({c.x - r, c.y - r}), b = cg.world_to_cell({c.x + r, c.y + r});
-      for (int y = std::max(a.y, 0); y <= std::min(b.y, cg.height - 1); ++y)
-        for (int x = std::max(a.x, 0); x <= std::min(b.x, cg.width - 1); ++x)
-          if ((cg.cell_center({x, y}) - c).norm() <= r) map.set({x, y}, s);
-    };
     // The fused map marks this robot's own body occupied: that is floor it stands on.
-    disc(robot, radius + g.resolution, CellState::kFree);
-    for (const Point2& o : others) disc(o, radius, CellState::kOccupied);
+    for_each_cell_in_disc(cg, robot, radius + g.resolution, [&](Cell c) { map.set(c, CellState::kFree); });
+    for (const Point2& o : others)
+      for_each_cell_in_disc(cg, o, radius, [&](Cell c) { map.set(c, CellState::kOccupied); });
   }
 };
 
@@ -130,7 +125,7 @@ class FmmLocalPlanner final : public LocalPlanner {
           const Cell o{c.x + dx, c.y + dy};
           if (g.contains(o) && crop.map.occupied()[o]) d2 = std::min(d2, static_cast<double>(dx * dx + dy * dy));
         }
-      return static_cast<float>(field_[c] / (o_.epsilon + std::sqrt(d2) * o_.lambda_o));
+      return static_cast<float>(obstacle_resistance(field_[c], std::sqrt(d2), o_.epsilon, o_.tau, o_.lambda_o));
     };
     // Candidates: passable cells of the window at least two cells out, on
     // which the plain field has dropped by at least half their distance from

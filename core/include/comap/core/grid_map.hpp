@@ -107,6 +107,17 @@ class GridMap {
   std::vector<T> data_;
 };
 
+/// Calls f(cell) for every cell of the grid whose centre lies within
+/// `radius` of `centre` (a robot's footprint, for example).
+template <class F>
+void for_each_cell_in_disc(const GridGeometry& g, Point2 centre, double radius, F&& f) {
+  const Cell lo = g.world_to_cell({centre.x - radius, centre.y - radius});
+  const Cell hi = g.world_to_cell({centre.x + radius, centre.y + radius});
+  for (int y = std::max(lo.y, 0); y <= std::min(hi.y, g.height - 1); ++y)
+    for (int x = std::max(lo.x, 0); x <= std::min(hi.x, g.width - 1); ++x)
+      if ((g.cell_center({x, y}) - centre).norm() <= radius) f(Cell{x, y});
+}
+
 /// Offsets (dx, dy) of the cells whose square comes closer than `radius` to
 /// the centre of cell (0, 0): the cells a disc of that radius centred on a
 /// cell centre touches. Used to inflate obstacles by a robot's radius.

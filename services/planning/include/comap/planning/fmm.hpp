@@ -8,6 +8,7 @@
 // accuracy (docs/planning.md compares it with scikit-fmm). Distances are in
 // metres; cells that cannot be reached read kUnreachable.
 
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -55,6 +56,11 @@ GridMap<std::uint8_t> passable_cells(const OccupancyMap& map, const PassableOpti
 /// Distance in cells from every cell to the nearest occupied cell (D_o of
 /// eq. 7), capped at `cap_cells`.
 GridMap<float> obstacle_distance_cells(const OccupancyMap& map, float cap_cells);
+
+/// Eq. 7 of the paper for one value: d / (epsilon + min(tau, d_o) * lambda_o), d_o in cells.
+inline double obstacle_resistance(double d, double d_o, double epsilon, double tau, double lambda_o) {
+  return d / (epsilon + std::min(tau, d_o) * lambda_o);
+}
 
 /// Eq. 7 of the paper, in place: D <- D / (epsilon + min(tau, D_o) * lambda_o),
 /// with D_o in cells. Amplifies distances near obstacles so that paths keep off them.
