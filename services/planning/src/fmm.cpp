@@ -1,9 +1,8 @@
 #include "comap/planning/fmm.hpp"
 
 #include <algorithm>
-#include <iterator>
 #include <cmath>
-#include <numbers>
+#include <iterator>
 #include <opencv2/imgproc.hpp>
 
 #include "comap/core/result.hpp"
@@ -11,19 +10,40 @@
 namespace comap::planning {
 namespace {
 
-enum : std::uint8_t { kFar = 0, kTrial = 1, kFrozen = 2, kBlocked = 3 };
-
+constexpr float kClosed = -1.0f;       // key of a frozen or blocked cell
 constexpr float kBucketWidth = 0.25f;  // cells
-constexpr int kRing = 8;               // buckets alive at once: trial values run at most sqrt(2) cells ahead
+constexpr int kRing = 16;              // buckets alive at once: keys run at most one cell ahead of the front
+constexpr int kPad = 2;                // blocked border cells: the second-order stencil reaches two cells out
 
-}  // namespace
+// One axis of the upwind stencil at a cell: its nearer frozen neighbour v1
+// (the smaller of the two sides) and, on the same side, the one beyond it, v2.
+// Where v2 is frozen and no larger, the second-order one-sided difference
+// (3 T - 4 v1 + v2) / 2 replaces T - v1: in the quadratic that is weight 9/4
+// on (T - (4 v1 - v2) / 3)^2. Unfrozen cells read kUnreachable.
+struct Axis {
+  float weight, value, step;  // step: the one-axis answer's distance past value, 1 / sqrt(weight)
+};
+inline Axis axis(const float* value, std::size_t j, std::ptrdiff_t step) {
+  const float lo = value[j - step], hi = value[j + step];
+  const bool low_side = lo <= hi;
+  const float v1 = low_side ? lo : hi;
+  const float v2 = value[low_side ? j - 2 * step : j + 2 * step];
+  const bool second = (v2 <= v1) & (v2 < kUnreachable);
+  return {second ? 2.25f : 1.0f, second ? (4.0f * v1 - v2) * (1.0f / 3.0f) : v1, second ? 2.0f / 3.0f : 1.0f};
+}
 
-namespace {
-
-inline float quadratic(float a, float b, float spacing) {
-  if (a > b) std::swap(a, b);
-  const float d = b - a;
-  return d >= spacing ? a + spacing : 0.5f * (a + b + std::sqrt(2.0f * spacing * spacing - d * d));
+// The upwind solution T of  sum over axes of weight (T - value)^2 = 1.
+// Where the larger axis is not upwind of the one-axis answer, the one-axis
+// answer stands (the usual causality condition). Written without branches:
+// which case holds is data-dependent and unpredictable.
+inline float solve_quadratic(Axis a, Axis b) {
+  const bool a_low = a.value <= b.value;
+  const float lo = a_low ? a.value : b.value, hi = a_low ? b.value : a.value;
+  const float one_axis = lo + (a_low ? a.step : b.step);
+  const float sum = a.weight + b.weight, mean = a.weight * a.value + b.weight * b.value;
+  const float c = a.weight * a.value * a.value + b.weight * b.value * b.value - 1.0f;
+  const float both = (mean + std::sqrt(std::max(0.0f, mean * mean - sum * c))) / sum;  // NaN-free: max(0, NaN) is 0
+  return one_axis <= hi ? one_axis : both;
 }
 
 }  // namespace
@@ -38,6 +58,9 @@ void FastMarching::solve(const GridMap<std::uint8_t>& passable, const std::vecto
   int x0 = g.width, x1 = -1, y0 = g.height, y1 = -1;
   for (int y = 0; y < g.height; ++y) {
     const std::uint8_t* row = pass + static_cast<std::size_t>(y) * g.width;
+    std::uint8_t any = 0;  // an OR over the row (vectorised) skips empty rows fast
+    for (int x = 0; x < g.width; ++x) any |= row[x];
+    if (!any) continue;
     const std::uint8_t* first = std::find_if(row, row + g.width, [](std::uint8_t v) { return v != 0; });
     if (first == row + g.width) continue;
     const std::uint8_t* last = std::find_if(std::make_reverse_iterator(row + g.width), std::make_reverse_iterator(row),
@@ -51,94 +74,95 @@ void FastMarching::solve(const GridMap<std::uint8_t>& passable, const std::vecto
   else out.fill(kUnreachable);
   if (x1 < 0) return;  // nothing passable and no source
 
-  const int w = x1 - x0 + 1, h = y1 - y0 + 1, pw = w + 2;
-  const std::size_t n = static_cast<std::size_t>(pw) * (h + 2);
-  t_.assign(n, kUnreachable);
-  tf_.assign(n, kUnreachable);
-  state_.assign(n, kBlocked);
+  // Two arrays carry the whole state: key holds the bucket key of a cell
+  // waiting in the queue (kUnreachable before it is queued, kClosed once it
+  // is frozen or where it is blocked); value holds the frozen distance
+  // (kUnreachable until frozen, and on blocked cells), which is all the
+  // stencils read.
+  const int w = x1 - x0 + 1, h = y1 - y0 + 1, pw = w + 2 * kPad;
+  const std::size_t n = static_cast<std::size_t>(pw) * (h + 2 * kPad);
+  key_.assign(n, kClosed);
+  value_.assign(n, kUnreachable);
   for (int y = 0; y < h; ++y) {
-    std::uint8_t* row = state_.data() + static_cast<std::size_t>(y + 1) * pw + 1;
+    float* row = key_.data() + static_cast<std::size_t>(y + kPad) * pw + kPad;
     const std::uint8_t* src = pass + static_cast<std::size_t>(y + y0) * g.width + x0;
-    for (int x = 0; x < w; ++x) row[x] = src[x] ? kFar : kBlocked;
+    for (int x = 0; x < w; ++x) row[x] = src[x] ? kUnreachable : kClosed;
   }
   buckets_.resize(kRing);
-  for (auto& b : buckets_) b.clear();
+  for (auto& b : buckets_) b.size = 0;
   const float max_cells = std::isfinite(max_distance_m) ? max_distance_m / static_cast<float>(g.resolution) : kUnreachable;
 
-  float* const t = t_.data();    // tentative values
-  float* const tf = tf_.data();  // frozen values; kUnreachable until frozen
-  std::uint8_t* const st = state_.data();
-  std::int64_t base = 0;         // bucket number of the ring's current slot
+  float* const key = key_.data();
+  float* const value = value_.data();
+  std::int64_t base = 0;  // bucket number of the ring's current slot
+  auto bucket_of = [&](float v) {
+    return std::max<std::int64_t>(base, static_cast<std::int64_t>(std::min(v, 1e9f) * (1.0f / kBucketWidth)));
+  };
 
-  // Solves the upwind quadratic at cell j from its frozen neighbours, once on
-  // the axis stencil and once on the diagonal one (spacing sqrt 2), and keeps
-  // the smaller (the multi-stencil scheme of Hassouna and Farag, 2007: it
-  // removes most of the first-order scheme's error along diagonals). A
-  // diagonal neighbour counts only where both cells beside the diagonal are
-  // open, so the front never slips between two obstacles that touch at a
-  // corner. The cell is queued if it improved.
-  auto update = [&](std::size_t j) __attribute__((always_inline)) {
-    if (st[j] >= kFrozen) return;  // frozen or blocked
-    float v = quadratic(std::min(tf[j - 1], tf[j + 1]), std::min(tf[j - pw], tf[j + pw]), 1.0f);
-    const bool left = st[j - 1] != kBlocked, right = st[j + 1] != kBlocked;
-    const bool down = st[j - pw] != kBlocked, up = st[j + pw] != kBlocked;
-    const float d1 = std::min(left && down ? tf[j - pw - 1] : kUnreachable, right && up ? tf[j + pw + 1] : kUnreachable);
-    const float d2 = std::min(right && down ? tf[j - pw + 1] : kUnreachable, left && up ? tf[j + pw - 1] : kUnreachable);
-    // The diagonal solution is at least min(d1, d2) + 1: solve it only when it can win.
-    if (std::min(d1, d2) + 1.0f < v) v = std::min(v, quadratic(d1, d2, std::numbers::sqrt2_v<float>));
-    if (!(v < t[j])) return;
-    t[j] = v;
-    st[j] = kTrial;
-    const std::int64_t k = std::max<std::int64_t>(base, static_cast<std::int64_t>(v * (1.0f / kBucketWidth)));
-    buckets_[k & (kRing - 1)].push_back(static_cast<std::uint32_t>(j));
+  // The queue's order: a cell waits with the key "its least frozen
+  // neighbour's distance plus one cell", and its distance is solved once,
+  // when its bucket comes, from the neighbours frozen by then. The key bounds
+  // the distance from above (it is the one-axis answer's bound) and runs
+  // ahead of it by about the same amount along a front, so neighbours still
+  // freeze in the order of their distances while every cell is solved once
+  // instead of at each neighbour's freezing.
+  auto queue = [&](std::size_t j, float k_value) __attribute__((always_inline)) {
+    const float old = key[j];
+    if (old == kClosed) return;
+    const std::int64_t k = bucket_of(k_value);
+    if (old != kUnreachable && k >= bucket_of(old)) return;  // queued no later already
+    key[j] = k_value;
+    Bucket& b = buckets_[k & (kRing - 1)];
+    if (b.size == b.slots.size()) b.slots.resize(std::max<std::size_t>(64, 2 * b.size));
+    b.slots[b.size++] = static_cast<std::uint32_t>(j);
   };
   auto freeze = [&](std::size_t i, float v) __attribute__((always_inline)) {
-    st[i] = kFrozen;
-    tf[i] = v;
-    // Only the axis neighbours are updated (each update reads the diagonal
-    // ones too), which keeps the march at four updates a cell.
-    update(i + 1);
-    update(i - 1);
-    update(i + pw);
-    update(i - pw);
+    key[i] = kClosed;
+    value[i] = v;
+    queue(i + 1, v + 1.0f);
+    queue(i - 1, v + 1.0f);
+    queue(i + pw, v + 1.0f);
+    queue(i - pw, v + 1.0f);
   };
 
   std::vector<std::size_t> seeds;
   for (const Cell& s : sources) {
     if (!g.contains(s)) continue;
-    const std::size_t i = static_cast<std::size_t>(s.y - y0 + 1) * pw + s.x - x0 + 1;
-    if (st[i] == kFrozen) continue;
-    t[i] = tf[i] = 0.0f;
-    st[i] = kFrozen;
+    const std::size_t i = static_cast<std::size_t>(s.y - y0 + kPad) * pw + s.x - x0 + kPad;
+    if (value[i] == 0.0f) continue;  // listed twice
+    key[i] = kClosed;
+    value[i] = 0.0f;
     seeds.push_back(i);
   }
   for (const std::size_t i : seeds) freeze(i, 0.0f);
 
   // Freeze bucket by bucket; within a bucket, in the order cells arrived.
+  // Keys run up to one cell ahead of distances, hence the limit's extra cell.
   for (int empty = 0; empty < kRing; ++base) {
-    auto& bucket = buckets_[base & (kRing - 1)];
-    if (bucket.empty()) {
+    Bucket& bucket = buckets_[base & (kRing - 1)];
+    if (bucket.size == 0) {
       ++empty;
       continue;
     }
     empty = 0;
-    if (base * kBucketWidth > max_cells) break;
-    for (std::size_t q = 0; q < bucket.size(); ++q) {
-      const std::size_t i = bucket[q];
-      if (st[i] == kTrial) freeze(i, t[i]);  // else frozen already through an earlier entry
+    if (base * kBucketWidth > max_cells + 1.0f) break;
+    for (std::size_t q = 0; q < bucket.size; ++q) {
+      const std::size_t i = bucket.slots[q];
+      if (key[i] == kClosed) continue;  // frozen through an earlier entry
+      freeze(i, solve_quadratic(axis(value, i, 1), axis(value, i, pw)));
     }
-    bucket.clear();
+    bucket.size = 0;
   }
 
   float* o = out.data().data();
   const float res = static_cast<float>(g.resolution);
   for (int y = 0; y < h; ++y) {
-    const float* src = tf + static_cast<std::size_t>(y + 1) * pw + 1;
+    const float* src = value + static_cast<std::size_t>(y + kPad) * pw + kPad;
     float* dst = o + static_cast<std::size_t>(y + y0) * g.width + x0;
-    for (int x = 0; x < w; ++x) dst[x] = src[x] * res;  // unreached stays infinite
+    for (int x = 0; x < w; ++x) dst[x] = src[x] * res;  // unreached and blocked stay infinite
   }
   if (std::isfinite(max_cells)) {
-    const float max_m = max_cells * res;
+    const float max_m = max_cells * res * 1.0001f;  // the second-order update's rounding stays inside
     for (std::size_t i = 0; i < g.cell_count(); ++i)
       if (o[i] > max_m) o[i] = kUnreachable;
   }

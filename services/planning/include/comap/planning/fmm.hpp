@@ -1,12 +1,14 @@
 #pragma once
 // Geodesic distance fields on the occupancy grid, by the fast marching method.
 //
-// The solver is first-order upwind on two stencils, the axis neighbours and
-// the diagonal ones (multi-stencil FMM), with an untidy bucket queue (Yatziv, Bartesaghi and Sapiro, 2006): cells are
-// frozen in buckets a quarter of a cell wide instead of in exact order, which
-// makes the march linear in the number of cells at a bounded, small cost in
-// accuracy (docs/planning.md compares it with scikit-fmm). Distances are in
-// metres; cells that cannot be reached read kUnreachable.
+// The update is scikit-fmm's (the authors' planner calls it): second-order
+// upwind differences on the axis neighbours, first order where the second
+// cell out is not frozen or not smaller. The queue is an untidy bucket queue
+// (Yatziv, Bartesaghi and Sapiro, 2006): cells freeze in buckets a quarter
+// of a cell wide instead of in exact order, which makes the march linear in
+// the number of cells; each cell is solved once, when its bucket comes
+// (docs/planning.md compares it with scikit-fmm). Distances are in metres;
+// cells that cannot be reached read kUnreachable.
 
 #include <algorithm>
 #include <cstdint>
@@ -39,9 +41,12 @@ class FastMarching {
   }
 
  private:
-  std::vector<float> t_, tf_;      // tentative and frozen values, padded: one border cell all around
-  std::vector<std::uint8_t> state_;
-  std::vector<std::vector<std::uint32_t>> buckets_;
+  std::vector<float> key_, value_;  // queue keys and frozen distances over the bounding box, padded by blocked cells
+  struct Bucket {
+    std::vector<std::uint32_t> slots;  // grown, never shrunk: the first `size` are queued cells
+    std::size_t size = 0;
+  };
+  std::vector<Bucket> buckets_;
 };
 
 /// Where a robot's centre may go: a disc of `robot_radius_m` around the cell's
