@@ -1,5 +1,7 @@
 #include "comap/sim/fleet_sim.hpp"
 
+#include "comap/core/depth_mm.hpp"
+
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
@@ -307,6 +309,7 @@ std::vector<Observation> FleetSim::observe() {
   renderer_->render(camera_, views, bodies, images);
   std::vector<Observation> obs;
   for (std::size_t i = 0; i < robots_.size(); ++i) {
+    for (float& d : images[i]) d = round_depth_to_mm(d);  // what a depth camera, and sensor/depth, carries
     const auto& s = robots_[i]->state;
     obs.push_back({s.id, step_, s.pose, views[i].camera, s.bumped, std::move(images[i])});
   }

@@ -49,7 +49,7 @@ struct Observation {
   Pose2 pose;          ///< the robot's pose when the image was taken
   CameraPose camera;
   bool bumped{false};
-  DepthImage depth;    ///< metres along the optical axis, 0 = no return
+  DepthImage depth;    ///< metres along the optical axis, rounded to millimetres; 0 = no return
 };
 
 struct StepReport {
@@ -83,7 +83,8 @@ class FleetSim final {
   /// physics substeps.
   StepReport step(const std::map<RobotId, Action>& actions);
 
-  /// Renders every robot's depth camera at the current poses.
+  /// Renders every robot's depth camera at the current poses, in whole
+  /// millimetres as a depth camera reports them (core/depth_mm.hpp).
   std::vector<Observation> observe();
 
  private:
