@@ -19,8 +19,7 @@
 #include "comap/core/config.hpp"
 #include "comap/core/scene.hpp"
 #include "comap/mapping/mapper.hpp"
-#include "comap/planning/global_planner.hpp"
-#include "comap/planning/local_planner.hpp"
+#include "comap/planning/fleet_planner.hpp"
 #include "comap/sim/fleet_sim.hpp"
 
 namespace comap::episode {
@@ -30,17 +29,16 @@ struct EpisodeOptions {
   std::string global_planner{"coscan"};
   std::string local_planner{"fmm"};
   int max_steps{0};                   ///< 0: the paper's horizon for the scene's size
-  /// Plan again before the cycle ends when a robot arrives at its goal
-  /// (comap's choice: the paper replans every 25 steps only, which leaves
-  /// such a robot idle until then).
-  bool replan_when_idle{true};
-  /// A robot that gets no closer to its goal than it has been for this many
-  /// steps gives it up: the goal's frontier is left out of every later plan
-  /// and of the termination test (comap's choice: some frontier cells border
-  /// unknown pockets no camera can see, under low furniture or behind it, and
-  /// the paper's criterion alone would then run every episode to the horizon).
-  int give_up_after_steps{40};
+  bool replan_when_idle{true};        ///< see planning::FleetPlannerOptions
+  int give_up_after_steps{40};        ///< see planning::FleetPlannerOptions
+
+  planning::FleetPlannerOptions planner_options() const {
+    return {config, global_planner, local_planner, replan_when_idle, give_up_after_steps};
+  }
 };
+
+/// The horizon of an episode on a scene of this explorable area (paper 5.1).
+int horizon_steps(const EpisodeConfig& episode, double explorable_area_m2);
 
 struct RobotRecord {
   RobotId id;
@@ -104,29 +102,19 @@ class Episode final {
   const TimeSplit& time_split() const { return time_; }
 
  private:
-  struct Robot;
   void observe_and_map();
-  void global_plan();
-  Robot* find(const RobotId& id);
 
   EpisodeOptions options_;
   sim::FleetSim sim_;
   mapping::Mapper mapper_;
-  std::unique_ptr<planning::GlobalPlanner> planner_;
-  std::vector<std::unique_ptr<Robot>> robots_;
+  planning::FleetPlanner planner_;
+  std::vector<RobotRecord> robots_;    ///< in the fleet now, in the simulator's order
   std::vector<RobotRecord> departed_;
-  std::vector<Point2> past_goals_;
-  std::vector<Point2> given_up_;  ///< goals abandoned: their frontiers are left out
   std::vector<double> coverage_curve_;
   int step_{0};
   int max_steps_{0};
-  int cycle_{0};
-  int last_plan_step_{-1};
-  bool plan_due_{true};
   bool done_{false};
   std::string terminated_by_;
-  double plan_ms_total_{0};
-  int plans_{0};
   TimeSplit time_;
 };
 
