@@ -58,7 +58,10 @@ Result<void> Episode::remove_robot(const RobotId& id) {
   return {};
 }
 
-std::optional<Point2> Episode::goal_of(const RobotId& id) const { return planner_.goal_of(id); }
+std::optional<Point2> Episode::goal_of(const RobotId& id) const {
+  const bool here = std::any_of(robots_.begin(), robots_.end(), [&](const RobotRecord& r) { return r.id == id; });
+  return here ? planner_.goal_of(id) : std::nullopt;
+}
 
 double Episode::coverage_pct() const { return mapping::coverage(mapper_.map(), sim_.scene()).percent; }
 

@@ -71,7 +71,7 @@ TEST(Episode, RobotsJoinAndLeaveMidEpisode) {
   const auto ids = ep.sim().robot_ids();
   ASSERT_EQ(ids.size(), 3u);
   const auto newcomer = ep.add_robot({.near = ids[0]}).value();
-  EXPECT_FALSE(ep.goal_of(newcomer).has_value());  // it joins the next cycle
+  EXPECT_FALSE(ep.goal_of(newcomer).has_value());  // it gets a goal at the next step
   for (int t = 0; t < 26 && !ep.goal_of(newcomer); ++t) ep.step();
   EXPECT_TRUE(ep.goal_of(newcomer).has_value()) << "no goal within a planning cycle";
   RobotId leaving = ids[1];
