@@ -11,7 +11,7 @@
 #include "comap/core/rng.hpp"
 #include "comap/mapping/frontiers.hpp"
 #include "comap/mapping/map_image.hpp"
-#include "comap/mapping/map_codec.hpp"
+#include "comap/core/map_codec.hpp"
 #include "comap/mapping/mapper.hpp"
 #include "comap/sim/fleet_sim.hpp"
 #include "comap/sim/scene_generator.hpp"
@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
   std::size_t tiles = 0;
   for (const auto& fs : frames) {
     m.integrate_all(fs);
-    const auto patch = mapping::encode_patch(m.map(), m.take_changed_tiles(), m.tile_size());
+    const auto patch = encode_patch(m.map(), m.take_changed_tiles(), m.tile_size());
     bytes.push_back(patch.byte_size());
     tiles += patch.tiles.size();
   }
@@ -130,7 +130,7 @@ int main(int argc, char** argv) {
   std::printf("| tiles per step (mean) | %.1f |\n", static_cast<double>(tiles) / bytes.size());
   std::printf("| the same tiles at 2 bits a cell, uncompressed (mean) | %.0f |\n",
               static_cast<double>(tiles) / bytes.size() * (raw_tile + 4));
-  std::printf("| full snapshot at the end | %zu |\n", mapping::encode_snapshot(m.map()).bytes.size());
+  std::printf("| full snapshot at the end | %zu |\n", encode_snapshot(m.map()).bytes.size());
 
   if (argc > 3) {
     mapping::MapDrawing drawing;

@@ -13,7 +13,7 @@ target_link_libraries(comap_bullet INTERFACE BulletDynamics BulletCollision Line
 comap_add_library(sim
   SOURCES
     src/scene_analysis.cpp src/scene_generator.cpp src/map_loader.cpp src/scene_image.cpp
-    src/camera.cpp src/embree_renderer.cpp src/bullet_renderer.cpp src/fleet_sim.cpp
+    src/camera.cpp src/embree_renderer.cpp src/bullet_renderer.cpp src/fleet_sim.cpp src/scene_source.cpp
   PUBLIC_DEPS comap::core
   PRIVATE_DEPS comap_bullet embree TBB::tbb yaml-cpp ${OpenCV_LIBS})
 

@@ -5,5 +5,5 @@ find_package(fastrtps REQUIRED)
 comap_generate_idl(comap_msgs
   ROOT "${CMAKE_CURRENT_SOURCE_DIR}"
   PACKAGE comap/msg
-  FILES common.idl fleet.idl sensor.idl map.idl plan.idl sim.idl train.idl)
+  FILES common.idl fleet.idl sensor.idl map.idl plan.idl sim.idl train.idl health.idl)
 add_library(comap::msgs ALIAS comap_msgs)

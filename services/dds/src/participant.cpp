@@ -61,17 +61,28 @@ namespace {
 // Writer and reader QoS carry the same three policies under the same names.
 template <class Qos>
 Qos with_preset(Qos qos, const EndpointQos& q) {
-  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  qos.reliability().kind = q.best_effort ? fdds::BEST_EFFORT_RELIABILITY_QOS : fdds::RELIABLE_RELIABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   const bool state = q.durability == Durability::kState;
   qos.durability().kind = state ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   qos.history().depth = state ? 1 : q.depth;
+  if (q.liveliness_lease_s > 0) {
+    qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    qos.liveliness().lease_duration = eprosima::fastrtps::Duration_t(q.liveliness_lease_s);
+    // Assert well inside the lease, so that a live writer never lapses.
+    qos.liveliness().announcement_period = eprosima::fastrtps::Duration_t(q.liveliness_lease_s / 4);
+  }
+  if (q.ownership_strength >= 0) qos.ownership().kind = fdds::EXCLUSIVE_OWNERSHIP_QOS;
   return qos;
 }
 
 }  // namespace
 
-fdds::DataWriterQos Participant::writer_qos(const EndpointQos& q) { return with_preset(fdds::DATAWRITER_QOS_DEFAULT, q); }
+fdds::DataWriterQos Participant::writer_qos(const EndpointQos& q) {
+  fdds::DataWriterQos qos = with_preset(fdds::DATAWRITER_QOS_DEFAULT, q);
+  if (q.ownership_strength >= 0) qos.ownership_strength().value = static_cast<std::uint32_t>(q.ownership_strength);
+  return qos;
+}
 
 fdds::DataReaderQos Participant::reader_qos(const EndpointQos& q) { return with_preset(fdds::DATAREADER_QOS_DEFAULT, q); }
 

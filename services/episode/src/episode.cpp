@@ -17,17 +17,13 @@ mapping::Intrinsics intrinsics_of(const sim::CameraModel& c) { return {c.width, 
 
 }  // namespace
 
-int horizon_steps(const EpisodeConfig& e, double explorable_area_m2) {
-  return explorable_area_m2 > e.large_scene_m2 ? e.max_steps_large : e.max_steps;
-}
-
 Episode::Episode(Scene scene, const EpisodeOptions& options)
     : options_(options),
       sim_(std::move(scene), options.config),
       mapper_(sim_.scene().map_geometry(options.config.map.size_cells), options.config.mapping, options.config.robot),
       planner_(options.planner_options()) {
   max_steps_ = options_.max_steps > 0 ? options_.max_steps
-                                      : horizon_steps(options_.config.episode, sim_.scene().explorable_area_m2);
+                                      : options_.config.episode.horizon_steps(sim_.scene().explorable_area_m2);
   for (int i = 0; i < options_.config.episode.robots; ++i) add_robot().value();
   observe_and_map();
   coverage_curve_.push_back(coverage_pct());

@@ -1,4 +1,4 @@
-#include "comap/mapping/map_codec.hpp"
+#include "comap/core/map_codec.hpp"
 
 #include <gtest/gtest.h>
 

@@ -164,6 +164,11 @@ struct EpisodeConfig {
   double step_reward{-0.015};       ///< paper: reward per step
   double area_reward_per_m2{0.005}; ///< λ_c: reward per new explored m²
 
+  /// The horizon on a scene of this explorable area (paper 5.1).
+  int horizon_steps(double explorable_area_m2) const {
+    return explorable_area_m2 > large_scene_m2 ? max_steps_large : max_steps;
+  }
+
   template <class V>
   void visit(V& v) {
     v.field("robots", robots, in_range(1, 256));

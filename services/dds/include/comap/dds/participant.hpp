@@ -42,6 +42,17 @@ enum class Durability {
 struct EndpointQos {
   Durability durability{Durability::kStream};
   int depth{16};
+  /// Best effort instead of reliable (real-time sensor streams, where the
+  /// next frame is worth more than a resent one). Readers and writers must agree.
+  bool best_effort{false};
+  /// Automatic liveliness with this lease in seconds (0: infinite). A
+  /// reader's instances from a writer that stops asserting it lose liveliness
+  /// once it expires: that is how a crashed robot or service is noticed.
+  double liveliness_lease_s{0};
+  /// Exclusive ownership with this strength (writers) or exclusive ownership
+  /// at all (readers, any value >= 0): a reader follows only the strongest
+  /// live writer of each instance. -1: shared.
+  int ownership_strength{-1};
 };
 
 class Participant final {
@@ -165,6 +176,27 @@ class Reader final {
       if (left.count() <= 0) return std::nullopt;
       reader_->wait_for_unread_message(eprosima::fastrtps::Duration_t(static_cast<double>(left.count()) / 1000.0));
     }
+  }
+
+  /// The next sample with its info, valid data or not (a disposal or a lost
+  /// writer shows as info.instance_state; data is empty then). Fast DDS 2.9
+  /// has no get_key_value: keep your own map from info.instance_handle.
+  struct Sample {
+    std::optional<Message> data;
+    eprosima::fastdds::dds::SampleInfo info;
+  };
+  std::optional<Sample> take_sample() {
+    Sample s;
+    Message m;
+    if (reader_->take_next_sample(&m, &s.info) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      return std::nullopt;
+    if (s.info.valid_data) s.data = std::move(m);
+    return s;
+  }
+
+  /// Waits up to `timeout` until a sample may be there.
+  void wait(std::chrono::milliseconds timeout) {
+    reader_->wait_for_unread_message(eprosima::fastrtps::Duration_t(static_cast<double>(timeout.count()) / 1000.0));
   }
 
   int matched_writers() const {

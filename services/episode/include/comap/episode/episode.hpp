@@ -37,9 +37,6 @@ struct EpisodeOptions {
   }
 };
 
-/// The horizon of an episode on a scene of this explorable area (paper 5.1).
-int horizon_steps(const EpisodeConfig& episode, double explorable_area_m2);
-
 struct RobotRecord {
   RobotId id;
   int joined_step{0};

@@ -11,20 +11,12 @@
 #include "comap/core/config.hpp"
 #include "comap/core/scene.hpp"
 #include "comap/episode/episode.hpp"
+#include "comap/sim/scene_source.hpp"
 
 namespace comap::episode {
 
-/// A scene to evaluate on: built on demand, so that specs are checked first
-/// and big scenes are not all held at once.
-struct SceneSource {
-  std::string name;                  ///< "gibson-middle:17" or the map's folder name
-  std::function<Scene()> build;
-};
-
-/// Resolves NAME (a preset with an optional ":seed", seed 1 if none) or
-/// PATH.yaml (a ROS map_server file). Throws comap::Exception naming the valid
-/// presets for an unknown name, or the file for an unreadable one.
-SceneSource resolve_scene(const std::string& spec, const Config& config);
+using sim::resolve_scene;
+using sim::SceneSource;
 
 /// The scenes of a suite: "gibson-like" and "mp3d-like" (each size bin's
 /// preset with scene seeds 1..per_bin), or "real" (the floor plans under

@@ -1,9 +1,9 @@
-#include "comap/mapping/map_codec.hpp"
+#include "comap/core/map_codec.hpp"
 
 #include <algorithm>
 #include <string>
 
-namespace comap::mapping {
+namespace comap {
 namespace {
 
 constexpr int kMaxRun = 64;
@@ -113,4 +113,4 @@ Result<OccupancyMap> decode_snapshot(const MapSnapshot& snapshot) {
   return m;
 }
 
-}  // namespace comap::mapping
+}  // namespace comap

@@ -12,7 +12,7 @@
 #include "comap/core/occupancy_map.hpp"
 #include "comap/core/result.hpp"
 
-namespace comap::mapping {
+namespace comap {
 
 inline constexpr const char* kMapEncoding = "rle2";
 
@@ -46,4 +46,4 @@ Result<void> apply_patch(OccupancyMap& map, const MapPatch& patch);
 MapSnapshot encode_snapshot(const OccupancyMap& map);
 Result<OccupancyMap> decode_snapshot(const MapSnapshot& snapshot);
 
-}  // namespace comap::mapping
+}  // namespace comap

@@ -1,0 +1,73 @@
+#pragma once
+// What every comap service process shares: its command-line options
+// (--domain, --config, --set, --profile, --health-every, --log-level), the
+// effective config logged at start, a clean stop on SIGINT and SIGTERM, and
+// its health: a keyed ServiceHealth instance on services/health (alive while
+// the process is, with a short liveliness lease) and a log line every N steps.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "comap/core/config.hpp"
+#include "comap/dds/participant.hpp"
+#include "comap/msg/healthPubSubTypes.h"
+
+namespace CLI {
+class App;
+}
+
+namespace comap::dds {
+
+struct NodeArgs {
+  std::uint32_t domain{0};
+  std::string config_file;             ///< empty: the compiled defaults (config/default.yaml)
+  std::vector<std::string> overrides;  ///< key.path=value
+  std::string profile;                 ///< empty: default_profile_path()
+  int health_every{100};               ///< steps between health lines
+  std::string log_level{"info"};
+
+  /// Adds the options above to `app`.
+  void add_to(CLI::App& app);
+  /// The config file with the overrides applied; throws comap::Exception naming the bad key.
+  Config load_config() const;
+};
+
+/// Installs SIGINT and SIGTERM handlers (once per process) that make
+/// stop_requested() true; a service polls it in its loop and returns.
+void install_stop_handlers();
+bool stop_requested();
+/// Makes stop_requested() true, as a signal would (for tests and in-process use).
+void request_stop();
+
+/// The service's health on services/health plus a periodic log line.
+class Health final {
+ public:
+  Health(Participant& participant, std::string service, std::string kind, int log_every_steps);
+  ~Health();
+  /// Publishes the health sample (when anything changed or a second passed)
+  /// and logs it every log_every_steps steps.
+  void report(std::uint32_t episode, std::uint32_t step, const std::string& state, std::uint64_t rejected,
+              const std::string& detail);
+
+ private:
+  std::unique_ptr<Writer<msg::ServiceHealthPubSubType>> writer_;
+  msg::ServiceHealth last_;
+  int log_every_;
+  std::int64_t last_write_ms_{0};
+  std::uint32_t last_logged_step_{0};
+};
+
+/// Logs a rejected message (one warning per reason and sender, then one in a
+/// hundred) and counts it.
+class Rejections final {
+ public:
+  void reject(const std::string& why);
+  std::uint64_t count() const { return count_; }
+
+ private:
+  std::uint64_t count_{0};
+};
+
+}  // namespace comap::dds

@@ -1,0 +1,96 @@
+#include "comap/dds/node.hpp"
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+
+#include "comap/dds/topics.hpp"
+
+namespace comap::dds {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_stop_signal(int) { g_stop.store(true); }
+
+std::int64_t now_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+void NodeArgs::add_to(CLI::App& app) {
+  app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--config", config_file, "YAML config (config/default.yaml lists every key)");
+  app.add_option("--set", overrides, "override one config key, e.g. --set planning.global_period_steps=20");
+  app.add_option("--profile", profile, "Fast DDS XML profile (default: the loopback profile, or $COMAP_DDS_PROFILE)");
+  app.add_option("--health-every", health_every, "steps between health lines in the log")->check(CLI::PositiveNumber);
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
+}
+
+Config NodeArgs::load_config() const {
+  Config c = config_file.empty() ? Config{} : comap::load_config(config_file);
+  for (const auto& o : overrides) apply_override(c, o);
+  return c;
+}
+
+void install_stop_handlers() {
+  struct sigaction sa{};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool stop_requested() { return g_stop.load(); }
+
+void request_stop() { g_stop.store(true); }
+
+Health::Health(Participant& participant, std::string service, std::string kind, int log_every_steps)
+    : log_every_(log_every_steps) {
+  EndpointQos qos{Durability::kState};
+  qos.liveliness_lease_s = 2.0;
+  writer_ = std::make_unique<Writer<msg::ServiceHealthPubSubType>>(participant, topics::kHealth, qos);
+  last_.service(std::move(service));
+  last_.kind(std::move(kind));
+  last_.pid(static_cast<std::int32_t>(getpid()));
+  last_.state("starting");
+  writer_->write(last_);
+}
+
+Health::~Health() {
+  last_.state("stopped");
+  writer_->dispose(last_);
+}
+
+void Health::report(std::uint32_t episode, std::uint32_t step, const std::string& state, std::uint64_t rejected,
+                    const std::string& detail) {
+  const bool changed = episode != last_.episode() || step != last_.step() || state != last_.state() ||
+                       rejected != last_.rejected();
+  last_.episode(episode);
+  last_.step(step);
+  last_.state(state);
+  last_.rejected(rejected);
+  last_.detail(detail);
+  const std::int64_t t = now_ms();
+  if (changed && t - last_write_ms_ >= 200) {
+    writer_->write(last_);
+    last_write_ms_ = t;
+  }
+  if (step >= last_logged_step_ + static_cast<std::uint32_t>(log_every_) || (state == "done" && changed)) {
+    spdlog::info("{} step {} {}: {}; {} rejected", last_.service(), step, state, detail, rejected);
+    last_logged_step_ = step;
+  }
+}
+
+void Rejections::reject(const std::string& why) {
+  ++count_;
+  if (count_ <= 10 || count_ % 100 == 0) spdlog::warn("rejected ({} so far): {}", count_, why);
+}
+
+}  // namespace comap::dds
