@@ -62,3 +62,14 @@ function(comap_generate_idl target)
   target_include_directories(${target} SYSTEM PUBLIC "${out_root}")
   target_link_libraries(${target} PUBLIC fastrtps fastcdr)
 endfunction()
+
+# comap_add_program(<name> SOURCES ... DEPS ...)
+# An executable of the project: every program lands in build/bin, so that
+# `comap up` finds the services next to itself.
+function(comap_add_program name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+  comap_warnings(${name})
+endfunction()

@@ -18,6 +18,5 @@ comap_add_library(sim
   PRIVATE_DEPS comap_bullet embree TBB::tbb yaml-cpp ${OpenCV_LIBS})
 
 find_package(CLI11 REQUIRED)
-add_executable(comap-scene tools/scene_preview.cpp)
-target_link_libraries(comap-scene PRIVATE comap::sim CLI11::CLI11)
-comap_warnings(comap-scene)
+comap_add_program(comap-scene SOURCES tools/scene_preview.cpp DEPS comap::sim CLI11::CLI11)
+comap_add_program(comap-sim SOURCES node/comap_sim.cpp DEPS comap::sim comap::mapping comap::dds CLI11::CLI11)

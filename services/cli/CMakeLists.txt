@@ -1,5 +1,3 @@
 find_package(CLI11 REQUIRED)
-add_executable(comap comap.cpp)
-target_link_libraries(comap PRIVATE comap::episode CLI11::CLI11)
+comap_add_program(comap SOURCES comap.cpp DEPS comap::episode comap::dds CLI11::CLI11)
 target_compile_definitions(comap PRIVATE COMAP_SHARED_DIR="${COMAP_SHARED_DIR}")
-comap_warnings(comap)

@@ -10,3 +10,6 @@ comap_add_library(mapping
   PRIVATE_DEPS ${PCL_LIBRARIES} ${OpenCV_LIBS})
 target_include_directories(comap_mapping SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(comap_mapping PRIVATE ${PCL_DEFINITIONS})
+
+find_package(CLI11 REQUIRED)
+comap_add_program(comap-mapping SOURCES node/comap_mapping.cpp DEPS comap::mapping comap::dds CLI11::CLI11)

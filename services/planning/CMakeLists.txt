@@ -10,3 +10,6 @@ comap_add_library(planning
   PUBLIC_DEPS comap::core comap::mapping
   PRIVATE_DEPS ${OpenCV_LIBS} ${OMPL_LIBRARIES} ${LEMON_LIBRARY})
 target_include_directories(comap_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS} ${LEMON_INCLUDE_DIRS})
+
+find_package(CLI11 REQUIRED)
+comap_add_program(comap-planner SOURCES node/comap_planner.cpp DEPS comap::planning comap::dds CLI11::CLI11)

@@ -82,6 +82,28 @@ Result<std::vector<float>> depth_from_msg(const msg::DepthFrame& f) {
   return metres;
 }
 
+msg::GridFrame to_msg(const GridGeometry& g) {
+  msg::GridFrame m;
+  m.width(static_cast<std::uint16_t>(g.width));
+  m.height(static_cast<std::uint16_t>(g.height));
+  m.resolution(g.resolution);
+  m.origin(to_msg(g.origin));
+  return m;
+}
+
+Result<GridGeometry> from_msg(const msg::GridFrame& m, const std::string& what) {
+  if (m.width() == 0 || m.height() == 0 || !std::isfinite(m.resolution()) || m.resolution() <= 0)
+    return make_error(ErrorCode::kInvalidArgument, what + ": empty grid or bad resolution");
+  auto origin = from_msg(m.origin(), what);
+  if (!origin) return origin.error();
+  GridGeometry g;
+  g.width = m.width();
+  g.height = m.height();
+  g.resolution = m.resolution();
+  g.origin = *origin;
+  return g;
+}
+
 msg::MapPatch to_msg(const MapPatch& patch, std::uint32_t episode) {
   msg::MapPatch m;
   m.episode(episode);

@@ -53,9 +53,7 @@ void request_stop() { g_stop.store(true); }
 
 Health::Health(Participant& participant, std::string service, std::string kind, int log_every_steps)
     : log_every_(log_every_steps) {
-  EndpointQos qos{Durability::kState};
-  qos.liveliness_lease_s = 2.0;
-  writer_ = std::make_unique<Writer<msg::ServiceHealthPubSubType>>(participant, topics::kHealth, qos);
+  writer_ = std::make_unique<Writer<msg::ServiceHealthPubSubType>>(participant, topics::kHealth, topics::presence());
   last_.service(std::move(service));
   last_.kind(std::move(kind));
   last_.pid(static_cast<std::int32_t>(getpid()));

@@ -65,7 +65,7 @@ Qos with_preset(Qos qos, const EndpointQos& q) {
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   const bool state = q.durability == Durability::kState;
   qos.durability().kind = state ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
-  qos.history().depth = state ? 1 : q.depth;
+  qos.history().depth = q.depth > 0 ? q.depth : state ? 1 : 16;
   if (q.liveliness_lease_s > 0) {
     qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
     qos.liveliness().lease_duration = eprosima::fastrtps::Duration_t(q.liveliness_lease_s);

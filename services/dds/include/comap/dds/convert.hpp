@@ -16,6 +16,7 @@
 #include "comap/msg/map.h"
 #include "comap/msg/plan.h"
 #include "comap/msg/sensor.h"
+#include "comap/msg/sim.h"
 
 namespace comap::dds {
 
@@ -34,6 +35,9 @@ Result<RobotId> robot_id_from_msg(const std::string& id, const std::string& what
 std::vector<std::uint16_t> depth_to_msg(const std::vector<float>& metres);
 /// Checks the size against the intrinsics.
 Result<std::vector<float>> depth_from_msg(const msg::DepthFrame& frame);
+
+msg::GridFrame to_msg(const GridGeometry& g);
+Result<GridGeometry> from_msg(const msg::GridFrame& g, const std::string& what);
 
 msg::MapPatch to_msg(const MapPatch& patch, std::uint32_t episode);
 Result<MapPatch> from_msg(const msg::MapPatch& patch);

@@ -41,7 +41,7 @@ enum class Durability {
 
 struct EndpointQos {
   Durability durability{Durability::kStream};
-  int depth{16};
+  int depth{0};  ///< samples kept per instance; 0: the preset's (1 for kState, 16 for kStream)
   /// Best effort instead of reliable (real-time sensor streams, where the
   /// next frame is worth more than a resent one). Readers and writers must agree.
   bool best_effort{false};

@@ -1,5 +1,9 @@
 #pragma once
-// Topic names (DESIGN.md section 4). Types live in idl/comap/msg/.
+// Topic names and their QoS (DESIGN.md section 4; docs/topics.md). Types
+// live in idl/comap/msg/. Writers and readers of a topic take their QoS from
+// here, so that they always match.
+
+#include "comap/dds/participant.hpp"
 
 namespace comap::dds::topics {
 
@@ -19,5 +23,21 @@ inline constexpr const char* kEpisode = "sim/episode";
 inline constexpr const char* kPolicy = "train/policy";
 inline constexpr const char* kExperience = "train/experience";
 inline constexpr const char* kHealth = "services/health";
+
+/// fleet/robots and services/health: one instance per robot or service,
+/// alive while its writer asserts liveliness (a crash is seen within 2 s).
+inline EndpointQos presence() { return {Durability::kState, 1, false, 2.0, -1}; }
+/// Per-step streams (sim/clock, control/actions, plan/status, fleet/*):
+/// reliable, 64 samples per instance kept for slow readers.
+inline EndpointQos stream() { return {Durability::kStream, 64}; }
+/// sensor/depth and state/pose: reliable in lockstep, best effort in real time.
+inline EndpointQos sensors(bool realtime) { return {Durability::kStream, 64, realtime}; }
+/// sim/episode and plan/goals: per-step state that late joiners read too.
+inline EndpointQos state_stream() { return {Durability::kState, 64}; }
+/// map/updates and map/snapshot: exclusive ownership, so that readers follow
+/// the strongest live mapping service (a hot standby takes over). Readers
+/// pass any strength.
+inline EndpointQos map_updates(int strength = 0) { return {Durability::kStream, 64, false, 0, strength}; }
+inline EndpointQos map_snapshot(int strength = 0) { return {Durability::kState, 1, false, 0, strength}; }
 
 }  // namespace comap::dds::topics

@@ -1,0 +1,411 @@
+// comap-sim: the fleet simulator as a DDS service.
+//
+// Publishes every robot (fleet/robots), its pose and depth at every step
+// (state/pose, sensor/depth), then sim/clock; takes control/actions; spawns
+// and removes robots on fleet/spawn and fleet/remove (answering on
+// fleet/reply); keeps a copy of the map from map/updates to publish the
+// coverage on sim/episode.
+//
+// Lockstep (the default): after step t's observations the simulator waits
+// for the map of step t and, from the planner, plan/status and an action for
+// every robot; a robot without an action after --lockstep-timeout stops for
+// that step. Real time (--mode realtime): a step every 1/--rate-hz seconds
+// with each robot's latest action.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <map>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "comap/core/log.hpp"
+#include "comap/dds/convert.hpp"
+#include "comap/dds/map_replica.hpp"
+#include "comap/dds/node.hpp"
+#include "comap/dds/topics.hpp"
+#include "comap/mapping/frontiers.hpp"
+#include "comap/msg/fleetPubSubTypes.h"
+#include "comap/msg/mapPubSubTypes.h"
+#include "comap/msg/planPubSubTypes.h"
+#include "comap/msg/sensorPubSubTypes.h"
+#include "comap/msg/simPubSubTypes.h"
+#include "comap/sim/fleet_sim.hpp"
+#include "comap/sim/scene_source.hpp"
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+namespace comap {
+namespace {
+
+struct SimArgs {
+  dds::NodeArgs node;
+  std::string scene{"gibson-large:1"};
+  std::uint64_t seed{1};
+  int robots{-1};  // -1: config episode.robots
+  int max_steps{0};
+  std::string mode{"lockstep"};
+  double rate_hz{5.0};
+  double lockstep_timeout_s{10.0};
+  double wait_services_s{60.0};
+  std::uint32_t episode{0};
+};
+
+class SimService {
+ public:
+  SimService(const SimArgs& args, Config config)
+      : args_(args),
+        config_(std::move(config)),
+        participant_(args.node.domain, "comap-sim", args.node.profile),
+        sim_(sim::resolve_scene(args.scene, config_).build(), config_),
+        replica_(sim_.scene().map_geometry(config_.map.size_cells)),
+        health_(participant_, "sim", "sim", args.node.health_every),
+        realtime_(args.mode == "realtime") {
+    namespace t = dds::topics;
+    const dds::EndpointQos stream = t::stream(), sensors = t::sensors(realtime_);
+    robots_w_ = std::make_unique<dds::Writer<msg::RobotInfoPubSubType>>(participant_, t::kRobots, t::presence());
+    pose_w_ = std::make_unique<dds::Writer<msg::RobotPosePubSubType>>(participant_, dds::topics::kPose, sensors);
+    depth_w_ = std::make_unique<dds::Writer<msg::DepthFramePubSubType>>(participant_, dds::topics::kDepth, sensors);
+    clock_w_ = std::make_unique<dds::Writer<msg::SimTickPubSubType>>(participant_, dds::topics::kClock, stream);
+    episode_w_ = std::make_unique<dds::Writer<msg::EpisodeStatusPubSubType>>(
+        participant_, t::kEpisode, t::state_stream());
+    reply_w_ = std::make_unique<dds::Writer<msg::FleetReplyPubSubType>>(participant_, dds::topics::kFleetReply, stream);
+    spawn_r_ = std::make_unique<dds::Reader<msg::SpawnRequestPubSubType>>(participant_, dds::topics::kSpawn, stream);
+    remove_r_ = std::make_unique<dds::Reader<msg::RemoveRequestPubSubType>>(participant_, dds::topics::kRemove, stream);
+    actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, stream);
+    status_r_ = std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(participant_, dds::topics::kPlannerStatus,
+                                                                            stream);
+    patch_r_ = std::make_unique<dds::Reader<msg::MapPatchPubSubType>>(participant_, t::kMapUpdates, t::map_updates());
+    snapshot_r_ = std::make_unique<dds::Reader<msg::MapSnapshotPubSubType>>(participant_, t::kMapSnapshot, t::map_snapshot());
+    max_steps_ = args.max_steps > 0 ? args.max_steps : config_.episode.horizon_steps(sim_.scene().explorable_area_m2);
+    const int robots = args.robots >= 0 ? args.robots : config_.episode.robots;
+    for (int i = 0; i < robots; ++i) {
+      auto id = sim_.add_robot();
+      if (!id) throw Exception(id.error());
+      announce(*id);
+    }
+    spdlog::info("scene {}: {:.1f} m² explorable, horizon {} steps, {} robots, {} mode", sim_.scene().name,
+                 sim_.scene().explorable_area_m2, max_steps_, robots, args.mode);
+  }
+
+  int run() {
+    publish_status(false, "");  // the map frame, for the services
+    if (!wait_for_services()) return 1;
+    auto next_tick = Clock::now();
+    for (;;) {
+      if (dds::stop_requested()) return finish("stopped");
+      handle_fleet_requests();
+      const bool last = step_ >= max_steps_;
+      publish_observations(last);
+      if (realtime_) {
+        next_tick += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / args_.rate_hz));
+        if (Clock::now() > next_tick) ++missed_;
+        while (Clock::now() < next_tick && !dds::stop_requested()) {
+          drain_inputs();
+          std::this_thread::sleep_for(1ms);
+        }
+        drain_inputs();
+      } else {
+        wait_lockstep(last);
+      }
+      publish_status(false, "");
+      if (last) return finish("horizon");
+      if (planner_done_) return finish(planner_reason_);
+      std::map<RobotId, Action> actions;
+      for (const RobotId& id : sim_.robot_ids()) {
+        auto it = latest_action_.find(id);
+        const bool fresh = it != latest_action_.end() && (realtime_ || it->second.first == step_);
+        actions[id] = fresh ? it->second.second : Action::kStop;
+      }
+      sim_.step(actions);
+      ++step_;
+    }
+  }
+
+ private:
+  void announce(const RobotId& id) {
+    msg::RobotInfo info;
+    info.robot_id(id.str());
+    info.source("sim");
+    info.body().radius_m(config_.robot.radius_m);
+    info.body().height_m(config_.robot.height_m);
+    const auto& c = sim_.camera();
+    auto& k = info.camera();
+    k.width(static_cast<std::uint16_t>(c.width));
+    k.height(static_cast<std::uint16_t>(c.height));
+    k.fx(c.fx), k.fy(c.fy), k.cx(c.cx), k.cy(c.cy);
+    k.max_range_m(c.max_range_m);
+    k.mount_height_m(config_.camera.mount_height_m);
+    info.state(msg::ROBOT_ACTIVE);
+    robots_w_->write(info);
+  }
+
+  bool wait_for_services() {
+    // Lockstep needs a mapper (a reader of sensor/depth) and a planner (a
+    // writer of control/actions) before the first step.
+    const auto deadline = Clock::now() + std::chrono::duration<double>(args_.wait_services_s);
+    bool logged = false;
+    while (depth_w_->matched_readers() < 1 || actions_r_->matched_writers() < 1 || patch_r_->matched_writers() < 1) {
+      if (dds::stop_requested()) return false;
+      if (Clock::now() > deadline) {
+        spdlog::error("no mapping or planning service on domain {} after {:.0f} s (matched: mapping {}, planner {})",
+                      args_.node.domain, args_.wait_services_s, depth_w_->matched_readers(),
+                      actions_r_->matched_writers());
+        return false;
+      }
+      if (!logged) spdlog::info("waiting for the mapping and planning services on domain {}", args_.node.domain);
+      logged = true;
+      health_.report(args_.episode, 0, "waiting", rejected_.count(), "waiting for mapping and planner");
+      std::this_thread::sleep_for(20ms);
+    }
+    return true;
+  }
+
+  void handle_fleet_requests() {
+    while (auto r = spawn_r_->take()) {
+      msg::FleetReply reply;
+      reply.request_id(r->request_id());
+      sim::SpawnRequest req;
+      if (!r->robot_id().empty()) req.id = RobotId(r->robot_id());
+      if (!r->near_robot_id().empty()) req.near = RobotId(r->near_robot_id());
+      Result<RobotId> id = make_error(ErrorCode::kInvalidArgument, "");
+      if (r->has_pose()) {
+        auto pose = dds::from_msg(r->pose(), "fleet/spawn '" + r->request_id() + "'");
+        if (pose) req.pose = *pose;
+        id = pose ? sim_.add_robot(req) : Result<RobotId>(pose.error());
+      } else {
+        id = sim_.add_robot(req);
+      }
+      reply.ok(id.ok());
+      if (id) {
+        reply.robot_id(id->str());
+        announce(*id);
+        spdlog::info("step {}: robot '{}' joined", step_, id->str());
+      } else {
+        reply.error(id.error().message);
+        rejected_.reject("fleet/spawn '" + r->request_id() + "': " + id.error().message);
+      }
+      reply_w_->write(reply);
+    }
+    while (auto r = remove_r_->take()) {
+      msg::FleetReply reply;
+      reply.request_id(r->request_id());
+      reply.robot_id(r->robot_id());
+      auto ok = sim_.remove_robot(RobotId(r->robot_id()));
+      reply.ok(ok.ok());
+      if (ok) {
+        msg::RobotInfo info;
+        info.robot_id(r->robot_id());
+        robots_w_->dispose(info);
+        latest_action_.erase(RobotId(r->robot_id()));
+        spdlog::info("step {}: robot '{}' left", step_, r->robot_id());
+      } else {
+        reply.error(ok.error().message);
+        rejected_.reject("fleet/remove '" + r->request_id() + "': " + ok.error().message);
+      }
+      reply_w_->write(reply);
+    }
+  }
+
+  void publish_observations(bool last) {
+    msg::SimTick tick;
+    tick.episode(args_.episode);
+    tick.step(static_cast<std::uint32_t>(step_));
+    tick.last(last);
+    for (auto& o : sim_.observe()) {
+      msg::RobotPose pose;
+      pose.robot_id(o.id.str());
+      pose.episode(args_.episode);
+      pose.step(static_cast<std::uint32_t>(step_));
+      pose.pose(dds::to_msg(o.pose));
+      pose.bumped(o.bumped);
+      pose_w_->write(pose);
+      msg::DepthFrame frame;
+      frame.robot_id(o.id.str());
+      frame.episode(args_.episode);
+      frame.step(static_cast<std::uint32_t>(step_));
+      frame.pose(dds::to_msg(o.pose));
+      const auto& c = sim_.camera();
+      auto& k = frame.intrinsics();
+      k.width(static_cast<std::uint16_t>(c.width));
+      k.height(static_cast<std::uint16_t>(c.height));
+      k.fx(c.fx), k.fy(c.fy), k.cx(c.cx), k.cy(c.cy);
+      k.max_range_m(c.max_range_m);
+      k.mount_height_m(o.camera.height_m);
+      frame.depth_mm(dds::depth_to_msg(o.depth));
+      depth_w_->write(frame);
+      tick.robots_alive().push_back(o.id.str());
+    }
+    clock_w_->write(tick);
+  }
+
+  /// Takes whatever came in: actions, the planner's status, map patches.
+  void drain_inputs() {
+    while (auto a = actions_r_->take()) {
+      const std::string what = "control/actions for '" + a->robot_id() + "' step " + std::to_string(a->step());
+      auto action = dds::from_msg(a->action(), what);
+      if (!action) {
+        rejected_.reject(action.error().message);
+        continue;
+      }
+      const RobotId id(a->robot_id());
+      if (!sim_.robot(id)) {
+        rejected_.reject(what + ": no such robot");
+        continue;
+      }
+      latest_action_[id] = {static_cast<int>(a->step()), *action};
+    }
+    while (auto s = status_r_->take()) {
+      if (s->episode() != args_.episode) continue;
+      planner_step_ = std::max(planner_step_, static_cast<int>(s->step()));
+      if (s->done() && static_cast<int>(s->step()) == step_) {
+        planner_done_ = true;
+        planner_reason_ = s->reason();
+      }
+    }
+    while (auto snap = snapshot_r_->take())
+      if (replica_.waiting_for_snapshot())
+        if (auto ok = replica_.apply(*snap); !ok) rejected_.reject(ok.error().message);
+    while (auto p = patch_r_->take())
+      if (auto ok = replica_.apply(*p); !ok && !replica_.waiting_for_snapshot()) rejected_.reject(ok.error().message);
+  }
+
+  bool step_complete(bool last) const {
+    if (replica_.step() < step_) return false;
+    if (last) return true;
+    if (planner_step_ < step_) return false;
+    if (planner_done_) return true;
+    for (const RobotId& id : sim_.robot_ids()) {
+      auto it = latest_action_.find(id);
+      if (it == latest_action_.end() || it->second.first != step_) return false;
+    }
+    return true;
+  }
+
+  void wait_lockstep(bool last) {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(args_.lockstep_timeout_s);
+    for (;;) {
+      drain_inputs();
+      if (step_complete(last) || dds::stop_requested()) return;
+      if (Clock::now() > deadline) {
+        ++timeouts_;
+        spdlog::warn("step {}: no {} after {:.1f} s; robots without an action stop", step_,
+                     replica_.step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
+        return;
+      }
+      actions_r_->wait(2ms);
+    }
+  }
+
+  void publish_status(bool done, const std::string& reason) {
+    const auto cov = mapping::coverage(replica_.map(), sim_.scene());
+    msg::EpisodeStatus s;
+    s.episode(args_.episode);
+    s.scene(sim_.scene().name);
+    s.map_frame(dds::to_msg(replica_.map().geometry()));
+    s.scene_area_m2(sim_.scene().explorable_area_m2);
+    s.max_steps(static_cast<std::uint32_t>(max_steps_));
+    s.step(static_cast<std::uint32_t>(step_));
+    s.explored_m2(cov.covered_m2);
+    s.coverage_pct(cov.percent);
+    s.done(done);
+    s.reason(reason);
+    episode_w_->write(s);
+    char detail[160];
+    std::snprintf(detail, sizeof detail, "%zu robots, coverage %.1f %%, %d timeouts, %d missed ticks",
+                  sim_.robot_count(), cov.percent, timeouts_, missed_);
+    health_.report(args_.episode, static_cast<std::uint32_t>(step_), done ? "done" : "running", rejected_.count(),
+                   detail);
+  }
+
+  int finish(const std::string& reason) {
+    publish_status(true, reason);
+    spdlog::info("episode over at step {}: {}", step_, reason);
+    // Stay up (answering nothing new) until told to stop, so that late
+    // readers get the final state; let reliable readers have it first.
+    episode_w_->wait_for_acknowledgments(2000ms);
+    while (!dds::stop_requested()) {
+      handle_fleet_requests_after_end();
+      std::this_thread::sleep_for(20ms);
+    }
+    return 0;
+  }
+
+  void handle_fleet_requests_after_end() {
+    auto refuse = [&](const std::string& request_id) {
+      msg::FleetReply reply;
+      reply.request_id(request_id);
+      reply.ok(false);
+      reply.error("the episode is over");
+      reply_w_->write(reply);
+    };
+    while (auto r = spawn_r_->take()) refuse(r->request_id());
+    while (auto r = remove_r_->take()) refuse(r->request_id());
+  }
+
+  SimArgs args_;
+  Config config_;
+  dds::Participant participant_;
+  sim::FleetSim sim_;
+  dds::MapReplica replica_;
+  dds::Health health_;
+  dds::Rejections rejected_;
+  bool realtime_;
+  std::unique_ptr<dds::Writer<msg::RobotInfoPubSubType>> robots_w_;
+  std::unique_ptr<dds::Writer<msg::RobotPosePubSubType>> pose_w_;
+  std::unique_ptr<dds::Writer<msg::DepthFramePubSubType>> depth_w_;
+  std::unique_ptr<dds::Writer<msg::SimTickPubSubType>> clock_w_;
+  std::unique_ptr<dds::Writer<msg::EpisodeStatusPubSubType>> episode_w_;
+  std::unique_ptr<dds::Writer<msg::FleetReplyPubSubType>> reply_w_;
+  std::unique_ptr<dds::Reader<msg::SpawnRequestPubSubType>> spawn_r_;
+  std::unique_ptr<dds::Reader<msg::RemoveRequestPubSubType>> remove_r_;
+  std::unique_ptr<dds::Reader<msg::ActionCommandPubSubType>> actions_r_;
+  std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> status_r_;
+  std::unique_ptr<dds::Reader<msg::MapPatchPubSubType>> patch_r_;
+  std::unique_ptr<dds::Reader<msg::MapSnapshotPubSubType>> snapshot_r_;
+  std::map<RobotId, std::pair<int, Action>> latest_action_;  // step it was for, action
+  int step_{0};
+  int max_steps_{0};
+  int planner_step_{-1};
+  bool planner_done_{false};
+  std::string planner_reason_;
+  int timeouts_{0};
+  int missed_{0};
+};
+
+}  // namespace
+}  // namespace comap
+
+int main(int argc, char** argv) {
+  comap::SimArgs args;
+  CLI::App app{"comap-sim: the fleet simulator as a DDS service"};
+  args.node.add_to(app);
+  app.add_option("--scene", args.scene, "NAME[:SEED] preset or PATH.yaml");
+  app.add_option("--seed", args.seed, "seed for spawns and noise (the config's seed)");
+  app.add_option("--robots", args.robots, "robots at the start (default: the config's episode.robots)")
+      ->check(CLI::Range(0, 256));
+  app.add_option("--max-steps", args.max_steps, "horizon (0: the paper's, 5000 or 10000 steps)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--mode", args.mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--rate-hz", args.rate_hz, "steps per second in real time (iGibson: 5)")->check(CLI::Range(0.1, 1000.0));
+  app.add_option("--lockstep-timeout", args.lockstep_timeout_s, "seconds to wait for the map and the actions of a step")
+      ->check(CLI::Range(0.01, 3600.0));
+  app.add_option("--wait-services", args.wait_services_s, "seconds to wait for the mapping and planning services")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--episode", args.episode, "episode number carried in every message");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    comap::init_logging("comap-sim", args.node.log_level);
+    comap::dds::install_stop_handlers();
+    comap::Config config = args.node.load_config();
+    config.seed = args.seed;
+    spdlog::info("effective config:\n{}", comap::to_yaml(config));
+    comap::SimService service(args, std::move(config));
+    return service.run();
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

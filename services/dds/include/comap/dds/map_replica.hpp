@@ -1,0 +1,44 @@
+#pragma once
+// A copy of the fused map kept from map/updates and map/snapshot: what the
+// planner plans on, what the simulator measures coverage on, what viewers
+// draw. Patches apply in version order; a gap (a lost patch, a late join, a
+// restarted mapping service) waits for the next snapshot, which replaces
+// the copy whole.
+
+#include <cstdint>
+#include <string>
+
+#include "comap/core/occupancy_map.hpp"
+#include "comap/core/result.hpp"
+#include "comap/msg/map.h"
+
+namespace comap::dds {
+
+class MapReplica final {
+ public:
+  explicit MapReplica(const GridGeometry& geometry) : map_(geometry) {}
+
+  /// Applies the patch if it is the next version (or the first one seen,
+  /// version 1); a later version is refused until a snapshot fills the gap.
+  Result<void> apply(const msg::MapPatch& patch);
+  /// Replaces the map if the snapshot is newer than what is held.
+  Result<void> apply(const msg::MapSnapshot& snapshot);
+
+  const OccupancyMap& map() const { return map_; }
+  std::uint32_t version() const { return version_; }
+  /// The step of the last patch or snapshot applied; -1 before any.
+  int step() const { return step_; }
+  /// The episode of the last patch or snapshot applied.
+  std::uint32_t episode() const { return episode_; }
+  /// True when a patch came whose predecessor never did.
+  bool waiting_for_snapshot() const { return gap_; }
+
+ private:
+  OccupancyMap map_;
+  std::uint32_t version_{0};
+  std::uint32_t episode_{0};
+  int step_{-1};
+  bool gap_{false};
+};
+
+}  // namespace comap::dds

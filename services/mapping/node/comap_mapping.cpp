@@ -1,0 +1,224 @@
+// comap-mapping: the mapping service. Fuses sensor/depth into one occupancy
+// map and publishes what changed at each step on map/updates, and the whole
+// map every --snapshot-every steps on map/snapshot (transient local: a late
+// or restarted planner starts from it).
+//
+// Per step it integrates the frames of the robots sim/clock lists, in that
+// order, once all have come (lockstep), or whatever has come when the next
+// tick arrives (real time). Frames that are malformed (a NaN pose, a depth
+// size that does not match the intrinsics, an unknown robot) are refused,
+// counted and logged.
+//
+// Hot standby: run a second instance with --strength lower than the
+// primary's. Both integrate every frame; readers follow the strongest live
+// writer (exclusive ownership), so when the primary dies the standby's
+// updates and snapshots take over with nothing lost.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <map>
+#include <optional>
+#include <set>
+
+#include "comap/core/log.hpp"
+#include "comap/core/map_codec.hpp"
+#include "comap/dds/convert.hpp"
+#include "comap/dds/node.hpp"
+#include "comap/dds/topics.hpp"
+#include "comap/mapping/mapper.hpp"
+#include "comap/msg/mapPubSubTypes.h"
+#include "comap/msg/sensorPubSubTypes.h"
+#include "comap/msg/simPubSubTypes.h"
+
+using namespace std::chrono_literals;
+
+namespace comap {
+namespace {
+
+struct MappingArgs {
+  dds::NodeArgs node;
+  int snapshot_every{25};
+  int strength{100};
+  bool best_effort{false};
+  std::string name{"mapping"};
+};
+
+class MappingService {
+ public:
+  MappingService(const MappingArgs& args, const Config& config)
+      : args_(args),
+        config_(config),
+        participant_(args.node.domain, "comap-" + args.name, args.node.profile),
+        health_(participant_, args.name, "mapping", args.node.health_every) {
+    namespace t = dds::topics;
+    patch_w_ = std::make_unique<dds::Writer<msg::MapPatchPubSubType>>(participant_, t::kMapUpdates,
+                                                                      t::map_updates(args.strength));
+    snapshot_w_ = std::make_unique<dds::Writer<msg::MapSnapshotPubSubType>>(participant_, t::kMapSnapshot,
+                                                                            t::map_snapshot(args.strength));
+    depth_r_ = std::make_unique<dds::Reader<msg::DepthFramePubSubType>>(participant_, t::kDepth,
+                                                                        t::sensors(args.best_effort));
+    clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::stream());
+    episode_r_ = std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(participant_, t::kEpisode,
+                                                                             t::state_stream());
+  }
+
+  int run() {
+    while (!dds::stop_requested()) {
+      take_episode();
+      if (!mapper_) {
+        health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
+        episode_r_->wait(20ms);
+        continue;
+      }
+      take_frames();
+      while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
+      while (!ticks_.empty() && try_integrate(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
+      depth_r_->wait(2ms);
+    }
+    return 0;
+  }
+
+ private:
+  /// A new episode (or the first one seen) sets the map's frame and starts an empty map.
+  void take_episode() {
+    while (auto e = episode_r_->take()) {
+      if (mapper_ && e->episode() == episode_) continue;
+      auto g = dds::from_msg(e->map_frame(), "sim/episode " + std::to_string(e->episode()));
+      if (!g) {
+        rejected_.reject(g.error().message);
+        continue;
+      }
+      mapper_.emplace(*g, config_.mapping, config_.robot);
+      episode_ = e->episode();
+      robots_.clear();
+      pending_.clear();
+      ticks_.clear();
+      last_step_ = -1;
+      spdlog::info("episode {} on {}: a {} x {} map at {} m", episode_, e->scene(), g->width, g->height, g->resolution);
+    }
+  }
+
+  void take_frames() {
+    while (auto f = depth_r_->take()) {
+      const std::string what = "sensor/depth from '" + f->robot_id() + "' step " + std::to_string(f->step());
+      auto id = dds::robot_id_from_msg(f->robot_id(), what);
+      auto pose = dds::from_msg(f->pose(), what);
+      auto depth = dds::depth_from_msg(*f);
+      if (!id || !pose || !depth) {
+        rejected_.reject(!id ? id.error().message : !pose ? pose.error().message : depth.error().message);
+        continue;
+      }
+      const auto& k = f->intrinsics();
+      if (!(k.fx() > 0 && k.fy() > 0 && std::isfinite(k.cx()) && std::isfinite(k.cy()) &&
+            std::isfinite(k.mount_height_m()))) {
+        rejected_.reject(what + ": bad intrinsics");
+        continue;
+      }
+      mapping::DepthFrame frame{*id, static_cast<int>(f->step()), *pose, k.mount_height_m(),
+                                {k.width(), k.height(), k.fx(), k.fy(), k.cx(), k.cy()}, std::move(*depth)};
+      pending_[f->step()].push_back(std::move(frame));
+    }
+  }
+
+  /// Integrates the step of `tick` if all its frames are in (or `force`:
+  /// a later tick came, so the missing ones are not coming). False: wait.
+  bool try_integrate(const msg::SimTick& tick, bool force) {
+    if (tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;  // another episode's, or a repeat
+    auto& frames = pending_[tick.step()];
+    std::vector<mapping::DepthFrame> ordered;
+    std::set<RobotId> alive;
+    for (const std::string& name : tick.robots_alive()) {
+      const RobotId id(name);
+      alive.insert(id);
+      auto it = std::find_if(frames.begin(), frames.end(), [&](const auto& f) { return f.robot == id; });
+      if (it != frames.end()) ordered.push_back(std::move(*it));
+    }
+    if (ordered.size() < tick.robots_alive().size() && !force) {
+      for (auto& f : ordered) frames.push_back(std::move(f));  // put back; wait for the rest
+      return false;
+    }
+    for (const auto& f : frames)
+      if (!f.robot.empty() && !alive.count(f.robot)) rejected_.reject("sensor/depth from '" + f.robot.str() +
+                                                                      "': not in the fleet at step " +
+                                                                      std::to_string(tick.step()));
+    // The fleet of this step: newcomers join at their frame's pose, the departed leave.
+    for (auto it = robots_.begin(); it != robots_.end();) {
+      if (!alive.count(*it)) {
+        (void)mapper_->remove_robot(*it);
+        it = robots_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    for (const auto& f : ordered)
+      if (!robots_.count(f.robot)) {
+        if (auto ok = mapper_->add_robot(f.robot, f.pose); ok) robots_.insert(f.robot);
+        else rejected_.reject(ok.error().message);
+      }
+    const int integrated = mapper_->integrate_all(ordered);
+    episode_ = tick.episode();
+    last_step_ = static_cast<int>(tick.step());
+    pending_.erase(pending_.begin(), pending_.upper_bound(tick.step()));
+
+    MapPatch patch = encode_patch(mapper_->map(), mapper_->take_changed_tiles(), mapper_->tile_size());
+    patch.step = last_step_;
+    patch.version = ++version_;
+    patch_w_->write(dds::to_msg(patch, episode_));
+    if (last_step_ % args_.snapshot_every == 0 || tick.last()) {
+      MapSnapshot s = encode_snapshot(mapper_->map());
+      s.step = last_step_;
+      s.version = version_;
+      snapshot_w_->write(dds::to_msg(s, episode_));
+    }
+    char detail[120];
+    std::snprintf(detail, sizeof detail, "%d of %zu frames integrated, map version %u", integrated,
+                  tick.robots_alive().size(), version_);
+    health_.report(episode_, static_cast<std::uint32_t>(last_step_), "running",
+                   rejected_.count() + mapper_->rejections().frames_rejected(), detail);
+    return true;
+  }
+
+  MappingArgs args_;
+  Config config_;
+  dds::Participant participant_;
+  std::optional<mapping::Mapper> mapper_;
+  dds::Health health_;
+  dds::Rejections rejected_;
+  std::unique_ptr<dds::Writer<msg::MapPatchPubSubType>> patch_w_;
+  std::unique_ptr<dds::Writer<msg::MapSnapshotPubSubType>> snapshot_w_;
+  std::unique_ptr<dds::Reader<msg::DepthFramePubSubType>> depth_r_;
+  std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
+  std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
+  std::vector<msg::SimTick> ticks_;
+  std::map<std::uint32_t, std::vector<mapping::DepthFrame>> pending_;  // by step
+  std::set<RobotId> robots_;
+  std::uint32_t episode_{0};
+  std::uint32_t version_{0};
+  int last_step_{-1};
+};
+
+}  // namespace
+}  // namespace comap
+
+int main(int argc, char** argv) {
+  comap::MappingArgs args;
+  CLI::App app{"comap-mapping: the mapping service (depth frames in, map updates and snapshots out)"};
+  args.node.add_to(app);
+  app.add_option("--snapshot-every", args.snapshot_every, "steps between map snapshots")->check(CLI::PositiveNumber);
+  app.add_option("--strength", args.strength, "ownership strength: the strongest live mapping service is followed")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--best-effort", args.best_effort, "take sensor/depth best effort (for a simulator in real-time mode)");
+  app.add_option("--name", args.name, "instance name on services/health (e.g. mapping-standby)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    comap::init_logging("comap-" + args.name, args.node.log_level);
+    comap::dds::install_stop_handlers();
+    const comap::Config config = args.node.load_config();
+    spdlog::info("effective config:\n{}", comap::to_yaml(config));
+    comap::MappingService service(args, config);
+    return service.run();
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

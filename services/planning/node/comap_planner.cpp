@@ -1,0 +1,228 @@
+// comap-planner: the planning service. Keeps a copy of the fused map
+// (map/snapshot, then map/updates), and at every step of sim/clock runs the
+// fleet planner on it with the robots' poses (state/pose): global goals on
+// plan/goals at each planning cycle, an action per robot on control/actions,
+// and its status on plan/status (done once no frontier is reachable).
+//
+// The robots are those the tick lists, in its order. A robot that joins gets
+// a goal at once; one that leaves frees its goal for the others. Restarted
+// mid-run, the service starts from the latest snapshot and the next tick.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <map>
+#include <optional>
+
+#include "comap/core/log.hpp"
+#include "comap/dds/convert.hpp"
+#include "comap/dds/map_replica.hpp"
+#include "comap/dds/node.hpp"
+#include "comap/dds/topics.hpp"
+#include "comap/msg/mapPubSubTypes.h"
+#include "comap/msg/planPubSubTypes.h"
+#include "comap/msg/sensorPubSubTypes.h"
+#include "comap/msg/simPubSubTypes.h"
+#include "comap/planning/fleet_planner.hpp"
+
+using namespace std::chrono_literals;
+
+namespace comap {
+namespace {
+
+struct PlannerArgs {
+  dds::NodeArgs node;
+  std::string planner{"coscan"};
+  std::string local_planner{"fmm"};
+  std::uint64_t seed{1};
+  bool best_effort{false};
+};
+
+class PlannerService {
+ public:
+  PlannerService(const PlannerArgs& args, const Config& config)
+      : args_(args),
+        options_{config, args.planner, args.local_planner},
+        participant_(args.node.domain, "comap-planner", args.node.profile),
+        health_(participant_, "planner", "planner", args.node.health_every) {
+    planning::FleetPlanner check(options_);  // an unknown planner name fails here, at start
+    namespace t = dds::topics;
+    goals_w_ = std::make_unique<dds::Writer<msg::GoalAssignmentPubSubType>>(participant_, t::kGoals, t::state_stream());
+    actions_w_ = std::make_unique<dds::Writer<msg::ActionCommandPubSubType>>(participant_, t::kActions, t::stream());
+    status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::stream());
+    clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::stream());
+    pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::sensors(args.best_effort));
+    patch_r_ = std::make_unique<dds::Reader<msg::MapPatchPubSubType>>(participant_, t::kMapUpdates, t::map_updates());
+    snapshot_r_ = std::make_unique<dds::Reader<msg::MapSnapshotPubSubType>>(participant_, t::kMapSnapshot,
+                                                                            t::map_snapshot());
+    episode_r_ = std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(participant_, t::kEpisode,
+                                                                             t::state_stream());
+  }
+
+  int run() {
+    while (!dds::stop_requested()) {
+      take_episode();
+      take_map_and_poses();
+      while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
+      while (!ticks_.empty() && try_decide(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
+      if (!replica_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
+      clock_r_->wait(2ms);
+    }
+    return 0;
+  }
+
+ private:
+  void take_episode() {
+    while (auto e = episode_r_->take()) {
+      if (replica_ && e->episode() == episode_) {
+        if (e->done()) done_ = true;
+        continue;
+      }
+      auto g = dds::from_msg(e->map_frame(), "sim/episode " + std::to_string(e->episode()));
+      if (!g) {
+        rejected_.reject(g.error().message);
+        continue;
+      }
+      replica_.emplace(*g);
+      fleet_.emplace(options_);
+      episode_ = e->episode();
+      done_ = e->done();
+      poses_.clear();
+      ticks_.clear();
+      last_step_ = -1;
+      spdlog::info("episode {} on {}: planning with {} ({} local planner)", episode_, e->scene(), args_.planner,
+                   args_.local_planner);
+    }
+  }
+
+  void take_map_and_poses() {
+    while (auto p = pose_r_->take()) {
+      const std::string what = "state/pose from '" + p->robot_id() + "' step " + std::to_string(p->step());
+      auto id = dds::robot_id_from_msg(p->robot_id(), what);
+      auto pose = dds::from_msg(p->pose(), what);
+      if (!id || !pose) {
+        rejected_.reject(!id ? id.error().message : pose.error().message);
+        continue;
+      }
+      if (p->episode() == episode_) poses_[p->step()][*id] = {*id, *pose, p->bumped()};
+    }
+    if (!replica_) return;
+    while (auto s = snapshot_r_->take())
+      if (s->episode() == episode_ && (replica_->waiting_for_snapshot() || replica_->version() == 0))
+        if (auto ok = replica_->apply(*s); !ok) rejected_.reject(ok.error().message);
+    while (auto p = patch_r_->take())
+      if (p->episode() == episode_)
+        if (auto ok = replica_->apply(*p); !ok && !replica_->waiting_for_snapshot()) rejected_.reject(ok.error().message);
+  }
+
+  /// Decides the step of `tick` once its map and every listed robot's pose
+  /// are in (`force`: a later tick came; decide with what there is). False: wait.
+  bool try_decide(const msg::SimTick& tick, bool force) {
+    if (!replica_ || tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;
+    if (tick.last() || done_) return true;  // the horizon: nothing to decide
+    const int step = static_cast<int>(tick.step());
+    auto& poses = poses_[tick.step()];
+    std::vector<planning::RobotStatus> robots;
+    for (const std::string& name : tick.robots_alive())
+      if (auto it = poses.find(RobotId(name)); it != poses.end()) robots.push_back(it->second);
+    const bool complete = replica_->step() >= step && robots.size() == tick.robots_alive().size();
+    if (!complete && !force) return false;
+    if (!complete) spdlog::warn("step {}: deciding without {}", step, replica_->step() < step ? "its map" : "every pose");
+
+    auto decision = fleet_->decide(replica_->map(), robots);
+    last_step_ = step;
+    poses_.erase(poses_.begin(), poses_.upper_bound(tick.step()));
+    if (!decision) {
+      rejected_.reject("step " + std::to_string(step) + ": " + decision.error().message);
+      return true;
+    }
+    if (decision->planned && !decision->done) publish_goals(robots, step);
+    for (std::size_t i = 0; i < decision->actions.size(); ++i) {
+      msg::ActionCommand a;
+      a.robot_id(robots[i].id.str());
+      a.episode(episode_);
+      a.step(tick.step());
+      a.action(dds::to_msg(decision->actions[i]));
+      actions_w_->write(a);
+    }
+    const auto& stats = fleet_->stats();
+    msg::PlannerStatus s;
+    s.episode(episode_);
+    s.step(tick.step());
+    s.cycle(static_cast<std::uint32_t>(fleet_->cycle()));
+    s.done(decision->done);
+    s.reason(decision->reason);
+    s.plans(static_cast<std::uint32_t>(stats.plans));
+    s.plan_ms_total(stats.plan_s * 1e3);
+    s.goals_given_up(static_cast<std::uint32_t>(stats.goals_given_up));
+    status_w_->write(s);
+    if (decision->done) done_ = true;
+    char detail[160];
+    std::snprintf(detail, sizeof detail, "%zu robots, cycle %d, %d plans of %.1f ms on average%s", robots.size(),
+                  fleet_->cycle(), stats.plans, stats.plans ? stats.plan_s * 1e3 / stats.plans : 0.0,
+                  decision->done ? ", no reachable frontier" : "");
+    health_.report(episode_, tick.step(), done_ ? "done" : "running", rejected_.count(), detail);
+    return true;
+  }
+
+  void publish_goals(const std::vector<planning::RobotStatus>& robots, int step) {
+    for (const auto& r : robots) {
+      msg::GoalAssignment g;
+      g.robot_id(r.id.str());
+      g.episode(episode_);
+      g.cycle(static_cast<std::uint32_t>(fleet_->cycle()));
+      g.step(static_cast<std::uint32_t>(step));
+      const auto goal = fleet_->goal_of(r.id);
+      g.has_goal(goal.has_value());
+      if (goal) g.goal(dds::to_msg(*goal));
+      g.planner(args_.planner);
+      goals_w_->write(g);
+    }
+  }
+
+  PlannerArgs args_;
+  planning::FleetPlannerOptions options_;
+  dds::Participant participant_;
+  dds::Health health_;
+  dds::Rejections rejected_;
+  std::unique_ptr<dds::Writer<msg::GoalAssignmentPubSubType>> goals_w_;
+  std::unique_ptr<dds::Writer<msg::ActionCommandPubSubType>> actions_w_;
+  std::unique_ptr<dds::Writer<msg::PlannerStatusPubSubType>> status_w_;
+  std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
+  std::unique_ptr<dds::Reader<msg::RobotPosePubSubType>> pose_r_;
+  std::unique_ptr<dds::Reader<msg::MapPatchPubSubType>> patch_r_;
+  std::unique_ptr<dds::Reader<msg::MapSnapshotPubSubType>> snapshot_r_;
+  std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
+  std::optional<dds::MapReplica> replica_;
+  std::optional<planning::FleetPlanner> fleet_;
+  std::vector<msg::SimTick> ticks_;
+  std::map<std::uint32_t, std::map<RobotId, planning::RobotStatus>> poses_;  // by step
+  std::uint32_t episode_{0};
+  int last_step_{-1};
+  bool done_{false};
+};
+
+}  // namespace
+}  // namespace comap
+
+int main(int argc, char** argv) {
+  comap::PlannerArgs args;
+  CLI::App app{"comap-planner: the planning service (map and poses in, goals and actions out)"};
+  args.node.add_to(app);
+  app.add_option("--planner", args.planner, "global planner: nearest, greedy, vorseg, mtsp, coscan");
+  app.add_option("--local-planner", args.local_planner, "fmm or ompl");
+  app.add_option("--seed", args.seed, "seed of the planners (the config's seed)");
+  app.add_flag("--best-effort", args.best_effort, "take state/pose best effort (for a simulator in real-time mode)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    comap::init_logging("comap-planner", args.node.log_level);
+    comap::dds::install_stop_handlers();
+    comap::Config config = args.node.load_config();
+    config.seed = args.seed;
+    spdlog::info("effective config:\n{}", comap::to_yaml(config));
+    comap::PlannerService service(args, config);
+    return service.run();
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
