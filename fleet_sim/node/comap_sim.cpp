@@ -66,7 +66,7 @@ class SimService {
     namespace t = dds::topics;
     const dds::EndpointQos stream = t::stream(), sensors = t::sensors(realtime_);
     robots_w_ = std::make_unique<dds::Writer<msg::RobotInfoPubSubType>>(participant_, t::kRobots, t::presence());
-    pose_w_ = std::make_unique<dds::Writer<msg::RobotPosePubSubType>>(participant_, dds::topics::kPose, sensors);
+    pose_w_ = std::make_unique<dds::Writer<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(realtime_));
     depth_w_ = std::make_unique<dds::Writer<msg::DepthFramePubSubType>>(participant_, dds::topics::kDepth, sensors);
     clock_w_ = std::make_unique<dds::Writer<msg::SimTickPubSubType>>(participant_, dds::topics::kClock, stream);
     episode_w_ = std::make_unique<dds::Writer<msg::EpisodeStatusPubSubType>>(

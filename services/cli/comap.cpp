@@ -1,19 +1,36 @@
 // The comap command.
-//   comap demo [--seed S] [--out DIR]
+//   comap demo [--seed S] [--out DIR] [--inproc]     one episode (over DDS, or in this process)
 //   comap eval (--scene NAME|PATH.yaml ... | --suite gibson-like|mp3d-like|real) --planner p1,p2,...
 //              --robots N --episodes E --seed S [--max-steps M] [--jobs J] [--out DIR]
+//   comap up [--scene S] [--planner P] ...           every service as its own process, until Ctrl-C
+//   comap robot add [--id ID] [--near ID | --pose x,y,theta]
+//   comap robot remove ID
+//   comap status                                     services, episode, robots on the domain
+// Every subcommand that talks DDS takes --domain and --profile (default: the
+// loopback profile, which keeps all traffic on 127.0.0.1).
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
+#include <random>
+#include <thread>
 
 #include "comap/core/config.hpp"
 #include "comap/core/log.hpp"
+#include "comap/dds/convert.hpp"
+#include "comap/dds/node.hpp"
+#include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
+#include "comap/msg/fleetPubSubTypes.h"
+#include "comap/msg/healthPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"
+#include "recorder.hpp"
+#include "services.hpp"
 
 namespace fs = std::filesystem;
 using namespace comap;
@@ -107,14 +124,70 @@ int run_eval(const Common& common, const std::vector<std::string>& scenes, const
   return 0;
 }
 
+/// The DDS side of a subcommand: which domain, which profile.
+struct DdsOptions {
+  std::uint32_t domain = 0;
+  std::string profile;
+
+  void add(CLI::App* app, const char* domain_help = "DDS domain id") {
+    app->add_option("--domain", domain, domain_help)->check(CLI::Range(0, 232));
+    app->add_option("--profile", profile, "Fast DDS XML profile (default: the loopback profile)");
+  }
+};
+
+/// What the three services are started with.
+struct RunSpec {
+  DdsOptions dds;
+  std::string config_file;  ///< the effective config, written by the caller
+  std::string scene, planner, local_planner = "fmm", mode = "lockstep";
+  std::uint64_t seed = 1;
+  int robots = 3, max_steps = 0;
+  double rate_hz = 5.0;
+  std::string log_dir;
+  std::string log_level = "info";
+};
+
+std::vector<cli::ChildProcess> start_services(const RunSpec& r) {
+  std::vector<std::string> common{"--domain", std::to_string(r.dds.domain), "--config", r.config_file, "--log-level",
+                                  r.log_level};
+  if (!r.dds.profile.empty()) common.insert(common.end(), {"--profile", r.dds.profile});
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), common.begin(), common.end());
+    return extra;
+  };
+  const bool realtime = r.mode == "realtime";
+  std::vector<std::string> mapping_args = with({}), planner_args = with({"--planner", r.planner, "--local-planner",
+                                                                          r.local_planner, "--seed",
+                                                                          std::to_string(r.seed)});
+  if (realtime) mapping_args.push_back("--best-effort"), planner_args.push_back("--best-effort");
+  std::vector<cli::ChildProcess> out;
+  out.emplace_back("mapping", "comap-mapping", mapping_args, r.log_dir + "/mapping.log");
+  out.emplace_back("planner", "comap-planner", planner_args, r.log_dir + "/planner.log");
+  out.emplace_back("sim", "comap-sim",
+                   with({"--scene", r.scene, "--seed", std::to_string(r.seed), "--robots", std::to_string(r.robots),
+                         "--max-steps", std::to_string(r.max_steps), "--mode", r.mode, "--rate-hz",
+                         std::to_string(r.rate_hz)}),
+                   r.log_dir + "/sim.log");
+  return out;
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  if (!(f << text)) throw Exception(ErrorCode::kIoError, "cannot write '" + path + "'");
+}
+
+/// A domain of its own for a demo over DDS, so that it meets no other run.
+std::uint32_t private_domain() { return 100 + static_cast<std::uint32_t>(std::random_device{}() % 100); }
+
 int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_spec, const std::string& planner,
-             const std::string& out) {
+             const std::string& out, int max_steps, bool inproc, DdsOptions dds_options, bool domain_given) {
   episode::EvalSpec spec;
   spec.config = common.load();
   spec.config.seed = seed;
   init_logging("comap", common.log_level);
   check_planners({planner});
   spec.planners = {planner};
+  spec.max_steps = max_steps;
   spec.scenes = {episode::resolve_scene(scene_spec, spec.config)};
   fs::create_directories(out);
   spdlog::info("effective config:\n{}", to_yaml(spec.config));
@@ -123,26 +196,218 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
   o.config = spec.config;
   o.config.seed = episode::episode_seed(seed, 0, 0);
   o.global_planner = planner;
-  std::printf("comap demo: %d robots explore %s with the %s planner (seed %llu)\n", o.config.episode.robots,
-              spec.scenes[0].name.c_str(), planner.c_str(), static_cast<unsigned long long>(seed));
-  episode::Episode ep(spec.scenes[0].build(), o);
-  std::printf("scene: %.1f m² of explorable floor; horizon %d steps\n", ep.scene().explorable_area_m2, ep.max_steps());
+  o.max_steps = max_steps;
+  std::printf("comap demo: %d robots explore %s with the %s planner (seed %llu)%s\n", o.config.episode.robots,
+              spec.scenes[0].name.c_str(), planner.c_str(), static_cast<unsigned long long>(seed),
+              inproc ? ", in process" : "");
   const auto t0 = std::chrono::steady_clock::now();
-  episode::EpisodeRow row{ep.run([](int step, double cov) {
-                            if (step % 100 == 0) std::printf("  step %5d  coverage %5.1f %%\n", step, cov);
-                          }),
-                          0, 0};
+  episode::EpisodeRow row{{}, 0, 0};
+  std::optional<OccupancyMap> final_map;
+  if (inproc) {
+    episode::Episode ep(spec.scenes[0].build(), o);
+    std::printf("scene: %.1f m² of explorable floor; horizon %d steps\n", ep.scene().explorable_area_m2, ep.max_steps());
+    row.result = ep.run([](int step, double cov) {
+      if (step % 100 == 0) std::printf("  step %5d  coverage %5.1f %%\n", step, cov);
+    });
+    final_map = ep.map();
+  } else {
+    // The three services as processes on a domain of their own; the result
+    // is what they publish, recorded here.
+    if (!domain_given) dds_options.domain = private_domain();
+    RunSpec r;
+    r.dds = dds_options;
+    r.config_file = (fs::path(out) / "config.yaml").string();
+    write_text(r.config_file, to_yaml(o.config));
+    r.scene = scene_spec, r.planner = planner, r.seed = o.config.seed, r.robots = o.config.episode.robots;
+    r.max_steps = max_steps;
+    r.log_dir = (fs::path(out) / "logs").string();
+    r.log_level = common.log_level;
+    comap::dds::Participant participant(dds_options.domain, "comap-demo", dds_options.profile);
+    cli::Recorder recorder(participant);
+    std::printf("services: comap-mapping, comap-planner, comap-sim on DDS domain %u (logs in %s)\n", r.dds.domain,
+                r.log_dir.c_str());
+    auto services = start_services(r);
+    comap::dds::install_stop_handlers();
+    int printed = -1;
+    bool header = false;
+    while (!recorder.done()) {
+      recorder.poll();
+      const auto& st = recorder.status();
+      if (st && !header) {
+        std::printf("scene: %.1f m² of explorable floor; horizon %u steps\n", st->scene_area_m2(), st->max_steps());
+        header = true;
+      }
+      if (st && static_cast<int>(st->step()) / 100 > printed / 100 && st->step() % 100 == 0) {
+        printed = static_cast<int>(st->step());
+        std::printf("  step %5u  coverage %5.1f %%\n", st->step(), st->coverage_pct());
+        std::fflush(stdout);
+      }
+      for (auto& s : services)
+        if (!s.running())
+          throw Exception(ErrorCode::kInternal, "service " + s.name() + " exited with code " +
+                                                    std::to_string(s.exit_code()) + " (see " + s.log_path() + ")");
+      if (comap::dds::stop_requested()) throw Exception(ErrorCode::kInternal, "interrupted");
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    // Let the last patches and poses in, then stop the services.
+    for (int i = 0; i < 50; ++i) recorder.poll(), std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    for (auto& s : services) s.stop();
+    row.result = recorder.result(planner, o.config.seed);
+    if (recorder.map()) final_map = *recorder.map();
+  }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("done: %.1f %% coverage in %d steps (%s), %d global plans of %.1f ms on average, %d bumps; %.0f steps/s\n",
               row.result.coverage_pct, row.result.steps, row.result.terminated_by.c_str(), row.result.global_plans,
               row.result.global_plan_ms_mean, row.result.bumps, row.result.steps / s);
   episode::EvalResult result{{row}};
   episode::write_results(spec, result, out);
-  episode::write_trajectory_figure(ep.map(), row.result, (fs::path(out) / "map.png").string());
+  if (final_map) episode::write_trajectory_figure(*final_map, row.result, (fs::path(out) / "map.png").string());
   episode::write_coverage_figure("coverage on " + row.result.scene, {planner}, {{row.result.coverage_curve}},
                                  (fs::path(out) / "coverage.png").string());
   std::printf("wrote %s/map.png, coverage.png, results.json, results.csv, table.md\n", out.c_str());
   return 0;
+}
+
+int run_up(const Common& common, RunSpec r, const std::string& out) {
+  init_logging("comap", common.log_level);
+  Config config = common.load();
+  config.seed = r.seed;
+  config.episode.robots = r.robots;
+  check_planners({r.planner});
+  (void)episode::resolve_scene(r.scene, config);  // a bad scene fails here, not in a child
+  fs::create_directories(out);
+  r.config_file = (fs::path(out) / "config.yaml").string();
+  write_text(r.config_file, to_yaml(config));
+  r.log_dir = (fs::path(out) / "logs").string();
+  r.log_level = common.log_level;
+  comap::dds::install_stop_handlers();
+  auto services = start_services(r);
+  std::printf("comap up: %s with %d robots, the %s planner, %s, on DDS domain %u\n", r.scene.c_str(), r.robots,
+              r.planner.c_str(), r.mode.c_str(), r.dds.domain);
+  for (auto& s : services) std::printf("  %-8s pid %d  log %s\n", s.name().c_str(), s.pid(), s.log_path().c_str());
+  std::printf("comap status / comap robot add|remove --domain %u talk to them; Ctrl-C stops them\n", r.dds.domain);
+  std::fflush(stdout);
+  int code = 0;
+  while (!comap::dds::stop_requested()) {
+    for (auto& s : services)
+      if (!s.running() && code == 0) {
+        std::fprintf(stderr, "comap up: %s exited with code %d (see %s); stopping the others\n", s.name().c_str(),
+                     s.exit_code(), s.log_path().c_str());
+        code = 1;
+      }
+    if (code) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  for (auto& s : services) s.stop();
+  std::printf("comap up: stopped\n");
+  return code;
+}
+
+std::string request_id() {
+  return std::to_string(getpid()) + "-" +
+         std::to_string(std::chrono::steady_clock::now().time_since_epoch().count() % 1000000007);
+}
+
+/// Sends one fleet request and waits for the simulator's reply.
+template <class PubSub>
+int fleet_request(const DdsOptions& o, const char* topic, typename PubSub::type request, const std::string& what,
+                  double timeout_s) {
+  namespace t = comap::dds::topics;
+  comap::dds::Participant participant(o.domain, "comap-robot", o.profile);
+  comap::dds::Writer<PubSub> writer(participant, topic, t::stream());
+  comap::dds::Reader<msg::FleetReplyPubSubType> replies(participant, t::kFleetReply, t::stream());
+  const auto timeout = std::chrono::milliseconds(static_cast<int>(timeout_s * 1000));
+  if (!writer.wait_for_readers(1, timeout) || replies.matched_writers() < 1)
+    throw Exception(ErrorCode::kNotFound, "no simulator on DDS domain " + std::to_string(o.domain) + " (waited " +
+                                              CLI::detail::to_string(timeout_s) + " s; is `comap up` running?)");
+  request.request_id(request_id());
+  writer.write(request);
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto reply = replies.take(std::chrono::milliseconds(100));
+    if (!reply || reply->request_id() != request.request_id()) continue;
+    if (!reply->ok()) {
+      std::fprintf(stderr, "comap robot: %s refused: %s\n", what.c_str(), reply->error().c_str());
+      return 1;
+    }
+    std::printf("%s: robot '%s'\n", what.c_str(), reply->robot_id().c_str());
+    return 0;
+  }
+  throw Exception(ErrorCode::kInternal, "the simulator did not answer within " + CLI::detail::to_string(timeout_s) + " s");
+}
+
+int run_robot_add(const DdsOptions& o, const std::string& id, const std::string& near, const std::vector<double>& pose,
+                  double timeout_s) {
+  msg::SpawnRequest r;
+  r.robot_id(id);
+  r.near_robot_id(near);
+  if (!pose.empty()) {
+    if (pose.size() != 3 || !std::all_of(pose.begin(), pose.end(), [](double v) { return std::isfinite(v); }))
+      throw Exception(ErrorCode::kInvalidArgument, "--pose takes x,y,theta: three finite numbers");
+    r.has_pose(true);
+    r.pose(comap::dds::to_msg(Pose2(pose[0], pose[1], pose[2])));
+  }
+  return fleet_request<msg::SpawnRequestPubSubType>(o, comap::dds::topics::kSpawn, r, "added", timeout_s);
+}
+
+int run_robot_remove(const DdsOptions& o, const std::string& id, double timeout_s) {
+  msg::RemoveRequest r;
+  r.robot_id(id);
+  return fleet_request<msg::RemoveRequestPubSubType>(o, comap::dds::topics::kRemove, r, "removed", timeout_s);
+}
+
+int run_status(const DdsOptions& o, double wait_s) {
+  namespace t = comap::dds::topics;
+  comap::dds::Participant participant(o.domain, "comap-status", o.profile);
+  comap::dds::Reader<msg::ServiceHealthPubSubType> health(participant, t::kHealth, t::presence());
+  comap::dds::Reader<msg::EpisodeStatusPubSubType> episodes(participant, t::kEpisode, t::state_stream());
+  comap::dds::Reader<msg::RobotInfoPubSubType> robots(participant, t::kRobots, t::presence());
+  // Discovery and the transient-local state take a moment to arrive.
+  std::map<std::string, msg::ServiceHealth> services;
+  std::map<std::string, std::string> robot_of_handle;  // Fast DDS 2.9 has no get_key_value
+  std::map<std::string, std::string> alive;            // handle -> robot id
+  std::optional<msg::EpisodeStatus> episode;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int>(wait_s * 1000));
+  auto handle_key = [](const eprosima::fastdds::dds::SampleInfo& info) {
+    std::string k;
+    for (int i = 0; i < 16; ++i) k += static_cast<char>(info.instance_handle.value[i]);
+    return k;
+  };
+  while (std::chrono::steady_clock::now() < deadline) {
+    while (auto s = health.take_sample()) {
+      if (s->data) services[s->data->service()] = *s->data;
+      else
+        for (auto it = services.begin(); it != services.end();)
+          it = it->second.state() == "stopped" ? services.erase(it) : std::next(it);
+    }
+    while (auto e = episodes.take()) episode = *e;
+    while (auto s = robots.take_sample()) {
+      const std::string k = handle_key(s->info);
+      if (s->data) alive[k] = s->data->robot_id();
+      else alive.erase(k);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::printf("DDS domain %u\n", o.domain);
+  std::printf("services seen: %zu\n", services.size());
+  for (const auto& [name, h] : services)
+    std::printf("  %-16s pid %-7d %-8s step %-6u %s%s\n", name.c_str(), h.pid(), h.state().c_str(), h.step(),
+                h.detail().c_str(),
+                h.rejected() ? (", " + std::to_string(h.rejected()) + " rejected").c_str() : "");
+  if (episode)
+    std::printf("episode %u on %s: step %u of %u, coverage %.1f %% (%.1f of %.1f m²)%s%s\n", episode->episode(),
+                episode->scene().c_str(), episode->step(), episode->max_steps(), episode->coverage_pct(),
+                episode->explored_m2(), episode->scene_area_m2(), episode->done() ? ", done: " : "",
+                episode->reason().c_str());
+  else
+    std::printf("no episode\n");
+  std::vector<std::string> ids;
+  for (const auto& [k, id] : alive) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  std::printf("robots alive: %zu", ids.size());
+  for (const auto& id : ids) std::printf(" %s", id.c_str());
+  std::printf("\n");
+  return services.empty() && !episode ? 2 : 0;
 }
 
 }  // namespace
@@ -159,7 +424,54 @@ int main(int argc, char** argv) {
   demo->add_option("--out", demo_out, "output folder");
   demo->add_option("--scene", demo_scene, "NAME[:SEED] preset or PATH.yaml");
   demo->add_option("--planner", demo_planner, "global planner");
+  int demo_max_steps = 0;
+  bool demo_inproc = false;
+  DdsOptions demo_dds;
+  demo->add_option("--max-steps", demo_max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
+  demo->add_flag("--inproc", demo_inproc, "run the episode in this process instead of as DDS services");
+  demo_dds.add(demo, "DDS domain id (default: a random one in 100..199, private to this demo)");
   demo_common.add(demo);
+
+  Common up_common;
+  RunSpec up;
+  up.scene = "gibson-large:1";
+  up.planner = "coscan";
+  std::string up_out = "out/up";
+  auto* up_cmd = app.add_subcommand("up", "start every service as its own process; Ctrl-C stops them");
+  up.dds.add(up_cmd);
+  up_cmd->add_option("--scene", up.scene, "NAME[:SEED] preset or PATH.yaml");
+  up_cmd->add_option("--planner", up.planner, "global planner");
+  up_cmd->add_option("--local-planner", up.local_planner, "fmm or ompl");
+  up_cmd->add_option("--seed", up.seed, "seed for spawns, noise and planners");
+  up_cmd->add_option("--robots", up.robots, "robots at the start")->check(CLI::Range(0, 256));
+  up_cmd->add_option("--max-steps", up.max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
+  up_cmd->add_option("--mode", up.mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
+  up_cmd->add_option("--rate-hz", up.rate_hz, "steps per second in real time")->check(CLI::Range(0.1, 1000.0));
+  up_cmd->add_option("--out", up_out, "folder for the effective config and the services' logs");
+  up_common.add(up_cmd);
+
+  auto* robot = app.add_subcommand("robot", "add or remove a robot while a run goes on");
+  robot->require_subcommand(1);
+  DdsOptions robot_dds;
+  double robot_timeout = 10.0;
+  std::string add_id, add_near, remove_id;
+  std::vector<double> add_pose;
+  auto* add = robot->add_subcommand("add", "spawn a robot (near another one, at a pose, or anywhere free)");
+  add->add_option("--id", add_id, "its id (default: the simulator names it)");
+  auto* near_opt = add->add_option("--near", add_near, "spawn within the spawn radius of this robot");
+  add->add_option("--pose", add_pose, "x,y,theta in metres and radians")->delimiter(',')->excludes(near_opt);
+  auto* remove = robot->add_subcommand("remove", "take a robot out of the fleet");
+  remove->add_option("id", remove_id, "the robot's id")->required();
+  for (auto* c : {add, remove}) {
+    robot_dds.add(c);
+    c->add_option("--timeout", robot_timeout, "seconds to wait for the simulator")->check(CLI::Range(0.1, 600.0));
+  }
+
+  DdsOptions status_dds;
+  double status_wait = 1.5;
+  auto* status = app.add_subcommand("status", "the services, the episode and the robots on a domain");
+  status_dds.add(status);
+  status->add_option("--wait", status_wait, "seconds to listen")->check(CLI::Range(0.1, 600.0));
 
   std::vector<std::string> scenes, planners;
   std::string suite, out = "out/eval", local_planner = "fmm";
@@ -182,7 +494,13 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*demo) return run_demo(demo_common, demo_seed, demo_scene, demo_planner, demo_out);
+    if (*demo)
+      return run_demo(demo_common, demo_seed, demo_scene, demo_planner, demo_out, demo_max_steps, demo_inproc, demo_dds,
+                      demo->get_option("--domain")->count() > 0);
+    if (*up_cmd) return run_up(up_common, up, up_out);
+    if (*add) return run_robot_add(robot_dds, add_id, add_near, add_pose, robot_timeout);
+    if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
+    if (*status) return run_status(status_dds, status_wait);
     if (scenes.empty() && suite.empty()) throw Exception(ErrorCode::kInvalidArgument, "comap eval: give --scene or --suite");
     return run_eval(eval_common, scenes, suite, planners, robots, episodes, seed, max_steps, jobs, per_bin, local_planner,
                     out);

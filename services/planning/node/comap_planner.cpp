@@ -50,7 +50,7 @@ class PlannerService {
     actions_w_ = std::make_unique<dds::Writer<msg::ActionCommandPubSubType>>(participant_, t::kActions, t::stream());
     status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::stream());
     clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::stream());
-    pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::sensors(args.best_effort));
+    pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(args.best_effort));
     patch_r_ = std::make_unique<dds::Reader<msg::MapPatchPubSubType>>(participant_, t::kMapUpdates, t::map_updates());
     snapshot_r_ = std::make_unique<dds::Reader<msg::MapSnapshotPubSubType>>(participant_, t::kMapSnapshot,
                                                                             t::map_snapshot());

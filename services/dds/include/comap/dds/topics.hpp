@@ -30,10 +30,13 @@ inline EndpointQos presence() { return {Durability::kState, 1, false, 2.0, -1}; 
 /// Per-step streams (sim/clock, control/actions, plan/status, fleet/*):
 /// reliable, 64 samples per instance kept for slow readers.
 inline EndpointQos stream() { return {Durability::kStream, 64}; }
-/// sensor/depth and state/pose: reliable in lockstep, best effort in real time.
+/// sensor/depth and state/pose: reliable in lockstep, best effort in real
+/// time. Poses are small: 512 kept per robot, so that a recorder that falls
+/// behind for a second loses none.
 inline EndpointQos sensors(bool realtime) { return {Durability::kStream, 64, realtime}; }
+inline EndpointQos poses(bool realtime) { return {Durability::kStream, 512, realtime}; }
 /// sim/episode and plan/goals: per-step state that late joiners read too.
-inline EndpointQos state_stream() { return {Durability::kState, 64}; }
+inline EndpointQos state_stream() { return {Durability::kState, 512}; }
 /// map/updates and map/snapshot: exclusive ownership, so that readers follow
 /// the strongest live mapping service (a hot standby takes over). Readers
 /// pass any strength.

@@ -1,0 +1,86 @@
+#include "recorder.hpp"
+
+#include <algorithm>
+
+#include "comap/dds/convert.hpp"
+#include "comap/dds/topics.hpp"
+
+namespace comap::cli {
+
+namespace t = dds::topics;
+
+Recorder::Recorder(dds::Participant& p)
+    : pose_r_(std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(p, t::kPose, t::poses(false))),
+      goals_r_(std::make_unique<dds::Reader<msg::GoalAssignmentPubSubType>>(p, t::kGoals, t::state_stream())),
+      planner_r_(std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(p, t::kPlannerStatus, t::stream())),
+      episode_r_(std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(p, t::kEpisode, t::state_stream())),
+      patch_r_(std::make_unique<dds::Reader<msg::MapPatchPubSubType>>(p, t::kMapUpdates, t::map_updates())),
+      snapshot_r_(std::make_unique<dds::Reader<msg::MapSnapshotPubSubType>>(p, t::kMapSnapshot, t::map_snapshot())) {}
+
+void Recorder::poll() {
+  while (auto e = episode_r_->take()) {
+    if (!replica_)
+      if (auto g = dds::from_msg(e->map_frame(), "sim/episode")) replica_.emplace(*g);
+    coverage_[static_cast<int>(e->step())] = e->coverage_pct();
+    status_ = std::move(*e);
+  }
+  while (auto p = pose_r_->take()) {
+    auto pose = dds::from_msg(p->pose(), "state/pose");
+    if (!pose || p->robot_id().empty()) continue;
+    const RobotId id(p->robot_id());
+    const int step = static_cast<int>(p->step());
+    auto [it, fresh] = robots_.try_emplace(id);
+    episode::RobotRecord& r = it->second;
+    if (fresh) {
+      r.id = id;
+      r.joined_step = step;
+      join_order_.push_back(id);
+    }
+    r.trajectory.push_back(*pose);
+    r.bumps += p->bumped();
+    last_seen_[id] = step;
+  }
+  while (auto g = goals_r_->take())
+    if (g->has_goal() && !g->robot_id().empty())
+      if (auto goal = dds::from_msg(g->goal(), "plan/goals")) goals_[{RobotId(g->robot_id()), g->cycle()}] = *goal;
+  while (auto s = planner_r_->take()) planner_ = std::move(*s);
+  if (replica_) {
+    while (auto s = snapshot_r_->take())
+      if (replica_->waiting_for_snapshot()) (void)replica_->apply(*s);
+    while (auto p = patch_r_->take()) (void)replica_->apply(*p);
+  }
+}
+
+episode::EpisodeResult Recorder::result(const std::string& planner, std::uint64_t seed) const {
+  episode::EpisodeResult r;
+  r.planner = planner;
+  r.seed = seed;
+  if (status_) {
+    r.scene = status_->scene();
+    r.scene_area_m2 = status_->scene_area_m2();
+    r.steps = static_cast<int>(status_->step());
+    r.coverage_pct = status_->coverage_pct();
+    r.explored_m2 = status_->explored_m2();
+    r.terminated_by = status_->done() ? status_->reason() : "running";
+  }
+  if (planner_) {
+    r.global_plans = static_cast<int>(planner_->plans());
+    r.global_plan_ms_mean = planner_->plans() ? planner_->plan_ms_total() / planner_->plans() : 0.0;
+    r.goals_given_up = static_cast<int>(planner_->goals_given_up());
+  }
+  for (const auto& [step, cov] : coverage_) r.coverage_curve.push_back(cov);
+  for (const RobotId& id : join_order_) {
+    episode::RobotRecord rec = robots_.at(id);
+    if (last_seen_.at(id) < r.steps) rec.left_step = last_seen_.at(id) + 1;
+    for (const auto& [key, goal] : goals_)
+      if (key.first == id) rec.goals.push_back(goal);  // in cycle order: the map is sorted by (robot, cycle)
+    r.robot_records.push_back(std::move(rec));
+  }
+  std::stable_sort(r.robot_records.begin(), r.robot_records.end(),
+                   [](const auto& a, const auto& b) { return a.joined_step < b.joined_step; });
+  r.robots = static_cast<int>(r.robot_records.size());
+  for (const auto& rec : r.robot_records) r.bumps += rec.bumps;
+  return r;
+}
+
+}  // namespace comap::cli

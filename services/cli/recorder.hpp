@@ -1,0 +1,55 @@
+#pragma once
+// Builds an episode's result from what the services publish: trajectories
+// and bumps from state/pose, goals from plan/goals, the planner's counts from
+// plan/status, coverage per step and the ending from sim/episode, the final
+// map from map/updates. `comap demo` writes it exactly as the in-process
+// episode writes its own, so the two results.json can be compared.
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "comap/dds/map_replica.hpp"
+#include "comap/dds/participant.hpp"
+#include "comap/episode/episode.hpp"
+#include "comap/msg/mapPubSubTypes.h"
+#include "comap/msg/planPubSubTypes.h"
+#include "comap/msg/sensorPubSubTypes.h"
+#include "comap/msg/simPubSubTypes.h"
+
+namespace comap::cli {
+
+class Recorder final {
+ public:
+  explicit Recorder(dds::Participant& participant);
+
+  /// Takes whatever came in. Call often: the services do not wait for it.
+  void poll();
+  /// The last sim/episode sample, once one came.
+  const std::optional<msg::EpisodeStatus>& status() const { return status_; }
+  bool done() const { return status_ && status_->done(); }
+
+  /// The result so far (final once done()). `planner` and `seed` are for the record.
+  episode::EpisodeResult result(const std::string& planner, std::uint64_t seed) const;
+  /// The final map, once the first sim/episode sample gave its frame.
+  const OccupancyMap* map() const { return replica_ ? &replica_->map() : nullptr; }
+
+ private:
+  std::unique_ptr<dds::Reader<msg::RobotPosePubSubType>> pose_r_;
+  std::unique_ptr<dds::Reader<msg::GoalAssignmentPubSubType>> goals_r_;
+  std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> planner_r_;
+  std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
+  std::unique_ptr<dds::Reader<msg::MapPatchPubSubType>> patch_r_;
+  std::unique_ptr<dds::Reader<msg::MapSnapshotPubSubType>> snapshot_r_;
+  std::optional<msg::EpisodeStatus> status_;
+  std::optional<msg::PlannerStatus> planner_;
+  std::optional<dds::MapReplica> replica_;
+  std::map<int, double> coverage_;                      // by step
+  std::map<RobotId, episode::RobotRecord> robots_;
+  std::map<RobotId, int> last_seen_;                    // step of the latest pose
+  std::map<std::pair<RobotId, std::uint32_t>, Point2> goals_;  // (robot, cycle) -> goal
+  std::vector<RobotId> join_order_;
+};
+
+}  // namespace comap::cli

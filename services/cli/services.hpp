@@ -1,0 +1,46 @@
+#pragma once
+// The comap services as child processes of the comap command: started with
+// their arguments and a log file each, stopped with SIGTERM (SIGKILL after a
+// grace period). Used by `comap up` and by `comap demo` over DDS.
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+namespace comap::cli {
+
+/// The folder holding the comap programs (the one this executable is in).
+std::string program_dir();
+
+class ChildProcess final {
+ public:
+  /// Starts `program` (a name in program_dir(), or a path) with `args`;
+  /// stdout and stderr go to `log_path`. Throws comap::Exception if it
+  /// cannot start.
+  ChildProcess(const std::string& name, const std::string& program, const std::vector<std::string>& args,
+               const std::string& log_path);
+  ~ChildProcess();
+  ChildProcess(ChildProcess&& other) noexcept;
+  ChildProcess(const ChildProcess&) = delete;
+  ChildProcess& operator=(const ChildProcess&) = delete;
+
+  const std::string& name() const { return name_; }
+  pid_t pid() const { return pid_; }
+  const std::string& log_path() const { return log_path_; }
+  /// False once it has exited; exit_code() then says how.
+  bool running();
+  int exit_code() const { return exit_code_; }
+  /// SIGTERM, then SIGKILL if it is still there after `grace`. Returns its exit code.
+  int stop(std::chrono::milliseconds grace = std::chrono::milliseconds(5000));
+  /// SIGKILL now (a crash, for fault tests).
+  void kill_hard();
+
+ private:
+  std::string name_, log_path_;
+  pid_t pid_{-1};
+  int exit_code_{0};
+};
+
+}  // namespace comap::cli
