@@ -60,7 +60,7 @@ class SimService {
         config_(std::move(config)),
         participant_(args.node.domain, "comap-sim", args.node.profile),
         sim_(sim::resolve_scene(args.scene, config_).build(), config_),
-        replica_(sim_.scene().map_geometry(config_.map.size_cells)),
+        map_(participant_, "sim", sim_.scene().map_geometry(config_.map.size_cells), args.episode),
         health_(participant_, "sim", "sim", args.node.health_every),
         realtime_(args.mode == "realtime") {
     namespace t = dds::topics;
@@ -77,8 +77,6 @@ class SimService {
     actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, stream);
     status_r_ = std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(participant_, dds::topics::kPlannerStatus,
                                                                             stream);
-    patch_r_ = std::make_unique<dds::Reader<msg::MapPatchPubSubType>>(participant_, t::kMapUpdates, t::map_updates());
-    snapshot_r_ = std::make_unique<dds::Reader<msg::MapSnapshotPubSubType>>(participant_, t::kMapSnapshot, t::map_snapshot());
     max_steps_ = args.max_steps > 0 ? args.max_steps : config_.episode.horizon_steps(sim_.scene().explorable_area_m2);
     const int robots = args.robots >= 0 ? args.robots : config_.episode.robots;
     for (int i = 0; i < robots; ++i) {
@@ -147,7 +145,7 @@ class SimService {
     // writer of control/actions) before the first step.
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.wait_services_s);
     bool logged = false;
-    while (depth_w_->matched_readers() < 1 || actions_r_->matched_writers() < 1 || patch_r_->matched_writers() < 1) {
+    while (depth_w_->matched_readers() < 1 || actions_r_->matched_writers() < 1) {
       if (dds::stop_requested()) return false;
       if (Clock::now() > deadline) {
         spdlog::error("no mapping or planning service on domain {} after {:.0f} s (matched: mapping {}, planner {})",
@@ -265,15 +263,11 @@ class SimService {
         planner_reason_ = s->reason();
       }
     }
-    while (auto snap = snapshot_r_->take())
-      if (replica_.waiting_for_snapshot())
-        if (auto ok = replica_.apply(*snap); !ok) rejected_.reject(ok.error().message);
-    while (auto p = patch_r_->take())
-      if (auto ok = replica_.apply(*p); !ok && !replica_.waiting_for_snapshot()) rejected_.reject(ok.error().message);
+    for (const auto& why : map_.poll()) rejected_.reject(why);
   }
 
   bool step_complete(bool last) const {
-    if (replica_.step() < step_) return false;
+    if (map_.replica().step() < step_) return false;
     if (last) return true;
     if (planner_step_ < step_) return false;
     if (planner_done_) return true;
@@ -292,7 +286,7 @@ class SimService {
       if (Clock::now() > deadline) {
         ++timeouts_;
         spdlog::warn("step {}: no {} after {:.1f} s; robots without an action stop", step_,
-                     replica_.step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
+                     map_.replica().step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
         return;
       }
       actions_r_->wait(2ms);
@@ -300,11 +294,11 @@ class SimService {
   }
 
   void publish_status(bool done, const std::string& reason) {
-    const auto cov = mapping::coverage(replica_.map(), sim_.scene());
+    const auto cov = mapping::coverage(map_.replica().map(), sim_.scene());
     msg::EpisodeStatus s;
     s.episode(args_.episode);
     s.scene(sim_.scene().name);
-    s.map_frame(dds::to_msg(replica_.map().geometry()));
+    s.map_frame(dds::to_msg(map_.replica().map().geometry()));
     s.scene_area_m2(sim_.scene().explorable_area_m2);
     s.max_steps(static_cast<std::uint32_t>(max_steps_));
     s.step(static_cast<std::uint32_t>(step_));
@@ -349,7 +343,7 @@ class SimService {
   Config config_;
   dds::Participant participant_;
   sim::FleetSim sim_;
-  dds::MapReplica replica_;
+  dds::MapFollower map_;
   dds::Health health_;
   dds::Rejections rejected_;
   bool realtime_;
@@ -363,8 +357,6 @@ class SimService {
   std::unique_ptr<dds::Reader<msg::RemoveRequestPubSubType>> remove_r_;
   std::unique_ptr<dds::Reader<msg::ActionCommandPubSubType>> actions_r_;
   std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> status_r_;
-  std::unique_ptr<dds::Reader<msg::MapPatchPubSubType>> patch_r_;
-  std::unique_ptr<dds::Reader<msg::MapSnapshotPubSubType>> snapshot_r_;
   std::map<RobotId, std::pair<int, Action>> latest_action_;  // step it was for, action
   int step_{0};
   int max_steps_{0};

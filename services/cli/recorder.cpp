@@ -14,13 +14,12 @@ Recorder::Recorder(dds::Participant& p)
       goals_r_(std::make_unique<dds::Reader<msg::GoalAssignmentPubSubType>>(p, t::kGoals, t::state_stream())),
       planner_r_(std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(p, t::kPlannerStatus, t::stream())),
       episode_r_(std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(p, t::kEpisode, t::state_stream())),
-      patch_r_(std::make_unique<dds::Reader<msg::MapPatchPubSubType>>(p, t::kMapUpdates, t::map_updates())),
-      snapshot_r_(std::make_unique<dds::Reader<msg::MapSnapshotPubSubType>>(p, t::kMapSnapshot, t::map_snapshot())) {}
+      participant_(p) {}
 
 void Recorder::poll() {
   while (auto e = episode_r_->take()) {
-    if (!replica_)
-      if (auto g = dds::from_msg(e->map_frame(), "sim/episode")) replica_.emplace(*g);
+    if (!map_)
+      if (auto g = dds::from_msg(e->map_frame(), "sim/episode")) map_.emplace(participant_, "recorder", *g, e->episode());
     coverage_[static_cast<int>(e->step())] = e->coverage_pct();
     status_ = std::move(*e);
   }
@@ -44,11 +43,7 @@ void Recorder::poll() {
     if (g->has_goal() && !g->robot_id().empty())
       if (auto goal = dds::from_msg(g->goal(), "plan/goals")) goals_[{RobotId(g->robot_id()), g->cycle()}] = *goal;
   while (auto s = planner_r_->take()) planner_ = std::move(*s);
-  if (replica_) {
-    while (auto s = snapshot_r_->take())
-      if (replica_->waiting_for_snapshot()) (void)replica_->apply(*s);
-    while (auto p = patch_r_->take()) (void)replica_->apply(*p);
-  }
+  if (map_) (void)map_->poll();
 }
 
 episode::EpisodeResult Recorder::result(const std::string& planner, std::uint64_t seed) const {

@@ -33,18 +33,17 @@ class Recorder final {
   /// The result so far (final once done()). `planner` and `seed` are for the record.
   episode::EpisodeResult result(const std::string& planner, std::uint64_t seed) const;
   /// The final map, once the first sim/episode sample gave its frame.
-  const OccupancyMap* map() const { return replica_ ? &replica_->map() : nullptr; }
+  const OccupancyMap* map() const { return map_ ? &map_->replica().map() : nullptr; }
 
  private:
   std::unique_ptr<dds::Reader<msg::RobotPosePubSubType>> pose_r_;
   std::unique_ptr<dds::Reader<msg::GoalAssignmentPubSubType>> goals_r_;
   std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> planner_r_;
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
-  std::unique_ptr<dds::Reader<msg::MapPatchPubSubType>> patch_r_;
-  std::unique_ptr<dds::Reader<msg::MapSnapshotPubSubType>> snapshot_r_;
   std::optional<msg::EpisodeStatus> status_;
   std::optional<msg::PlannerStatus> planner_;
-  std::optional<dds::MapReplica> replica_;
+  dds::Participant& participant_;
+  std::optional<dds::MapFollower> map_;
   std::map<int, double> coverage_;                      // by step
   std::map<RobotId, episode::RobotRecord> robots_;
   std::map<RobotId, int> last_seen_;                    // step of the latest pose

@@ -2,6 +2,9 @@
 
 #include "comap/core/map_codec.hpp"
 #include "comap/dds/convert.hpp"
+#include "comap/dds/topics.hpp"
+
+#include <chrono>
 
 namespace comap::dds {
 
@@ -36,6 +39,42 @@ Result<void> MapReplica::apply(const msg::MapSnapshot& m) {
   episode_ = m.episode();
   gap_ = false;
   return {};
+}
+
+MapFollower::MapFollower(Participant& p, const std::string& name, const GridGeometry& geometry, std::uint32_t episode)
+    : name_(name),
+      episode_(episode),
+      replica_(geometry),
+      patches_(std::make_unique<Reader<msg::MapPatchPubSubType>>(p, topics::kMapUpdates, topics::map_updates())),
+      snapshots_(std::make_unique<Reader<msg::MapSnapshotPubSubType>>(p, topics::kMapSnapshot, topics::map_snapshot())),
+      resync_(std::make_unique<Writer<msg::MapResyncRequestPubSubType>>(p, topics::kMapResync, topics::stream())) {}
+
+MapFollower::~MapFollower() = default;
+
+std::vector<std::string> MapFollower::poll() {
+  std::vector<std::string> refused;
+  // A snapshot only matters when it fills a gap or starts the copy; the
+  // latest one is kept by the reader (keep last 1), so nothing is lost here.
+  while (auto s = snapshots_->take())
+    if (s->episode() == episode_ && (replica_.waiting_for_snapshot() || replica_.version() == 0))
+      if (auto ok = replica_.apply(*s); !ok) refused.push_back(ok.error().message);
+  while (auto p = patches_->take()) {
+    if (p->episode() != episode_) continue;
+    if (auto ok = replica_.apply(*p); !ok && !replica_.waiting_for_snapshot()) refused.push_back(ok.error().message);
+  }
+  if (replica_.waiting_for_snapshot()) {
+    const std::int64_t now = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                 std::chrono::steady_clock::now().time_since_epoch())
+                                 .count();
+    if (now - last_request_ms_ >= 500) {
+      msg::MapResyncRequest r;
+      r.requester(name_);
+      r.have_version(replica_.version());
+      resync_->write(r);
+      last_request_ms_ = now;
+    }
+  }
+  return refused;
 }
 
 }  // namespace comap::dds

@@ -60,6 +60,8 @@ class MappingService {
     clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::stream());
     episode_r_ = std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(participant_, t::kEpisode,
                                                                              t::state_stream());
+    resync_r_ = std::make_unique<dds::Reader<msg::MapResyncRequestPubSubType>>(participant_, t::kMapResync,
+                                                                               t::stream());
   }
 
   int run() {
@@ -71,6 +73,7 @@ class MappingService {
         continue;
       }
       take_frames();
+      answer_resync_requests();
       while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
       while (!ticks_.empty() && try_integrate(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
       depth_r_->wait(2ms);
@@ -120,6 +123,20 @@ class MappingService {
     }
   }
 
+  /// A reader that missed a patch asked for the whole map: send it now.
+  void answer_resync_requests() {
+    bool asked = false;
+    while (auto r = resync_r_->take()) asked = true;
+    if (asked && last_step_ >= 0) publish_snapshot();
+  }
+
+  void publish_snapshot() {
+    MapSnapshot s = encode_snapshot(mapper_->map());
+    s.step = last_step_;
+    s.version = version_;
+    snapshot_w_->write(dds::to_msg(s, episode_));
+  }
+
   /// Integrates the step of `tick` if all its frames are in (or `force`:
   /// a later tick came, so the missing ones are not coming). False: wait.
   bool try_integrate(const msg::SimTick& tick, bool force) {
@@ -164,12 +181,7 @@ class MappingService {
     patch.step = last_step_;
     patch.version = ++version_;
     patch_w_->write(dds::to_msg(patch, episode_));
-    if (last_step_ % args_.snapshot_every == 0 || tick.last()) {
-      MapSnapshot s = encode_snapshot(mapper_->map());
-      s.step = last_step_;
-      s.version = version_;
-      snapshot_w_->write(dds::to_msg(s, episode_));
-    }
+    if (last_step_ % args_.snapshot_every == 0 || tick.last()) publish_snapshot();
     char detail[120];
     std::snprintf(detail, sizeof detail, "%d of %zu frames integrated, map version %u", integrated,
                   tick.robots_alive().size(), version_);
@@ -189,6 +201,7 @@ class MappingService {
   std::unique_ptr<dds::Reader<msg::DepthFramePubSubType>> depth_r_;
   std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
+  std::unique_ptr<dds::Reader<msg::MapResyncRequestPubSubType>> resync_r_;
   std::vector<msg::SimTick> ticks_;
   std::map<std::uint32_t, std::vector<mapping::DepthFrame>> pending_;  // by step
   std::set<RobotId> robots_;

@@ -51,9 +51,6 @@ class PlannerService {
     status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::stream());
     clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::stream());
     pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(args.best_effort));
-    patch_r_ = std::make_unique<dds::Reader<msg::MapPatchPubSubType>>(participant_, t::kMapUpdates, t::map_updates());
-    snapshot_r_ = std::make_unique<dds::Reader<msg::MapSnapshotPubSubType>>(participant_, t::kMapSnapshot,
-                                                                            t::map_snapshot());
     episode_r_ = std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(participant_, t::kEpisode,
                                                                              t::state_stream());
   }
@@ -64,7 +61,7 @@ class PlannerService {
       take_map_and_poses();
       while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
       while (!ticks_.empty() && try_decide(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
-      if (!replica_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
+      if (!map_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
       clock_r_->wait(2ms);
     }
     return 0;
@@ -73,7 +70,7 @@ class PlannerService {
  private:
   void take_episode() {
     while (auto e = episode_r_->take()) {
-      if (replica_ && e->episode() == episode_) {
+      if (map_ && e->episode() == episode_) {
         if (e->done()) done_ = true;
         continue;
       }
@@ -82,7 +79,8 @@ class PlannerService {
         rejected_.reject(g.error().message);
         continue;
       }
-      replica_.emplace(*g);
+      map_.reset();
+      map_.emplace(participant_, "planner", *g, e->episode());
       fleet_.emplace(options_);
       episode_ = e->episode();
       done_ = e->done();
@@ -105,30 +103,26 @@ class PlannerService {
       }
       if (p->episode() == episode_) poses_[p->step()][*id] = {*id, *pose, p->bumped()};
     }
-    if (!replica_) return;
-    while (auto s = snapshot_r_->take())
-      if (s->episode() == episode_ && (replica_->waiting_for_snapshot() || replica_->version() == 0))
-        if (auto ok = replica_->apply(*s); !ok) rejected_.reject(ok.error().message);
-    while (auto p = patch_r_->take())
-      if (p->episode() == episode_)
-        if (auto ok = replica_->apply(*p); !ok && !replica_->waiting_for_snapshot()) rejected_.reject(ok.error().message);
+    if (map_)
+      for (const auto& why : map_->poll()) rejected_.reject(why);
   }
 
   /// Decides the step of `tick` once its map and every listed robot's pose
   /// are in (`force`: a later tick came; decide with what there is). False: wait.
   bool try_decide(const msg::SimTick& tick, bool force) {
-    if (!replica_ || tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;
+    if (!map_ || tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;
     if (tick.last() || done_) return true;  // the horizon: nothing to decide
     const int step = static_cast<int>(tick.step());
     auto& poses = poses_[tick.step()];
     std::vector<planning::RobotStatus> robots;
     for (const std::string& name : tick.robots_alive())
       if (auto it = poses.find(RobotId(name)); it != poses.end()) robots.push_back(it->second);
-    const bool complete = replica_->step() >= step && robots.size() == tick.robots_alive().size();
+    const dds::MapReplica& replica = map_->replica();
+    const bool complete = replica.step() >= step && robots.size() == tick.robots_alive().size();
     if (!complete && !force) return false;
-    if (!complete) spdlog::warn("step {}: deciding without {}", step, replica_->step() < step ? "its map" : "every pose");
+    if (!complete) spdlog::warn("step {}: deciding without {}", step, replica.step() < step ? "its map" : "every pose");
 
-    auto decision = fleet_->decide(replica_->map(), robots);
+    auto decision = fleet_->decide(replica.map(), robots);
     last_step_ = step;
     poses_.erase(poses_.begin(), poses_.upper_bound(tick.step()));
     if (!decision) {
@@ -189,10 +183,8 @@ class PlannerService {
   std::unique_ptr<dds::Writer<msg::PlannerStatusPubSubType>> status_w_;
   std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
   std::unique_ptr<dds::Reader<msg::RobotPosePubSubType>> pose_r_;
-  std::unique_ptr<dds::Reader<msg::MapPatchPubSubType>> patch_r_;
-  std::unique_ptr<dds::Reader<msg::MapSnapshotPubSubType>> snapshot_r_;
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
-  std::optional<dds::MapReplica> replica_;
+  std::optional<dds::MapFollower> map_;
   std::optional<planning::FleetPlanner> fleet_;
   std::vector<msg::SimTick> ticks_;
   std::map<std::uint32_t, std::map<RobotId, planning::RobotStatus>> poses_;  // by step

@@ -6,11 +6,15 @@
 // the copy whole.
 
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "comap/core/occupancy_map.hpp"
 #include "comap/core/result.hpp"
+#include "comap/dds/participant.hpp"
 #include "comap/msg/map.h"
+#include "comap/msg/mapPubSubTypes.h"
 
 namespace comap::dds {
 
@@ -39,6 +43,29 @@ class MapReplica final {
   std::uint32_t episode_{0};
   int step_{-1};
   bool gap_{false};
+};
+
+/// A replica kept from the map topics: it takes patches and snapshots of
+/// one episode and, on a gap, asks the mapping services for a snapshot on
+/// map/resync (at most twice a second).
+class MapFollower final {
+ public:
+  MapFollower(Participant& participant, const std::string& name, const GridGeometry& geometry,
+              std::uint32_t episode);
+  ~MapFollower();
+
+  /// Takes what came in. Returns the messages refused (malformed), with why.
+  std::vector<std::string> poll();
+  const MapReplica& replica() const { return replica_; }
+
+ private:
+  std::string name_;
+  std::uint32_t episode_;
+  MapReplica replica_;
+  std::unique_ptr<Reader<msg::MapPatchPubSubType>> patches_;
+  std::unique_ptr<Reader<msg::MapSnapshotPubSubType>> snapshots_;
+  std::unique_ptr<Writer<msg::MapResyncRequestPubSubType>> resync_;
+  std::int64_t last_request_ms_{0};
 };
 
 }  // namespace comap::dds

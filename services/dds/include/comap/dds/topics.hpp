@@ -15,6 +15,7 @@ inline constexpr const char* kDepth = "sensor/depth";
 inline constexpr const char* kPose = "state/pose";
 inline constexpr const char* kMapUpdates = "map/updates";
 inline constexpr const char* kMapSnapshot = "map/snapshot";
+inline constexpr const char* kMapResync = "map/resync";
 inline constexpr const char* kGoals = "plan/goals";
 inline constexpr const char* kActions = "control/actions";
 inline constexpr const char* kPlannerStatus = "plan/status";
@@ -38,9 +39,10 @@ inline EndpointQos poses(bool realtime) { return {Durability::kStream, 512, real
 /// sim/episode and plan/goals: per-step state that late joiners read too.
 inline EndpointQos state_stream() { return {Durability::kState, 512}; }
 /// map/updates and map/snapshot: exclusive ownership, so that readers follow
-/// the strongest live mapping service (a hot standby takes over). Readers
-/// pass any strength.
-inline EndpointQos map_updates(int strength = 0) { return {Durability::kStream, 64, false, 0, strength}; }
-inline EndpointQos map_snapshot(int strength = 0) { return {Durability::kState, 1, false, 0, strength}; }
+/// the strongest live mapping service, with a 1 s liveliness lease, so that
+/// a hot standby takes over a second after the primary dies. Readers pass
+/// any strength.
+inline EndpointQos map_updates(int strength = 0) { return {Durability::kStream, 64, false, 1.0, strength}; }
+inline EndpointQos map_snapshot(int strength = 0) { return {Durability::kState, 1, false, 1.0, strength}; }
 
 }  // namespace comap::dds::topics
