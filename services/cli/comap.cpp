@@ -223,7 +223,7 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
     r.log_dir = (fs::path(out) / "logs").string();
     r.log_level = common.log_level;
     comap::dds::Participant participant(dds_options.domain, "comap-demo", dds_options.profile);
-    cli::Recorder recorder(participant);
+    cli::Recorder recorder(participant, false);
     std::printf("services: comap-mapping, comap-planner, comap-sim on DDS domain %u (logs in %s)\n", r.dds.domain,
                 r.log_dir.c_str());
     auto services = start_services(r);

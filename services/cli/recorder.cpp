@@ -9,11 +9,12 @@ namespace comap::cli {
 
 namespace t = dds::topics;
 
-Recorder::Recorder(dds::Participant& p)
-    : pose_r_(std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(p, t::kPose, t::poses(false))),
+Recorder::Recorder(dds::Participant& p, bool realtime)
+    : pose_r_(std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(p, t::kPose, t::poses(realtime))),
       goals_r_(std::make_unique<dds::Reader<msg::GoalAssignmentPubSubType>>(p, t::kGoals, t::state_stream())),
       planner_r_(std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(p, t::kPlannerStatus, t::stream())),
       episode_r_(std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(p, t::kEpisode, t::state_stream())),
+      clock_r_(std::make_unique<dds::Reader<msg::SimTickPubSubType>>(p, t::kClock, t::stream())),
       participant_(p) {}
 
 void Recorder::poll() {
@@ -33,12 +34,15 @@ void Recorder::poll() {
     if (fresh) {
       r.id = id;
       r.joined_step = step;
-      join_order_.push_back(id);
     }
     r.trajectory.push_back(*pose);
     r.bumps += p->bumped();
     last_seen_[id] = step;
   }
+  while (auto tick = clock_r_->take())
+    for (const std::string& name : tick->robots_alive())
+      if (std::find(join_order_.begin(), join_order_.end(), RobotId(name)) == join_order_.end())
+        join_order_.emplace_back(name);
   while (auto g = goals_r_->take())
     if (g->has_goal() && !g->robot_id().empty())
       if (auto goal = dds::from_msg(g->goal(), "plan/goals")) goals_[{RobotId(g->robot_id()), g->cycle()}] = *goal;
@@ -65,6 +69,7 @@ episode::EpisodeResult Recorder::result(const std::string& planner, std::uint64_
   }
   for (const auto& [step, cov] : coverage_) r.coverage_curve.push_back(cov);
   for (const RobotId& id : join_order_) {
+    if (!robots_.count(id)) continue;  // listed, but none of its poses came
     episode::RobotRecord rec = robots_.at(id);
     if (last_seen_.at(id) < r.steps) rec.left_step = last_seen_.at(id) + 1;
     for (const auto& [key, goal] : goals_)

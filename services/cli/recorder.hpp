@@ -22,7 +22,8 @@ namespace comap::cli {
 
 class Recorder final {
  public:
-  explicit Recorder(dds::Participant& participant);
+  /// `realtime`: the simulator publishes poses best effort (its real-time mode).
+  Recorder(dds::Participant& participant, bool realtime);
 
   /// Takes whatever came in. Call often: the services do not wait for it.
   void poll();
@@ -40,6 +41,7 @@ class Recorder final {
   std::unique_ptr<dds::Reader<msg::GoalAssignmentPubSubType>> goals_r_;
   std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> planner_r_;
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
+  std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
   std::optional<msg::EpisodeStatus> status_;
   std::optional<msg::PlannerStatus> planner_;
   dds::Participant& participant_;
@@ -48,7 +50,7 @@ class Recorder final {
   std::map<RobotId, episode::RobotRecord> robots_;
   std::map<RobotId, int> last_seen_;                    // step of the latest pose
   std::map<std::pair<RobotId, std::uint32_t>, Point2> goals_;  // (robot, cycle) -> goal
-  std::vector<RobotId> join_order_;
+  std::vector<RobotId> join_order_;                     // as sim/clock lists them: the simulator's order
 };
 
 }  // namespace comap::cli

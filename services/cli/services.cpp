@@ -45,6 +45,17 @@ ChildProcess::ChildProcess(ChildProcess&& o) noexcept
   o.pid_ = -1;
 }
 
+ChildProcess& ChildProcess::operator=(ChildProcess&& o) noexcept {
+  if (this == &o) return *this;
+  if (pid_ > 0) stop(std::chrono::milliseconds(2000));
+  name_ = std::move(o.name_);
+  log_path_ = std::move(o.log_path_);
+  pid_ = o.pid_;
+  exit_code_ = o.exit_code_;
+  o.pid_ = -1;
+  return *this;
+}
+
 ChildProcess::~ChildProcess() {
   if (pid_ > 0) stop(std::chrono::milliseconds(2000));
 }

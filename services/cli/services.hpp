@@ -23,6 +23,8 @@ class ChildProcess final {
                const std::string& log_path);
   ~ChildProcess();
   ChildProcess(ChildProcess&& other) noexcept;
+  /// Stops the process this one holds, if any, and takes over `other`'s.
+  ChildProcess& operator=(ChildProcess&& other) noexcept;
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
 

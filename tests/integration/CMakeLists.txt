@@ -9,3 +9,13 @@ comap_add_test(idl_loopback_test
   LABELS integration)
 target_compile_definitions(idl_loopback_test PRIVATE COMAP_SMOKE_WRITER="$<TARGET_FILE:idl_smoke_writer>")
 add_dependencies(idl_loopback_test idl_smoke_writer)
+
+# The services as processes on the loopback (the programs from build/bin),
+# watched through the same recorder `comap demo` uses.
+comap_add_test(services_test
+  SOURCES services_test.cpp ${PROJECT_SOURCE_DIR}/services/cli/recorder.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp
+  DEPS comap::episode comap::dds
+  LABELS integration)
+target_include_directories(services_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
+target_compile_definitions(services_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(services_test comap-sim comap-mapping comap-planner)

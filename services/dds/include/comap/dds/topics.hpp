@@ -35,7 +35,11 @@ inline EndpointQos stream() { return {Durability::kStream, 64}; }
 /// time. Poses are small: 512 kept per robot, so that a recorder that falls
 /// behind for a second loses none.
 inline EndpointQos sensors(bool realtime) { return {Durability::kStream, 64, realtime}; }
-inline EndpointQos poses(bool realtime) { return {Durability::kStream, 512, realtime}; }
+/// In lockstep they are transient local as well: a recorder that matched
+/// the simulator a moment after its first step still gets that step.
+inline EndpointQos poses(bool realtime) {
+  return realtime ? EndpointQos{Durability::kStream, 512, true} : EndpointQos{Durability::kState, 512};
+}
 /// sim/episode and plan/goals: per-step state that late joiners read too.
 inline EndpointQos state_stream() { return {Durability::kState, 512}; }
 /// map/updates and map/snapshot: exclusive ownership, so that readers follow

@@ -1,0 +1,336 @@
+// The services as real processes on the DDS loopback, each test on a random
+// domain: a lockstep run against the in-process episode, robots joining and
+// leaving mid-run, kill -9 of the planner and of the mapping primary, and
+// malformed messages from a test publisher.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "comap/dds/convert.hpp"
+#include "comap/dds/topics.hpp"
+#include "comap/episode/eval.hpp"
+#include "comap/msg/fleetPubSubTypes.h"
+#include "comap/msg/healthPubSubTypes.h"
+#include "comap/msg/planPubSubTypes.h"
+#include "comap/msg/sensorPubSubTypes.h"
+#include "recorder.hpp"
+#include "services.hpp"
+
+namespace comap {
+namespace {
+
+namespace fs = std::filesystem;
+namespace t = dds::topics;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+std::uint32_t random_domain() { return 1 + std::random_device{}() % 232; }
+
+/// One run of the services: a domain, a folder for the config and the logs,
+/// the children, and a participant of the test's own with a recorder.
+class ServiceRun {
+ public:
+  ServiceRun(const std::string& name, const Config& config, bool realtime = false)
+      : domain_(random_domain()), dir_(fs::temp_directory_path() / ("comap-" + name + "-" + std::to_string(getpid()))) {
+    fs::create_directories(dir_);
+    config_file_ = (dir_ / "config.yaml").string();
+    std::ofstream(config_file_) << to_yaml(config);
+    participant_ = std::make_unique<dds::Participant>(domain_, "services_test");
+    recorder_ = std::make_unique<cli::Recorder>(*participant_, realtime);
+  }
+  ~ServiceRun() {
+    for (auto& [name, p] : children_) p.stop();
+  }
+
+  std::uint32_t domain() const { return domain_; }
+  dds::Participant& participant() { return *participant_; }
+  cli::Recorder& recorder() { return *recorder_; }
+
+  void start(const std::string& name, const std::string& program, std::vector<std::string> args) {
+    args.insert(args.begin(), {"--domain", std::to_string(domain_), "--config", config_file_, "--log-level", "info"});
+    children_.insert_or_assign(name, cli::ChildProcess(name, std::string(COMAP_BIN_DIR) + "/" + program, args,
+                                                       (dir_ / (name + ".log")).string()));
+  }
+  void start_all(const std::string& scene, std::uint64_t seed, const std::string& planner,
+                 std::vector<std::string> sim_args = {}) {
+    start("mapping", "comap-mapping", {});
+    start("planner", "comap-planner", {"--planner", planner, "--seed", std::to_string(seed)});
+    sim_args.insert(sim_args.end(), {"--scene", scene, "--seed", std::to_string(seed)});
+    start("sim", "comap-sim", sim_args);
+  }
+  cli::ChildProcess& child(const std::string& name) { return children_.at(name); }
+  /// kill -9, as a crash would; the run goes on without it.
+  void crash(const std::string& name) {
+    children_.at(name).kill_hard();
+    children_.erase(name);
+  }
+  std::string log(const std::string& name) const {
+    std::ifstream f(dir_ / (name + ".log"));
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  }
+
+  /// Polls the recorder until `until` holds or `timeout` passes; fails the
+  /// test if a child dies on the way.
+  bool wait(const std::function<bool()>& until, std::chrono::seconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      recorder_->poll();
+      if (until()) return true;
+      for (auto& [name, p] : children_)
+        if (!p.running()) {
+          ADD_FAILURE() << name << " exited with code " << p.exit_code() << ":\n" << log(name);
+          return false;
+        }
+      std::this_thread::sleep_for(1ms);
+    }
+    return false;
+  }
+  int step() const { return recorder_->status() ? static_cast<int>(recorder_->status()->step()) : -1; }
+
+ private:
+  std::uint32_t domain_;
+  fs::path dir_;
+  std::string config_file_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<cli::Recorder> recorder_;
+  std::map<std::string, cli::ChildProcess> children_;
+};
+
+Config config_with_seed(std::uint64_t seed) {
+  Config c;
+  c.seed = seed;
+  return c;
+}
+
+TEST(Services, ALockstepRunRepeatsTheInProcessEpisode) {
+  const std::uint64_t seed = 11;
+  const Config config = config_with_seed(seed);
+  ServiceRun run("lockstep", config);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  run.start_all("gibson-small:1", seed, "coscan");
+  ASSERT_TRUE(run.wait([&] { return run.recorder().done(); }, 180s)) << run.log("sim");
+  for (int i = 0; i < 100; ++i) run.recorder().poll(), std::this_thread::sleep_for(2ms);
+  const episode::EpisodeResult dds = run.recorder().result("coscan", seed);
+
+  episode::EpisodeOptions o;
+  o.config = config;
+  o.global_planner = "coscan";
+  episode::Episode ep(sim::resolve_scene("gibson-small:1", config).build(), o);
+  const episode::EpisodeResult local = ep.run();
+
+  EXPECT_EQ(dds.steps, local.steps);
+  EXPECT_EQ(dds.terminated_by, local.terminated_by);
+  EXPECT_EQ(dds.coverage_pct, local.coverage_pct);
+  EXPECT_EQ(dds.coverage_curve, local.coverage_curve);
+  EXPECT_EQ(dds.global_plans, local.global_plans);
+  EXPECT_EQ(dds.bumps, local.bumps);
+  ASSERT_EQ(dds.robot_records.size(), local.robot_records.size());
+  for (std::size_t i = 0; i < local.robot_records.size(); ++i) {
+    const auto& a = dds.robot_records[i];
+    const auto& b = local.robot_records[i];
+    EXPECT_EQ(a.id, b.id);
+    ASSERT_EQ(a.trajectory.size(), b.trajectory.size()) << a.id;
+    for (std::size_t k = 0; k < b.trajectory.size(); ++k) {
+      EXPECT_EQ(a.trajectory[k].x, b.trajectory[k].x) << a.id << " step " << k;
+      EXPECT_EQ(a.trajectory[k].y, b.trajectory[k].y) << a.id << " step " << k;
+      EXPECT_EQ(a.trajectory[k].theta, b.trajectory[k].theta) << a.id << " step " << k;
+      if (HasFailure()) return;
+    }
+    ASSERT_EQ(a.goals.size(), b.goals.size()) << a.id;
+    for (std::size_t k = 0; k < b.goals.size(); ++k) EXPECT_EQ(a.goals[k], b.goals[k]);
+  }
+}
+
+/// Sends a fleet request and waits for its reply.
+template <class PubSub>
+msg::FleetReply fleet_request(dds::Participant& p, const char* topic, typename PubSub::type request,
+                              const std::string& id) {
+  dds::Writer<PubSub> writer(p, topic, t::stream());
+  dds::Reader<msg::FleetReplyPubSubType> replies(p, t::kFleetReply, t::stream());
+  EXPECT_TRUE(writer.wait_for_readers(1, 10s));
+  std::this_thread::sleep_for(200ms);  // the reply reader's match, on the sim's side
+  request.request_id(id);
+  writer.write(request);
+  const auto deadline = Clock::now() + 10s;
+  while (Clock::now() < deadline)
+    if (auto r = replies.take(100ms); r && r->request_id() == id) return *r;
+  ADD_FAILURE() << "no reply to " << id;
+  return {};
+}
+
+TEST(Services, RobotsJoinAndLeaveMidRun) {
+  const std::uint64_t seed = 4;
+  ServiceRun run("fleet", config_with_seed(seed), true);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals, t::state_stream());
+  // Real time at 20 Hz: slow enough for a test to act mid-run.
+  run.start("mapping", "comap-mapping", {"--best-effort"});
+  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--best-effort"});
+  run.start("sim", "comap-sim",
+            {"--scene", "gibson-large:1", "--seed", std::to_string(seed), "--mode", "realtime", "--rate-hz", "20",
+             "--max-steps", "400"});
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 20; }, 60s));
+
+  msg::SpawnRequest add;
+  add.robot_id("newcomer");
+  add.near_robot_id("robot_0");
+  const auto joined = fleet_request<msg::SpawnRequestPubSubType>(run.participant(), t::kSpawn, add, "add-1");
+  ASSERT_TRUE(joined.ok()) << joined.error();
+  EXPECT_EQ(joined.robot_id(), "newcomer");
+  const int join_step = run.step();
+
+  // The same id again, and a robot that does not exist: refused, with why.
+  const auto twice = fleet_request<msg::SpawnRequestPubSubType>(run.participant(), t::kSpawn, add, "add-2");
+  EXPECT_FALSE(twice.ok());
+  EXPECT_NE(twice.error().find("newcomer"), std::string::npos) << twice.error();
+  msg::RemoveRequest ghost;
+  ghost.robot_id("ghost");
+  const auto no_ghost = fleet_request<msg::RemoveRequestPubSubType>(run.participant(), t::kRemove, ghost, "rm-0");
+  EXPECT_FALSE(no_ghost.ok());
+
+  // The newcomer gets a goal in the next planning cycle.
+  std::optional<int> goal_step;
+  ASSERT_TRUE(run.wait(
+      [&] {
+        while (auto g = goals.take())
+          if (g->robot_id() == "newcomer" && g->has_goal()) goal_step = static_cast<int>(g->step());
+        return goal_step.has_value();
+      },
+      30s));
+  EXPECT_LE(*goal_step - join_step, 25 + 2);
+
+  // A robot leaves: its poses stop, and its goal goes to the others.
+  msg::RemoveRequest leave;
+  leave.robot_id("robot_1");
+  const auto left = fleet_request<msg::RemoveRequestPubSubType>(run.participant(), t::kRemove, leave, "rm-1");
+  ASSERT_TRUE(left.ok()) << left.error();
+  const int leave_step = run.step();
+  ASSERT_TRUE(run.wait([&] { return run.recorder().done(); }, 120s));
+  const auto r = run.recorder().result("greedy", seed);
+  EXPECT_EQ(r.robots, 4);
+  for (const auto& rec : r.robot_records) {
+    if (rec.id.str() == "newcomer") {
+      EXPECT_GE(rec.joined_step, join_step - 2);
+    }
+    if (rec.id.str() == "robot_1") {
+      EXPECT_GE(rec.left_step, 0);
+      EXPECT_LE(rec.left_step, leave_step + 10);  // the recorder's step lags the simulator's a little
+    }
+  }
+}
+
+TEST(Services, APlannerKilledMidRunIsRestartedAndTheRunCompletes) {
+  const std::uint64_t seed = 6;
+  ServiceRun run("planner-crash", config_with_seed(seed));
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  run.start_all("gibson-middle:1", seed, "coscan", {"--lockstep-timeout", "0.5"});
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 40; }, 120s));
+  run.crash("planner");
+  const int killed_at = run.step();
+  std::this_thread::sleep_for(1500ms);
+  run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)});
+  ASSERT_TRUE(run.wait([&] { return run.recorder().done(); }, 300s)) << run.log("sim");
+  const auto& st = *run.recorder().status();
+  EXPECT_EQ(st.reason(), "no_reachable_frontier");
+  EXPECT_GT(static_cast<int>(st.step()), killed_at);
+  EXPECT_GE(st.coverage_pct(), 95.0);
+  // The new planner began from the map it was given, not from nothing.
+  EXPECT_NE(run.log("planner").find("episode 0 on gibson-middle:1"), std::string::npos);
+}
+
+TEST(Services, AHotStandbyMapperTakesOverWhenThePrimaryIsKilled) {
+  const std::uint64_t seed = 8;
+  ServiceRun run("standby", config_with_seed(seed));
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  run.start("mapping", "comap-mapping", {"--strength", "100"});
+  run.start("standby", "comap-mapping", {"--strength", "50", "--name", "mapping-standby"});
+  run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)});
+  run.start("sim", "comap-sim", {"--scene", "gibson-middle:1", "--seed", std::to_string(seed), "--lockstep-timeout", "0.5"});
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 60; }, 120s));
+  const double before = run.recorder().status()->explored_m2();
+  run.crash("mapping");
+  ASSERT_TRUE(run.wait([&] { return run.recorder().done(); }, 300s)) << run.log("sim");
+  const auto& st = *run.recorder().status();
+  EXPECT_EQ(st.reason(), "no_reachable_frontier");
+  EXPECT_GE(st.explored_m2(), before);
+  EXPECT_GE(st.coverage_pct(), 95.0);
+  // The recorder's map is the standby's: it holds everything explored before the kill too.
+  ASSERT_NE(run.recorder().map(), nullptr);
+  EXPECT_TRUE(run.child("standby").running());
+}
+
+/// The services' health samples, by service name.
+std::map<std::string, msg::ServiceHealth> health_of(dds::Reader<msg::ServiceHealthPubSubType>& r) {
+  std::map<std::string, msg::ServiceHealth> out;
+  while (auto s = r.take()) out[s->service()] = *s;
+  return out;
+}
+
+TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
+  const std::uint64_t seed = 3;
+  ServiceRun run("bad-input", config_with_seed(seed), true);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  dds::Reader<msg::ServiceHealthPubSubType> health(run.participant(), t::kHealth, t::presence());
+  run.start("mapping", "comap-mapping", {"--best-effort"});
+  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--best-effort"});
+  run.start("sim", "comap-sim",
+            {"--scene", "gibson-middle:1", "--seed", std::to_string(seed), "--mode", "realtime", "--rate-hz", "20",
+             "--max-steps", "120"});
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s));
+
+  dds::Writer<msg::DepthFramePubSubType> depth(run.participant(), t::kDepth, t::sensors(false));
+  dds::Writer<msg::RobotPosePubSubType> poses(run.participant(), t::kPose, t::poses(false));
+  dds::Writer<msg::ActionCommandPubSubType> actions(run.participant(), t::kActions, t::stream());
+  ASSERT_TRUE(depth.wait_for_readers(1, 10s));
+  ASSERT_TRUE(actions.wait_for_readers(1, 10s));
+  msg::DepthFrame nan_pose;
+  nan_pose.robot_id("robot_0");
+  nan_pose.step(static_cast<std::uint32_t>(run.step() + 1));
+  nan_pose.pose().x(std::nan(""));
+  nan_pose.intrinsics().width(96), nan_pose.intrinsics().height(96), nan_pose.intrinsics().fx(48);
+  nan_pose.intrinsics().fy(48), nan_pose.intrinsics().mount_height_m(0.5);
+  nan_pose.depth_mm().assign(96 * 96, 1000);
+  msg::DepthFrame wrong_size = nan_pose;
+  wrong_size.pose().x(0.0);
+  wrong_size.depth_mm().assign(100, 1000);
+  msg::RobotPose bad_pose;
+  bad_pose.robot_id("robot_0");
+  bad_pose.pose().theta(std::numeric_limits<double>::infinity());
+  msg::ActionCommand unknown_robot;
+  unknown_robot.robot_id("nobody");
+  unknown_robot.action(msg::ACTION_MOVE_FORWARD);
+  msg::ActionCommand bad_action;
+  bad_action.robot_id("robot_0");
+  bad_action.action(static_cast<msg::Action>(42));
+  for (int i = 0; i < 3; ++i) {
+    depth.write(nan_pose);
+    depth.write(wrong_size);
+    poses.write(bad_pose);
+    actions.write(unknown_robot);
+    actions.write(bad_action);
+  }
+  ASSERT_TRUE(run.wait([&] { return run.recorder().done(); }, 120s));
+  EXPECT_EQ(run.recorder().status()->reason(), "horizon");
+  std::map<std::string, msg::ServiceHealth> seen;
+  ASSERT_TRUE(run.wait(
+      [&] {
+        for (auto& [k, v] : health_of(health)) seen[k] = v;
+        return seen.count("mapping") && seen["mapping"].rejected() >= 6 && seen.count("planner") &&
+               seen["planner"].rejected() >= 3 && seen.count("sim") && seen["sim"].rejected() >= 6;
+      },
+      20s))
+      << "mapping " << seen["mapping"].rejected() << ", planner " << seen["planner"].rejected() << ", sim "
+      << seen["sim"].rejected();
+  for (const char* name : {"mapping", "planner", "sim"}) EXPECT_TRUE(run.child(name).running()) << name;
+  EXPECT_NE(run.log("mapping").find("is not finite"), std::string::npos);
+  EXPECT_NE(run.log("mapping").find("depth values for a 96 x 96 image"), std::string::npos);
+  EXPECT_NE(run.log("sim").find("unknown action 42"), std::string::npos);
+  EXPECT_NE(run.log("sim").find("'nobody'"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace comap
