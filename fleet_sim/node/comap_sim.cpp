@@ -289,7 +289,8 @@ class SimService {
                      map_.replica().step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
         return;
       }
-      actions_r_->wait(2ms);
+      // plan/status is the last message of a step (after the map and the actions).
+      status_r_->wait(2ms);
     }
   }
 

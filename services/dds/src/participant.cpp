@@ -73,6 +73,13 @@ Qos with_preset(Qos qos, const EndpointQos& q) {
     qos.liveliness().announcement_period = eprosima::fastrtps::Duration_t(q.liveliness_lease_s / 4);
   }
   if (q.ownership_strength >= 0) qos.ownership().kind = fdds::EXCLUSIVE_OWNERSHIP_QOS;
+  // Fast DDS keeps 10 instances per endpoint by default: a keyed topic with
+  // one instance per robot would silently drop the eleventh robot.
+  // (Fast DDS 2.9 takes no samples at all with LENGTH_UNLIMITED here.)
+  constexpr int kMaxInstances = 1024;
+  qos.resource_limits().max_instances = kMaxInstances;
+  qos.resource_limits().max_samples_per_instance = qos.history().depth;
+  qos.resource_limits().max_samples = kMaxInstances * qos.history().depth;
   return qos;
 }
 

@@ -76,7 +76,7 @@ class MappingService {
       answer_resync_requests();
       while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
       while (!ticks_.empty() && try_integrate(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
-      depth_r_->wait(2ms);
+      clock_r_->wait(2ms);  // the tick is the last message of a step
     }
     return 0;
   }

@@ -62,7 +62,9 @@ class PlannerService {
       while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
       while (!ticks_.empty() && try_decide(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
       if (!map_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
-      clock_r_->wait(2ms);
+      // The map patch is the last thing a step needs (it follows the tick).
+      if (map_) map_->wait(2ms);
+      else clock_r_->wait(2ms);
     }
     return 0;
   }

@@ -5,6 +5,7 @@
 // restarted mapping service) waits for the next snapshot, which replaces
 // the copy whole.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -57,6 +58,8 @@ class MapFollower final {
   /// Takes what came in. Returns the messages refused (malformed), with why.
   std::vector<std::string> poll();
   const MapReplica& replica() const { return replica_; }
+  /// Waits up to `timeout` for a patch.
+  void wait(std::chrono::milliseconds timeout) { patches_->wait(timeout); }
 
  private:
   std::string name_;

@@ -1,0 +1,329 @@
+// The services over DDS against the in-process episode, on the same scene,
+// seed and horizon.
+//   bench_services lockstep [--scene S] [--steps N]
+//       per-step time in process and in lockstep over DDS for 3 and 32
+//       robots (the overhead is the difference), the latency from a depth
+//       frame published to its map update received, and bytes per step on
+//       each topic
+//   bench_services realtime [--robots 32] [--rate-hz 5] [--minutes 10]
+//       real-time mode: steps run and missed, CPU and memory of each service
+// The services run as processes from build/bin on a random domain of the
+// loopback profile.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "comap/dds/topics.hpp"
+#include "comap/episode/episode.hpp"
+#include "comap/msg/fleetPubSubTypes.h"
+#include "comap/msg/healthPubSubTypes.h"
+#include "comap/msg/mapPubSubTypes.h"
+#include "comap/msg/planPubSubTypes.h"
+#include "comap/msg/sensorPubSubTypes.h"
+#include "comap/msg/simPubSubTypes.h"
+#include "comap/sim/scene_source.hpp"
+#include "services.hpp"
+
+namespace comap {
+namespace {
+
+namespace fs = std::filesystem;
+namespace t = dds::topics;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+struct Services {
+  std::uint32_t domain = 1 + std::random_device{}() % 232;
+  fs::path dir = fs::temp_directory_path() / ("comap-bench-services-" + std::to_string(getpid()));
+  std::vector<cli::ChildProcess> children;
+
+  Services(const Config& config, const std::string& scene, int robots, int max_steps, const std::string& mode,
+           double rate_hz) {
+    fs::create_directories(dir);
+    const std::string cfg = (dir / "config.yaml").string();
+    std::ofstream(cfg) << to_yaml(config);
+    const std::vector<std::string> common{"--domain", std::to_string(domain), "--config", cfg, "--log-level", "warn"};
+    auto with = [&](std::vector<std::string> a) {
+      a.insert(a.begin(), common.begin(), common.end());
+      return a;
+    };
+    const bool rt = mode == "realtime";
+    std::vector<std::string> m = with({}), p = with({"--planner", "coscan", "--seed", std::to_string(config.seed)});
+    if (rt) m.push_back("--best-effort"), p.push_back("--best-effort");
+    children.emplace_back("mapping", std::string(COMAP_BIN_DIR) + "/comap-mapping", m, (dir / "mapping.log").string());
+    children.emplace_back("planner", std::string(COMAP_BIN_DIR) + "/comap-planner", p, (dir / "planner.log").string());
+    children.emplace_back("sim", std::string(COMAP_BIN_DIR) + "/comap-sim",
+                          with({"--scene", scene, "--seed", std::to_string(config.seed), "--robots",
+                                std::to_string(robots), "--max-steps", std::to_string(max_steps), "--mode", mode,
+                                "--rate-hz", std::to_string(rate_hz)}),
+                          (dir / "sim.log").string());
+  }
+};
+
+/// Wall time per step of the in-process episode, from step 1 to the end.
+double inproc_ms_per_step(const Config& config, const std::string& scene, int max_steps) {
+  episode::EpisodeOptions o;
+  o.config = config;
+  o.global_planner = "coscan";
+  o.max_steps = max_steps;
+  episode::Episode ep(sim::resolve_scene(scene, config).build(), o);
+  ep.step();
+  const auto t0 = Clock::now();
+  const int first = ep.step_count();
+  while (!ep.done()) ep.step();
+  return seconds(Clock::now() - t0) * 1e3 / std::max(1, ep.step_count() - first);
+}
+
+/// Bytes and samples seen on one topic.
+struct Traffic {
+  std::uint64_t bytes = 0, samples = 0;
+};
+
+template <class PubSub>
+struct Probe {
+  using M = typename PubSub::type;
+  std::unique_ptr<dds::Reader<PubSub>> reader;
+  Traffic traffic;
+  Probe(dds::Participant& p, const char* topic, const dds::EndpointQos& q)
+      : reader(std::make_unique<dds::Reader<PubSub>>(p, topic, q)) {}
+  template <class F>
+  void poll(F&& on_sample) {
+    while (auto m = reader->take()) {
+      traffic.bytes += M::getCdrSerializedSize(*m);
+      ++traffic.samples;
+      on_sample(*m);
+    }
+  }
+  void poll() {
+    poll([](const M&) {});
+  }
+};
+
+struct LockstepRun {
+  double ms_per_step = 0;
+  int steps = 0;
+  std::vector<double> latency_ms;               // depth frame received -> its map patch received
+  std::vector<std::pair<std::string, Traffic>> traffic;
+};
+
+LockstepRun run_lockstep(const Config& config, const std::string& scene, int robots, int max_steps, bool probe) {
+  Services s(config, scene, robots, max_steps, "lockstep", 5);
+  dds::Participant p(s.domain, "bench_services");
+  dds::Reader<msg::EpisodeStatusPubSubType> status(p, t::kEpisode, t::state_stream());
+  std::optional<Probe<msg::DepthFramePubSubType>> depth;
+  std::optional<Probe<msg::RobotPosePubSubType>> pose;
+  std::optional<Probe<msg::SimTickPubSubType>> clock;
+  std::optional<Probe<msg::MapPatchPubSubType>> patch;
+  std::optional<Probe<msg::MapSnapshotPubSubType>> snapshot;
+  std::optional<Probe<msg::ActionCommandPubSubType>> actions;
+  std::optional<Probe<msg::GoalAssignmentPubSubType>> goals;
+  std::optional<Probe<msg::PlannerStatusPubSubType>> planner;
+  if (probe) {
+    depth.emplace(p, t::kDepth, t::sensors(false));
+    pose.emplace(p, t::kPose, t::poses(false));
+    clock.emplace(p, t::kClock, t::stream());
+    patch.emplace(p, t::kMapUpdates, t::map_updates());
+    snapshot.emplace(p, t::kMapSnapshot, t::map_snapshot());
+    actions.emplace(p, t::kActions, t::stream());
+    goals.emplace(p, t::kGoals, t::state_stream());
+    planner.emplace(p, t::kPlannerStatus, t::stream());
+  }
+  std::map<std::uint32_t, Clock::time_point> first_frame;
+  std::vector<double> latency_ms;
+  std::optional<Clock::time_point> t_first;
+  int first_step = 0, last_step = 0;
+  std::uint64_t status_bytes = 0, status_samples = 0;
+  bool done = false;
+  const auto deadline = Clock::now() + 30min;
+  while (!done && Clock::now() < deadline) {
+    while (auto e = status.take()) {
+      status_bytes += msg::EpisodeStatus::getCdrSerializedSize(*e);
+      ++status_samples;
+      if (e->step() >= 1 && !t_first) t_first = Clock::now(), first_step = static_cast<int>(e->step());
+      last_step = static_cast<int>(e->step());
+      done = e->done();
+    }
+    if (probe) {
+      const auto now = Clock::now();
+      depth->poll([&](const msg::DepthFrame& f) { first_frame.try_emplace(f.step(), now); });
+      patch->poll([&](const msg::MapPatch& m) {
+        if (auto it = first_frame.find(m.step()); it != first_frame.end())
+          latency_ms.push_back(seconds(now - it->second) * 1e3);
+      });
+      pose->poll(), clock->poll(), snapshot->poll(), actions->poll(), goals->poll(), planner->poll();
+    }
+    for (auto& c : s.children)
+      if (!c.running()) {
+        std::fprintf(stderr, "bench_services: %s exited (%d); see %s\n", c.name().c_str(), c.exit_code(),
+                     c.log_path().c_str());
+        std::exit(1);
+      }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  const auto t_end = Clock::now();
+  LockstepRun r;
+  r.steps = last_step;
+  r.ms_per_step = t_first ? seconds(t_end - *t_first) * 1e3 / std::max(1, last_step - first_step) : 0;
+  r.latency_ms = std::move(latency_ms);
+  if (probe) {
+    r.traffic = {{"sensor/depth", depth->traffic},  {"state/pose", pose->traffic},     {"sim/clock", clock->traffic},
+                 {"map/updates", patch->traffic},   {"map/snapshot", snapshot->traffic}, {"control/actions", actions->traffic},
+                 {"plan/goals", goals->traffic},    {"plan/status", planner->traffic},
+                 {"sim/episode", {status_bytes, status_samples}}};
+  }
+  return r;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))];
+}
+
+int lockstep(const std::string& scene, int steps) {
+  Config config;
+  config.seed = 1;
+  std::printf("scene %s, %d steps (the horizon), coscan; per step from step 1 to the end, medians of one run each\n\n",
+              scene.c_str(), steps);
+  std::printf("| robots | in process ms/step | lockstep over DDS ms/step | overhead ms/step | ratio |\n|---|---|---|---|---|\n");
+  for (int robots : {3, 32}) {
+    config.episode.robots = robots;
+    const double local = inproc_ms_per_step(config, scene, steps);
+    const LockstepRun dds = run_lockstep(config, scene, robots, steps, false);
+    std::printf("| %d | %.2f | %.2f | %+.2f | %.2fx |\n", robots, local, dds.ms_per_step, dds.ms_per_step - local,
+                dds.ms_per_step / local);
+    std::fflush(stdout);
+  }
+  config.episode.robots = 3;
+  const LockstepRun probed = run_lockstep(config, scene, 3, steps, true);
+  std::printf("\nwith a probe on every topic (3 robots, %d steps):\n\n", probed.steps);
+  std::printf("| depth frame received -> its map update received | median | p95 | max |\n|---|---|---|---|\n");
+  std::printf("| ms (%zu steps) | %.2f | %.2f | %.2f |\n\n", probed.latency_ms.size(), percentile(probed.latency_ms, 0.5),
+              percentile(probed.latency_ms, 0.95), percentile(probed.latency_ms, 1.0));
+  std::printf("| topic | samples | bytes per step (CDR payload) |\n|---|---|---|\n");
+  double total = 0;
+  for (const auto& [name, tr] : probed.traffic) {
+    const double per = static_cast<double>(tr.bytes) / std::max(1, probed.steps);
+    total += per;
+    std::printf("| %s | %llu | %.0f |\n", name.c_str(), static_cast<unsigned long long>(tr.samples), per);
+  }
+  std::printf("| all | | %.0f |\n", total);
+  return 0;
+}
+
+/// CPU seconds (user + system) and resident memory of a process.
+struct Usage {
+  double cpu_s = 0;
+  double rss_mb = 0;
+};
+Usage usage_of(pid_t pid) {
+  Usage u;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  std::getline(stat, line);
+  const auto close = line.rfind(')');
+  std::istringstream rest(line.substr(close + 2));
+  std::string field;
+  unsigned long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && rest >> field; ++i) {
+    if (i == 14) utime = std::stoull(field);
+    if (i == 15) stime = std::stoull(field);
+  }
+  u.cpu_s = static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  while (std::getline(status, line))
+    if (line.rfind("VmRSS:", 0) == 0) u.rss_mb = std::stod(line.substr(6)) / 1024.0;
+  return u;
+}
+
+int realtime(const std::string& scene, int robots, double rate_hz, double minutes) {
+  Config config;
+  config.seed = 1;
+  config.episode.robots = robots;
+  const int steps = static_cast<int>(minutes * 60 * rate_hz);
+  Services s(config, scene, robots, steps, "realtime", rate_hz);
+  dds::Participant p(s.domain, "bench_services");
+  dds::Reader<msg::EpisodeStatusPubSubType> status(p, t::kEpisode, t::state_stream());
+  dds::Reader<msg::ServiceHealthPubSubType> health(p, t::kHealth, t::presence());
+  std::printf("real time: %s, %d robots at %.1f Hz for %.1f minutes (%d steps)\n", scene.c_str(), robots, rate_hz,
+              minutes, steps);
+  std::fflush(stdout);
+  std::optional<Clock::time_point> t0;
+  std::map<std::string, Usage> start_usage, peak;
+  std::string sim_detail;
+  bool done = false;
+  int last_step = 0, last_print = -1;
+  while (!done) {
+    while (auto e = status.take()) {
+      if (!t0 && e->step() >= 1) {
+        t0 = Clock::now();
+        for (auto& c : s.children) start_usage[c.name()] = usage_of(c.pid());
+      }
+      last_step = static_cast<int>(e->step());
+      done = e->done();
+    }
+    while (auto h = health.take())
+      if (h->service() == "sim") sim_detail = h->detail();
+    for (auto& c : s.children) {
+      if (!c.running()) {
+        std::fprintf(stderr, "bench_services: %s exited (%d); see %s\n", c.name().c_str(), c.exit_code(),
+                     c.log_path().c_str());
+        return 1;
+      }
+      const Usage u = usage_of(c.pid());
+      peak[c.name()].rss_mb = std::max(peak[c.name()].rss_mb, u.rss_mb);
+    }
+    if (last_step / 300 > last_print / 300) {
+      last_print = last_step;
+      std::fprintf(stderr, "  step %d: %s\n", last_step, sim_detail.c_str());
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  const double wall = t0 ? seconds(Clock::now() - *t0) : 0;
+  for (int i = 0; i < 20; ++i) {
+    while (auto h = health.take())
+      if (h->service() == "sim") sim_detail = h->detail();
+    std::this_thread::sleep_for(20ms);
+  }
+  std::printf("\n%d steps in %.1f s (%.2f Hz); simulator: %s\n\n", last_step, wall, last_step / std::max(wall, 1e-9),
+              sim_detail.c_str());
+  std::printf("| service | CPU (share of one core) | peak resident memory MB |\n|---|---|---|\n");
+  for (auto& c : s.children) {
+    const Usage u = usage_of(c.pid());
+    std::printf("| %s | %.0f %% | %.0f |\n", c.name().c_str(), 100 * (u.cpu_s - start_usage[c.name()].cpu_s) / wall,
+                peak[c.name()].rss_mb);
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace comap
+
+int main(int argc, char** argv) {
+  CLI::App app{"bench_services: the DDS services against the in-process episode"};
+  app.require_subcommand(1);
+  std::string scene = "mp3d-large:1";
+  int steps = 300, robots = 32;
+  double rate = 5.0, minutes = 10.0;
+  auto* ls = app.add_subcommand("lockstep", "overhead per step, latency, bytes per topic");
+  ls->add_option("--scene", scene);
+  ls->add_option("--steps", steps);
+  auto* rt = app.add_subcommand("realtime", "real-time mode: missed steps, CPU, memory");
+  rt->add_option("--scene", scene);
+  rt->add_option("--robots", robots);
+  rt->add_option("--rate-hz", rate);
+  rt->add_option("--minutes", minutes);
+  CLI11_PARSE(app, argc, argv);
+  if (*ls) return comap::lockstep(scene, steps);
+  return comap::realtime(scene, robots, rate, minutes);
+}
