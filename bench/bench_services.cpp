@@ -59,7 +59,7 @@ struct Services {
     };
     const bool rt = mode == "realtime";
     std::vector<std::string> m = with({}), p = with({"--planner", "coscan", "--seed", std::to_string(config.seed)});
-    if (rt) m.push_back("--best-effort"), p.push_back("--best-effort");
+    if (rt) m.push_back("--best-effort"), p.push_back("--realtime");
     children.emplace_back("mapping", std::string(COMAP_BIN_DIR) + "/comap-mapping", m, (dir / "mapping.log").string());
     children.emplace_back("planner", std::string(COMAP_BIN_DIR) + "/comap-planner", p, (dir / "planner.log").string());
     children.emplace_back("sim", std::string(COMAP_BIN_DIR) + "/comap-sim",
@@ -138,6 +138,12 @@ LockstepRun run_lockstep(const Config& config, const std::string& scene, int rob
     goals.emplace(p, t::kGoals, t::state_stream());
     planner.emplace(p, t::kPlannerStatus, t::stream());
   }
+  dds::Waiter waiter;
+  waiter.add(status);
+  if (probe) {
+    waiter.add(*depth->reader);
+    waiter.add(*patch->reader);
+  }
   std::map<std::uint32_t, Clock::time_point> first_frame;
   std::vector<double> latency_ms;
   std::optional<Clock::time_point> t_first;
@@ -168,7 +174,9 @@ LockstepRun run_lockstep(const Config& config, const std::string& scene, int rob
                      c.log_path().c_str());
         std::exit(1);
       }
-    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    // Sleep on the readers, not on a timer: a polling bench would take CPU
+    // from the services it measures.
+    waiter.wait(50ms);
   }
   const auto t_end = Clock::now();
   LockstepRun r;

@@ -77,6 +77,9 @@ class SimService {
     actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, stream);
     status_r_ = std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(participant_, dds::topics::kPlannerStatus,
                                                                             stream);
+    waiter_.add(*actions_r_);
+    waiter_.add(*status_r_);
+    map_.watch_with(waiter_);
     max_steps_ = args.max_steps > 0 ? args.max_steps : config_.episode.horizon_steps(sim_.scene().explorable_area_m2);
     const int robots = args.robots >= 0 ? args.robots : config_.episode.robots;
     for (int i = 0; i < robots; ++i) {
@@ -289,8 +292,7 @@ class SimService {
                      map_.replica().step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
         return;
       }
-      // plan/status is the last message of a step (after the map and the actions).
-      status_r_->wait(2ms);
+      waiter_.wait(5ms);
     }
   }
 
@@ -358,6 +360,7 @@ class SimService {
   std::unique_ptr<dds::Reader<msg::RemoveRequestPubSubType>> remove_r_;
   std::unique_ptr<dds::Reader<msg::ActionCommandPubSubType>> actions_r_;
   std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> status_r_;
+  dds::Waiter waiter_;  // actions, planner status, map
   std::map<RobotId, std::pair<int, Action>> latest_action_;  // step it was for, action
   int step_{0};
   int max_steps_{0};

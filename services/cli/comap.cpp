@@ -159,7 +159,7 @@ std::vector<cli::ChildProcess> start_services(const RunSpec& r) {
   std::vector<std::string> mapping_args = with({}), planner_args = with({"--planner", r.planner, "--local-planner",
                                                                           r.local_planner, "--seed",
                                                                           std::to_string(r.seed)});
-  if (realtime) mapping_args.push_back("--best-effort"), planner_args.push_back("--best-effort");
+  if (realtime) mapping_args.push_back("--best-effort"), planner_args.push_back("--realtime");
   std::vector<cli::ChildProcess> out;
   out.emplace_back("mapping", "comap-mapping", mapping_args, r.log_dir + "/mapping.log");
   out.emplace_back("planner", "comap-planner", planner_args, r.log_dir + "/planner.log");

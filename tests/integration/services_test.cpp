@@ -169,7 +169,7 @@ TEST(Services, RobotsJoinAndLeaveMidRun) {
   dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals, t::state_stream());
   // Real time at 20 Hz: slow enough for a test to act mid-run.
   run.start("mapping", "comap-mapping", {"--best-effort"});
-  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--best-effort"});
+  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--realtime"});
   run.start("sim", "comap-sim",
             {"--scene", "gibson-large:1", "--seed", std::to_string(seed), "--mode", "realtime", "--rate-hz", "20",
              "--max-steps", "400"});
@@ -276,7 +276,7 @@ TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
   dds::Reader<msg::ServiceHealthPubSubType> health(run.participant(), t::kHealth, t::presence());
   run.start("mapping", "comap-mapping", {"--best-effort"});
-  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--best-effort"});
+  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--realtime"});
   run.start("sim", "comap-sim",
             {"--scene", "gibson-middle:1", "--seed", std::to_string(seed), "--mode", "realtime", "--rate-hz", "20",
              "--max-steps", "120"});

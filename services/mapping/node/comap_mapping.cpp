@@ -62,6 +62,9 @@ class MappingService {
                                                                              t::state_stream());
     resync_r_ = std::make_unique<dds::Reader<msg::MapResyncRequestPubSubType>>(participant_, t::kMapResync,
                                                                                t::stream());
+    waiter_.add(*depth_r_);
+    waiter_.add(*clock_r_);
+    waiter_.add(*resync_r_);
   }
 
   int run() {
@@ -76,7 +79,7 @@ class MappingService {
       answer_resync_requests();
       while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
       while (!ticks_.empty() && try_integrate(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
-      clock_r_->wait(2ms);  // the tick is the last message of a step
+      waiter_.wait(5ms);
     }
     return 0;
   }
@@ -202,6 +205,7 @@ class MappingService {
   std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
   std::unique_ptr<dds::Reader<msg::MapResyncRequestPubSubType>> resync_r_;
+  dds::Waiter waiter_;  // frames, ticks, resync requests
   std::vector<msg::SimTick> ticks_;
   std::map<std::uint32_t, std::vector<mapping::DepthFrame>> pending_;  // by step
   std::set<RobotId> robots_;

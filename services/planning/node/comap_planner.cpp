@@ -34,7 +34,7 @@ struct PlannerArgs {
   std::string planner{"coscan"};
   std::string local_planner{"fmm"};
   std::uint64_t seed{1};
-  bool best_effort{false};
+  bool realtime{false};
 };
 
 class PlannerService {
@@ -50,26 +50,37 @@ class PlannerService {
     actions_w_ = std::make_unique<dds::Writer<msg::ActionCommandPubSubType>>(participant_, t::kActions, t::stream());
     status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::stream());
     clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::stream());
-    pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(args.best_effort));
+    pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(args.realtime));
     episode_r_ = std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(participant_, t::kEpisode,
                                                                              t::state_stream());
   }
 
   int run() {
+    watch();
     while (!dds::stop_requested()) {
       take_episode();
       take_map_and_poses();
       while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
-      while (!ticks_.empty() && try_decide(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
+      // In real time a tick that is not the latest is stale: its actions would come too late.
+      if (args_.realtime && ticks_.size() > 1) ticks_.erase(ticks_.begin(), ticks_.end() - 1);
+      while (!ticks_.empty() && try_decide(ticks_.front(), ticks_.size() > 1 || args_.realtime))
+        ticks_.erase(ticks_.begin());
       if (!map_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
-      // The map patch is the last thing a step needs (it follows the tick).
-      if (map_) map_->wait(2ms);
-      else clock_r_->wait(2ms);
+      waiter_->wait(5ms);
     }
     return 0;
   }
 
  private:
+  /// Sleeps on every input of a step: ticks, poses, the episode, the map.
+  void watch() {
+    waiter_.emplace();
+    waiter_->add(*clock_r_);
+    waiter_->add(*pose_r_);
+    waiter_->add(*episode_r_);
+    if (map_) map_->watch_with(*waiter_);
+  }
+
   void take_episode() {
     while (auto e = episode_r_->take()) {
       if (map_ && e->episode() == episode_) {
@@ -81,12 +92,15 @@ class PlannerService {
         rejected_.reject(g.error().message);
         continue;
       }
+      waiter_.reset();  // it holds the old follower's readers' conditions
       map_.reset();
       map_.emplace(participant_, "planner", *g, e->episode());
+      watch();
       fleet_.emplace(options_);
       episode_ = e->episode();
       done_ = e->done();
       poses_.clear();
+      latest_.clear();
       ticks_.clear();
       last_step_ = -1;
       spdlog::info("episode {} on {}: planning with {} ({} local planner)", episode_, e->scene(), args_.planner,
@@ -103,7 +117,9 @@ class PlannerService {
         rejected_.reject(!id ? id.error().message : pose.error().message);
         continue;
       }
-      if (p->episode() == episode_) poses_[p->step()][*id] = {*id, *pose, p->bumped()};
+      if (p->episode() != episode_) continue;
+      poses_[p->step()][*id] = {*id, *pose, p->bumped()};
+      if (auto& last = latest_[*id]; p->step() >= last.first) last = {p->step(), {*id, *pose, p->bumped()}};
     }
     if (map_)
       for (const auto& why : map_->poll()) rejected_.reject(why);
@@ -117,10 +133,17 @@ class PlannerService {
     const int step = static_cast<int>(tick.step());
     auto& poses = poses_[tick.step()];
     std::vector<planning::RobotStatus> robots;
-    for (const std::string& name : tick.robots_alive())
-      if (auto it = poses.find(RobotId(name)); it != poses.end()) robots.push_back(it->second);
+    std::size_t have = 0;
+    for (const std::string& name : tick.robots_alive()) {
+      if (auto it = poses.find(RobotId(name)); it != poses.end()) {
+        robots.push_back(it->second);
+        ++have;
+      } else if (auto l = latest_.find(RobotId(name)); l != latest_.end()) {
+        robots.push_back(l->second.second);  // its pose of this step was lost: the latest one stands in
+      }
+    }
     const dds::MapReplica& replica = map_->replica();
-    const bool complete = replica.step() >= step && robots.size() == tick.robots_alive().size();
+    const bool complete = replica.step() >= step && have == tick.robots_alive().size();
     if (!complete && !force) return false;
     if (!complete) spdlog::warn("step {}: deciding without {}", step, replica.step() < step ? "its map" : "every pose");
 
@@ -187,9 +210,11 @@ class PlannerService {
   std::unique_ptr<dds::Reader<msg::RobotPosePubSubType>> pose_r_;
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
   std::optional<dds::MapFollower> map_;
+  std::optional<dds::Waiter> waiter_;
   std::optional<planning::FleetPlanner> fleet_;
   std::vector<msg::SimTick> ticks_;
   std::map<std::uint32_t, std::map<RobotId, planning::RobotStatus>> poses_;  // by step
+  std::map<RobotId, std::pair<std::uint32_t, planning::RobotStatus>> latest_;  // the newest pose of each robot
   std::uint32_t episode_{0};
   int last_step_{-1};
   bool done_{false};
@@ -205,7 +230,8 @@ int main(int argc, char** argv) {
   app.add_option("--planner", args.planner, "global planner: nearest, greedy, vorseg, mtsp, coscan");
   app.add_option("--local-planner", args.local_planner, "fmm or ompl");
   app.add_option("--seed", args.seed, "seed of the planners (the config's seed)");
-  app.add_flag("--best-effort", args.best_effort, "take state/pose best effort (for a simulator in real-time mode)");
+  app.add_flag("--realtime", args.realtime,
+               "the simulator runs in real time: poses best effort, and only the latest tick is decided");
   CLI11_PARSE(app, argc, argv);
   try {
     comap::init_logging("comap-planner", args.node.log_level);

@@ -58,8 +58,11 @@ class MapFollower final {
   /// Takes what came in. Returns the messages refused (malformed), with why.
   std::vector<std::string> poll();
   const MapReplica& replica() const { return replica_; }
-  /// Waits up to `timeout` for a patch.
-  void wait(std::chrono::milliseconds timeout) { patches_->wait(timeout); }
+  /// Adds its readers to `waiter`.
+  void watch_with(Waiter& waiter) {
+    waiter.add(*patches_);
+    waiter.add(*snapshots_);
+  }
 
  private:
   std::string name_;

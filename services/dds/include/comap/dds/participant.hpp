@@ -6,6 +6,8 @@
 // keeps every byte on 127.0.0.1), topics and types are registered once, and
 // QoS comes from a few named presets matching DESIGN.md section 4.
 
+#include <fastdds/dds/core/condition/StatusCondition.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -199,6 +201,13 @@ class Reader final {
     reader_->wait_for_unread_message(eprosima::fastrtps::Duration_t(static_cast<double>(timeout.count()) / 1000.0));
   }
 
+  /// Triggers when data is available (see Waiter).
+  eprosima::fastdds::dds::StatusCondition& data_condition() {
+    auto& c = reader_->get_statuscondition();
+    c.set_enabled_statuses(eprosima::fastdds::dds::StatusMask::data_available());
+    return c;
+  }
+
   int matched_writers() const {
     eprosima::fastdds::dds::SubscriptionMatchedStatus status;
     reader_->get_subscription_matched_status(status);
@@ -208,6 +217,24 @@ class Reader final {
  private:
   Participant& participant_;
   eprosima::fastdds::dds::DataReader* reader_{nullptr};
+};
+
+/// Waits until any of several readers has data: a service whose step needs
+/// messages from several topics sleeps until the next one comes, whichever
+/// it is, instead of polling.
+class Waiter final {
+ public:
+  template <class PubSub>
+  void add(Reader<PubSub>& reader) {
+    waitset_.attach_condition(reader.data_condition());
+  }
+  void wait(std::chrono::milliseconds timeout) {
+    eprosima::fastdds::dds::ConditionSeq active;
+    waitset_.wait(active, eprosima::fastrtps::Duration_t(static_cast<double>(timeout.count()) / 1000.0));
+  }
+
+ private:
+  eprosima::fastdds::dds::WaitSet waitset_;
 };
 
 }  // namespace comap::dds
