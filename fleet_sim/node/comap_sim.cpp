@@ -132,15 +132,20 @@ class SimService {
     info.source("sim");
     info.body().radius_m(config_.robot.radius_m);
     info.body().height_m(config_.robot.height_m);
+    info.camera(camera_msg(config_.camera.mount_height_m));
+    info.state(msg::ROBOT_ACTIVE);
+    robots_w_->write(info);
+  }
+
+  msg::CameraIntrinsics camera_msg(double mount_height_m) const {
     const auto& c = sim_.camera();
-    auto& k = info.camera();
+    msg::CameraIntrinsics k;
     k.width(static_cast<std::uint16_t>(c.width));
     k.height(static_cast<std::uint16_t>(c.height));
     k.fx(c.fx), k.fy(c.fy), k.cx(c.cx), k.cy(c.cy);
     k.max_range_m(c.max_range_m);
-    k.mount_height_m(config_.camera.mount_height_m);
-    info.state(msg::ROBOT_ACTIVE);
-    robots_w_->write(info);
+    k.mount_height_m(mount_height_m);
+    return k;
   }
 
   bool wait_for_services() {
@@ -228,13 +233,7 @@ class SimService {
       frame.episode(args_.episode);
       frame.step(static_cast<std::uint32_t>(step_));
       frame.pose(dds::to_msg(o.pose));
-      const auto& c = sim_.camera();
-      auto& k = frame.intrinsics();
-      k.width(static_cast<std::uint16_t>(c.width));
-      k.height(static_cast<std::uint16_t>(c.height));
-      k.fx(c.fx), k.fy(c.fy), k.cx(c.cx), k.cy(c.cy);
-      k.max_range_m(c.max_range_m);
-      k.mount_height_m(o.camera.height_m);
+      frame.intrinsics(camera_msg(o.camera.height_m));
       frame.depth_mm(dds::depth_to_msg(o.depth));
       depth_w_->write(frame);
       tick.robots_alive().push_back(o.id.str());

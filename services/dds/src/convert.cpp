@@ -141,10 +141,7 @@ msg::MapSnapshot to_msg(const MapSnapshot& s, std::uint32_t episode) {
   m.episode(episode);
   m.step(static_cast<std::uint32_t>(s.step));
   m.version(s.version);
-  m.width(static_cast<std::uint16_t>(s.geometry.width));
-  m.height(static_cast<std::uint16_t>(s.geometry.height));
-  m.resolution(s.geometry.resolution);
-  m.origin(to_msg(s.geometry.origin));
+  m.frame(to_msg(s.geometry));
   m.encoding(kMapEncoding);
   m.data(s.bytes);
   return m;
@@ -154,17 +151,12 @@ Result<MapSnapshot> from_msg(const msg::MapSnapshot& m) {
   const std::string what = "map/snapshot version " + std::to_string(m.version());
   if (m.encoding() != kMapEncoding)
     return make_error(ErrorCode::kInvalidArgument, what + ": unknown encoding '" + m.encoding() + "'");
-  if (m.width() == 0 || m.height() == 0 || !std::isfinite(m.resolution()) || m.resolution() <= 0)
-    return make_error(ErrorCode::kInvalidArgument, what + ": empty grid or bad resolution");
-  auto origin = from_msg(m.origin(), what);
-  if (!origin) return origin.error();
+  auto geometry = from_msg(m.frame(), what);
+  if (!geometry) return geometry.error();
   MapSnapshot s;
   s.step = static_cast<int>(m.step());
   s.version = m.version();
-  s.geometry.width = m.width();
-  s.geometry.height = m.height();
-  s.geometry.resolution = m.resolution();
-  s.geometry.origin = *origin;
+  s.geometry = *geometry;
   s.bytes = m.data();
   return s;
 }
