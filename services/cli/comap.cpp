@@ -176,8 +176,9 @@ void write_text(const std::string& path, const std::string& text) {
   if (!(f << text)) throw Exception(ErrorCode::kIoError, "cannot write '" + path + "'");
 }
 
-/// A domain of its own for a demo over DDS, so that it meets no other run.
-std::uint32_t private_domain() { return 100 + static_cast<std::uint32_t>(std::random_device{}() % 100); }
+/// A domain of its own for a demo over DDS, so that it meets no other run
+/// (tests draw 1..200 and keep 220..232).
+std::uint32_t private_domain() { return 201 + static_cast<std::uint32_t>(std::random_device{}() % 19); }
 
 int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_spec, const std::string& planner,
              const std::string& out, int max_steps, bool inproc, DdsOptions dds_options, bool domain_given) {
@@ -317,7 +318,11 @@ int fleet_request(const DdsOptions& o, const char* topic, typename PubSub::type 
   comap::dds::Writer<PubSub> writer(participant, topic, t::stream());
   comap::dds::Reader<msg::FleetReplyPubSubType> replies(participant, t::kFleetReply, t::stream());
   const auto timeout = std::chrono::milliseconds(static_cast<int>(timeout_s * 1000));
-  if (!writer.wait_for_readers(1, timeout) || replies.matched_writers() < 1)
+  // Both directions must be matched: the request's reader and the reply's writer.
+  const auto matched_by = std::chrono::steady_clock::now() + timeout;
+  while ((writer.matched_readers() < 1 || replies.matched_writers() < 1) && std::chrono::steady_clock::now() < matched_by)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (writer.matched_readers() < 1 || replies.matched_writers() < 1)
     throw Exception(ErrorCode::kNotFound, "no simulator on DDS domain " + std::to_string(o.domain) + " (waited " +
                                               CLI::detail::to_string(timeout_s) + " s; is `comap up` running?)");
   request.request_id(request_id());
@@ -327,10 +332,10 @@ int fleet_request(const DdsOptions& o, const char* topic, typename PubSub::type 
     auto reply = replies.take(std::chrono::milliseconds(100));
     if (!reply || reply->request_id() != request.request_id()) continue;
     if (!reply->ok()) {
-      std::fprintf(stderr, "comap robot: %s refused: %s\n", what.c_str(), reply->error().c_str());
+      std::fprintf(stderr, "comap robot %s: refused: %s\n", what.c_str(), reply->error().c_str());
       return 1;
     }
-    std::printf("%s: robot '%s'\n", what.c_str(), reply->robot_id().c_str());
+    std::printf("robot '%s' %s\n", reply->robot_id().c_str(), what == "add" ? "added" : "removed");
     return 0;
   }
   throw Exception(ErrorCode::kInternal, "the simulator did not answer within " + CLI::detail::to_string(timeout_s) + " s");
@@ -347,13 +352,13 @@ int run_robot_add(const DdsOptions& o, const std::string& id, const std::string&
     r.has_pose(true);
     r.pose(comap::dds::to_msg(Pose2(pose[0], pose[1], pose[2])));
   }
-  return fleet_request<msg::SpawnRequestPubSubType>(o, comap::dds::topics::kSpawn, r, "added", timeout_s);
+  return fleet_request<msg::SpawnRequestPubSubType>(o, comap::dds::topics::kSpawn, r, "add", timeout_s);
 }
 
 int run_robot_remove(const DdsOptions& o, const std::string& id, double timeout_s) {
   msg::RemoveRequest r;
   r.robot_id(id);
-  return fleet_request<msg::RemoveRequestPubSubType>(o, comap::dds::topics::kRemove, r, "removed", timeout_s);
+  return fleet_request<msg::RemoveRequestPubSubType>(o, comap::dds::topics::kRemove, r, "remove", timeout_s);
 }
 
 int run_status(const DdsOptions& o, double wait_s) {
@@ -429,7 +434,7 @@ int main(int argc, char** argv) {
   DdsOptions demo_dds;
   demo->add_option("--max-steps", demo_max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
   demo->add_flag("--inproc", demo_inproc, "run the episode in this process instead of as DDS services");
-  demo_dds.add(demo, "DDS domain id (default: a random one in 100..199, private to this demo)");
+  demo_dds.add(demo, "DDS domain id (default: a random one in 201..219, private to this demo)");
   demo_common.add(demo);
 
   Common up_common;

@@ -19,3 +19,10 @@ comap_cli_error(zero_robots "--robots: Value 0 not in range"
   eval --scene gibson-small:1 --planner greedy --robots 0)
 comap_cli_error(bad_override "key 'planning.global_period_steps' = '-3': expected an integer in \\[1, 10000\\]"
   eval --scene gibson-small:1 --planner greedy --set planning.global_period_steps=-3)
+# The DDS subcommands on domains no test uses (integration tests draw 1..200): nothing answers there.
+comap_cli_error(robot_add_without_simulator "no simulator on DDS domain 221 \\(waited 1 s; is `comap up` running\\?\\)"
+  robot add --domain 221 --timeout 1)
+comap_cli_error(robot_bad_pose "--pose takes x,y,theta: three finite numbers"
+  robot add --domain 222 --pose 1,2 --timeout 1)
+comap_cli_error(status_of_an_empty_domain "services seen: 0.*no episode.*robots alive: 0"
+  status --domain 223 --wait 0.5)

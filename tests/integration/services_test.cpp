@@ -28,7 +28,8 @@ namespace t = dds::topics;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-std::uint32_t random_domain() { return 1 + std::random_device{}() % 232; }
+/// 1..200; the e2e tests of the comap command keep 220..232 for themselves.
+std::uint32_t random_domain() { return 1 + std::random_device{}() % 200; }
 
 /// One run of the services: a domain, a folder for the config and the logs,
 /// the children, and a participant of the test's own with a recorder.
