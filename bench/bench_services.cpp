@@ -42,31 +42,22 @@ using namespace std::chrono_literals;
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+/// The three services on a random domain, logging into a temporary folder.
 struct Services {
-  std::uint32_t domain = 1 + std::random_device{}() % 232;
   fs::path dir = fs::temp_directory_path() / ("comap-bench-services-" + std::to_string(getpid()));
+  cli::ServiceSpec spec;
   std::vector<cli::ChildProcess> children;
 
   Services(const Config& config, const std::string& scene, int robots, int max_steps, const std::string& mode,
            double rate_hz) {
     fs::create_directories(dir);
-    const std::string cfg = (dir / "config.yaml").string();
-    std::ofstream(cfg) << to_yaml(config);
-    const std::vector<std::string> common{"--domain", std::to_string(domain), "--config", cfg, "--log-level", "warn"};
-    auto with = [&](std::vector<std::string> a) {
-      a.insert(a.begin(), common.begin(), common.end());
-      return a;
-    };
-    const bool rt = mode == "realtime";
-    std::vector<std::string> m = with({}), p = with({"--planner", "coscan", "--seed", std::to_string(config.seed)});
-    if (rt) m.push_back("--best-effort"), p.push_back("--realtime");
-    children.emplace_back("mapping", std::string(COMAP_BIN_DIR) + "/comap-mapping", m, (dir / "mapping.log").string());
-    children.emplace_back("planner", std::string(COMAP_BIN_DIR) + "/comap-planner", p, (dir / "planner.log").string());
-    children.emplace_back("sim", std::string(COMAP_BIN_DIR) + "/comap-sim",
-                          with({"--scene", scene, "--seed", std::to_string(config.seed), "--robots",
-                                std::to_string(robots), "--max-steps", std::to_string(max_steps), "--mode", mode,
-                                "--rate-hz", std::to_string(rate_hz)}),
-                          (dir / "sim.log").string());
+    spec.domain = 1 + std::random_device{}() % 200;
+    spec.config_file = (dir / "config.yaml").string();
+    std::ofstream(spec.config_file) << to_yaml(config);
+    spec.scene = scene, spec.seed = config.seed, spec.robots = robots, spec.max_steps = max_steps;
+    spec.mode = mode, spec.rate_hz = rate_hz;
+    spec.log_dir = dir.string(), spec.log_level = "warn", spec.program_dir = COMAP_BIN_DIR;
+    children = cli::start_services(spec);
   }
 };
 
@@ -118,7 +109,7 @@ struct LockstepRun {
 
 LockstepRun run_lockstep(const Config& config, const std::string& scene, int robots, int max_steps, bool probe) {
   Services s(config, scene, robots, max_steps, "lockstep", 5);
-  dds::Participant p(s.domain, "bench_services");
+  dds::Participant p(s.spec.domain, "bench_services");
   dds::Reader<msg::EpisodeStatusPubSubType> status(p, t::kEpisode, t::state_stream());
   std::optional<Probe<msg::DepthFramePubSubType>> depth;
   std::optional<Probe<msg::RobotPosePubSubType>> pose;
@@ -260,7 +251,7 @@ int realtime(const std::string& scene, int robots, double rate_hz, double minute
   config.episode.robots = robots;
   const int steps = static_cast<int>(minutes * 60 * rate_hz);
   Services s(config, scene, robots, steps, "realtime", rate_hz);
-  dds::Participant p(s.domain, "bench_services");
+  dds::Participant p(s.spec.domain, "bench_services");
   dds::Reader<msg::EpisodeStatusPubSubType> status(p, t::kEpisode, t::state_stream());
   dds::Reader<msg::ServiceHealthPubSubType> health(p, t::kHealth, t::presence());
   std::printf("real time: %s, %d robots at %.1f Hz for %.1f minutes (%d steps)\n", scene.c_str(), robots, rate_hz,

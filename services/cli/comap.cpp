@@ -135,42 +135,6 @@ struct DdsOptions {
   }
 };
 
-/// What the three services are started with.
-struct RunSpec {
-  DdsOptions dds;
-  std::string config_file;  ///< the effective config, written by the caller
-  std::string scene, planner, local_planner = "fmm", mode = "lockstep";
-  std::uint64_t seed = 1;
-  int robots = 3, max_steps = 0;
-  double rate_hz = 5.0;
-  std::string log_dir;
-  std::string log_level = "info";
-};
-
-std::vector<cli::ChildProcess> start_services(const RunSpec& r) {
-  std::vector<std::string> common{"--domain", std::to_string(r.dds.domain), "--config", r.config_file, "--log-level",
-                                  r.log_level};
-  if (!r.dds.profile.empty()) common.insert(common.end(), {"--profile", r.dds.profile});
-  auto with = [&](std::vector<std::string> extra) {
-    extra.insert(extra.begin(), common.begin(), common.end());
-    return extra;
-  };
-  const bool realtime = r.mode == "realtime";
-  std::vector<std::string> mapping_args = with({}), planner_args = with({"--planner", r.planner, "--local-planner",
-                                                                          r.local_planner, "--seed",
-                                                                          std::to_string(r.seed)});
-  if (realtime) mapping_args.push_back("--best-effort"), planner_args.push_back("--realtime");
-  std::vector<cli::ChildProcess> out;
-  out.emplace_back("mapping", "comap-mapping", mapping_args, r.log_dir + "/mapping.log");
-  out.emplace_back("planner", "comap-planner", planner_args, r.log_dir + "/planner.log");
-  out.emplace_back("sim", "comap-sim",
-                   with({"--scene", r.scene, "--seed", std::to_string(r.seed), "--robots", std::to_string(r.robots),
-                         "--max-steps", std::to_string(r.max_steps), "--mode", r.mode, "--rate-hz",
-                         std::to_string(r.rate_hz)}),
-                   r.log_dir + "/sim.log");
-  return out;
-}
-
 void write_text(const std::string& path, const std::string& text) {
   std::ofstream f(path);
   if (!(f << text)) throw Exception(ErrorCode::kIoError, "cannot write '" + path + "'");
@@ -215,8 +179,9 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
     // The three services as processes on a domain of their own; the result
     // is what they publish, recorded here.
     if (!domain_given) dds_options.domain = private_domain();
-    RunSpec r;
-    r.dds = dds_options;
+    cli::ServiceSpec r;
+    r.domain = dds_options.domain;
+    r.profile = dds_options.profile;
     r.config_file = (fs::path(out) / "config.yaml").string();
     write_text(r.config_file, to_yaml(o.config));
     r.scene = scene_spec, r.planner = planner, r.seed = o.config.seed, r.robots = o.config.episode.robots;
@@ -225,9 +190,9 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
     r.log_level = common.log_level;
     comap::dds::Participant participant(dds_options.domain, "comap-demo", dds_options.profile);
     cli::Recorder recorder(participant, false);
-    std::printf("services: comap-mapping, comap-planner, comap-sim on DDS domain %u (logs in %s)\n", r.dds.domain,
+    std::printf("services: comap-mapping, comap-planner, comap-sim on DDS domain %u (logs in %s)\n", r.domain,
                 r.log_dir.c_str());
-    auto services = start_services(r);
+    auto services = cli::start_services(r);
     comap::dds::install_stop_handlers();
     int printed = -1;
     bool header = false;
@@ -269,7 +234,7 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
   return 0;
 }
 
-int run_up(const Common& common, RunSpec r, const std::string& out) {
+int run_up(const Common& common, cli::ServiceSpec r, const std::string& out) {
   init_logging("comap", common.log_level);
   Config config = common.load();
   config.seed = r.seed;
@@ -282,11 +247,11 @@ int run_up(const Common& common, RunSpec r, const std::string& out) {
   r.log_dir = (fs::path(out) / "logs").string();
   r.log_level = common.log_level;
   comap::dds::install_stop_handlers();
-  auto services = start_services(r);
+  auto services = cli::start_services(r);
   std::printf("comap up: %s with %d robots, the %s planner, %s, on DDS domain %u\n", r.scene.c_str(), r.robots,
-              r.planner.c_str(), r.mode.c_str(), r.dds.domain);
+              r.planner.c_str(), r.mode.c_str(), r.domain);
   for (auto& s : services) std::printf("  %-8s pid %d  log %s\n", s.name().c_str(), s.pid(), s.log_path().c_str());
-  std::printf("comap status / comap robot add|remove --domain %u talk to them; Ctrl-C stops them\n", r.dds.domain);
+  std::printf("comap status / comap robot add|remove --domain %u talk to them; Ctrl-C stops them\n", r.domain);
   std::fflush(stdout);
   int code = 0;
   while (!comap::dds::stop_requested()) {
@@ -438,12 +403,13 @@ int main(int argc, char** argv) {
   demo_common.add(demo);
 
   Common up_common;
-  RunSpec up;
+  cli::ServiceSpec up;
   up.scene = "gibson-large:1";
   up.planner = "coscan";
   std::string up_out = "out/up";
   auto* up_cmd = app.add_subcommand("up", "start every service as its own process; Ctrl-C stops them");
-  up.dds.add(up_cmd);
+  DdsOptions up_dds;
+  up_dds.add(up_cmd);
   up_cmd->add_option("--scene", up.scene, "NAME[:SEED] preset or PATH.yaml");
   up_cmd->add_option("--planner", up.planner, "global planner");
   up_cmd->add_option("--local-planner", up.local_planner, "fmm or ompl");
@@ -502,7 +468,11 @@ int main(int argc, char** argv) {
     if (*demo)
       return run_demo(demo_common, demo_seed, demo_scene, demo_planner, demo_out, demo_max_steps, demo_inproc, demo_dds,
                       demo->get_option("--domain")->count() > 0);
-    if (*up_cmd) return run_up(up_common, up, up_out);
+    if (*up_cmd) {
+      up.domain = up_dds.domain;
+      up.profile = up_dds.profile;
+      return run_up(up_common, up, up_out);
+    }
     if (*add) return run_robot_add(robot_dds, add_id, add_near, add_pose, robot_timeout);
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
     if (*status) return run_status(status_dds, status_wait);

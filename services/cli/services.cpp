@@ -89,4 +89,28 @@ void ChildProcess::kill_hard() {
   while (running()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
 }
 
+std::vector<ChildProcess> start_services(const ServiceSpec& r) {
+  std::vector<std::string> common{"--domain", std::to_string(r.domain), "--config", r.config_file, "--log-level",
+                                  r.log_level};
+  if (!r.profile.empty()) common.insert(common.end(), {"--profile", r.profile});
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), common.begin(), common.end());
+    return extra;
+  };
+  std::vector<std::string> mapping_args = with({});
+  std::vector<std::string> planner_args =
+      with({"--planner", r.planner, "--local-planner", r.local_planner, "--seed", std::to_string(r.seed)});
+  if (r.mode == "realtime") mapping_args.push_back("--best-effort"), planner_args.push_back("--realtime");
+  const std::string dir = r.program_dir.empty() ? program_dir() : r.program_dir;
+  std::vector<ChildProcess> out;
+  out.emplace_back("mapping", dir + "/comap-mapping", mapping_args, r.log_dir + "/mapping.log");
+  out.emplace_back("planner", dir + "/comap-planner", planner_args, r.log_dir + "/planner.log");
+  out.emplace_back("sim", dir + "/comap-sim",
+                   with({"--scene", r.scene, "--seed", std::to_string(r.seed), "--robots", std::to_string(r.robots),
+                         "--max-steps", std::to_string(r.max_steps), "--mode", r.mode, "--rate-hz",
+                         std::to_string(r.rate_hz)}),
+                   r.log_dir + "/sim.log");
+  return out;
+}
+
 }  // namespace comap::cli

@@ -6,6 +6,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -44,5 +45,24 @@ class ChildProcess final {
   pid_t pid_{-1};
   int exit_code_{0};
 };
+
+/// What the three services are started with.
+struct ServiceSpec {
+  std::uint32_t domain = 0;
+  std::string profile;      ///< empty: the services' default (the loopback profile)
+  std::string config_file;  ///< the effective config, written by the caller
+  std::string scene, planner = "coscan", local_planner = "fmm", mode = "lockstep";
+  std::uint64_t seed = 1;
+  int robots = 3, max_steps = 0;
+  double rate_hz = 5.0;
+  std::string log_dir;
+  std::string log_level = "info";
+  std::string program_dir;  ///< where comap-sim & co. are; empty: program_dir()
+};
+
+/// comap-mapping, comap-planner and comap-sim, in that order, each logging
+/// to log_dir/<name>.log. Real-time mode makes the mapping and planning
+/// services take the sensors best effort.
+std::vector<ChildProcess> start_services(const ServiceSpec& spec);
 
 }  // namespace comap::cli

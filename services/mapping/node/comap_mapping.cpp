@@ -145,22 +145,21 @@ class MappingService {
   bool try_integrate(const msg::SimTick& tick, bool force) {
     if (tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;  // another episode's, or a repeat
     auto& frames = pending_[tick.step()];
-    std::vector<mapping::DepthFrame> ordered;
     std::set<RobotId> alive;
-    for (const std::string& name : tick.robots_alive()) {
-      const RobotId id(name);
-      alive.insert(id);
-      auto it = std::find_if(frames.begin(), frames.end(), [&](const auto& f) { return f.robot == id; });
-      if (it != frames.end()) ordered.push_back(std::move(*it));
-    }
-    if (ordered.size() < tick.robots_alive().size() && !force) {
-      for (auto& f : ordered) frames.push_back(std::move(f));  // put back; wait for the rest
-      return false;
-    }
+    for (const std::string& name : tick.robots_alive()) alive.emplace(name);
+    auto frame_of = [&](const RobotId& id) {
+      return std::find_if(frames.begin(), frames.end(), [&](const auto& f) { return f.robot == id; });
+    };
+    std::size_t in = 0;
+    for (const RobotId& id : alive) in += frame_of(id) != frames.end();
+    if (in < alive.size() && !force) return false;  // wait for the rest
     for (const auto& f : frames)
-      if (!f.robot.empty() && !alive.count(f.robot)) rejected_.reject("sensor/depth from '" + f.robot.str() +
-                                                                      "': not in the fleet at step " +
-                                                                      std::to_string(tick.step()));
+      if (!alive.count(f.robot))
+        rejected_.reject("sensor/depth from '" + f.robot.str() + "': not in the fleet at step " +
+                         std::to_string(tick.step()));
+    std::vector<mapping::DepthFrame> ordered;  // in the tick's order: the simulator's
+    for (const std::string& name : tick.robots_alive())
+      if (auto it = frame_of(RobotId(name)); it != frames.end()) ordered.push_back(std::move(*it));
     // The fleet of this step: newcomers join at their frame's pose, the departed leave.
     for (auto it = robots_.begin(); it != robots_.end();) {
       if (!alive.count(*it)) {

@@ -62,7 +62,6 @@ void FastMarching::solve(const GridMap<std::uint8_t>& passable, const std::vecto
     for (int x = 0; x < g.width; ++x) any |= row[x];
     if (!any) continue;
     const std::uint8_t* first = std::find_if(row, row + g.width, [](std::uint8_t v) { return v != 0; });
-    if (first == row + g.width) continue;
     const std::uint8_t* last = std::find_if(std::make_reverse_iterator(row + g.width), std::make_reverse_iterator(row),
                                             [](std::uint8_t v) { return v != 0; }).base() - 1;
     x0 = std::min(x0, static_cast<int>(first - row)), x1 = std::max(x1, static_cast<int>(last - row));
