@@ -149,11 +149,19 @@ class SimService {
   }
 
   bool wait_for_services() {
-    // Lockstep needs a mapper (a reader of sensor/depth) and a planner (a
-    // writer of control/actions) before the first step.
+    // Lockstep needs a mapper (a reader of sensor/depth and sim/clock) and a
+    // planner (a reader of state/pose and sim/clock, a writer of
+    // control/actions and plan/status) before the first step.
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.wait_services_s);
     bool logged = false;
-    while (depth_w_->matched_readers() < 1 || actions_r_->matched_writers() < 1) {
+    // Every endpoint of the first step must be matched, not just one per
+    // service: a tick sent before the planner's clock reader matched is lost
+    // (volatile), and the planner would never answer step 0.
+    auto ready = [&] {
+      return depth_w_->matched_readers() >= 1 && pose_w_->matched_readers() >= 1 && clock_w_->matched_readers() >= 2 &&
+             actions_r_->matched_writers() >= 1 && status_r_->matched_writers() >= 1;
+    };
+    while (!ready()) {
       if (dds::stop_requested()) return false;
       if (Clock::now() > deadline) {
         spdlog::error("no mapping or planning service on domain {} after {:.0f} s (matched: mapping {}, planner {})",

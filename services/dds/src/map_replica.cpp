@@ -62,7 +62,9 @@ std::vector<std::string> MapFollower::poll() {
     if (p->episode() != episode_) continue;
     if (auto ok = replica_.apply(*p); !ok && !replica_.waiting_for_snapshot()) refused.push_back(ok.error().message);
   }
-  if (replica_.waiting_for_snapshot()) {
+  // A copy with nothing in it asks as well: it may have joined after the
+  // first patch and the snapshot went by (the mapping answers once it has a map).
+  if (replica_.waiting_for_snapshot() || replica_.version() == 0) {
     const std::int64_t now = std::chrono::duration_cast<std::chrono::milliseconds>(
                                  std::chrono::steady_clock::now().time_since_epoch())
                                  .count();

@@ -47,8 +47,8 @@ class MapReplica final {
 };
 
 /// A replica kept from the map topics: it takes patches and snapshots of
-/// one episode and, on a gap, asks the mapping services for a snapshot on
-/// map/resync (at most twice a second).
+/// one episode and, on a gap or while it holds nothing yet, asks the mapping
+/// services for a snapshot on map/resync (at most twice a second).
 class MapFollower final {
  public:
   MapFollower(Participant& participant, const std::string& name, const GridGeometry& geometry,
