@@ -7,8 +7,8 @@
 //       each topic
 //   bench_services realtime [--robots 32] [--rate-hz 5] [--minutes 10]
 //       real-time mode: steps run and missed, CPU and memory of each service
-// The services run as processes from build/bin on a random domain of the
-// loopback profile.
+// The services run as processes from build/bin, on the loopback profile, on
+// a domain leased for the run (dds::DomainLease).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -21,6 +21,7 @@
 #include <sstream>
 #include <thread>
 
+#include "comap/dds/domain_lease.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/episode/episode.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
@@ -42,16 +43,24 @@ using namespace std::chrono_literals;
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-/// The three services on a random domain, logging into a temporary folder.
+/// The three services on a domain no test or other run holds, logging into
+/// a temporary folder.
 struct Services {
+  dds::DomainLease lease = acquire_domain();
   fs::path dir = fs::temp_directory_path() / ("comap-bench-services-" + std::to_string(getpid()));
   cli::ServiceSpec spec;
   std::vector<cli::ChildProcess> children;
 
+  static dds::DomainLease acquire_domain() {
+    auto lease = dds::DomainLease::acquire(1, 200);
+    if (!lease) throw std::runtime_error("every DDS domain in 1..200 is held");
+    return std::move(*lease);
+  }
+
   Services(const Config& config, const std::string& scene, int robots, int max_steps, const std::string& mode,
            double rate_hz) {
     fs::create_directories(dir);
-    spec.domain = 1 + std::random_device{}() % 200;
+    spec.domain = lease.domain();
     spec.config_file = (dir / "config.yaml").string();
     std::ofstream(spec.config_file) << to_yaml(config);
     spec.scene = scene, spec.seed = config.seed, spec.robots = robots, spec.max_steps = max_steps;
@@ -122,12 +131,12 @@ LockstepRun run_lockstep(const Config& config, const std::string& scene, int rob
   if (probe) {
     depth.emplace(p, t::kDepth, t::sensors(false));
     pose.emplace(p, t::kPose, t::poses(false));
-    clock.emplace(p, t::kClock, t::stream());
+    clock.emplace(p, t::kClock, t::steps());
     patch.emplace(p, t::kMapUpdates, t::map_updates());
     snapshot.emplace(p, t::kMapSnapshot, t::map_snapshot());
-    actions.emplace(p, t::kActions, t::stream());
+    actions.emplace(p, t::kActions, t::steps());
     goals.emplace(p, t::kGoals, t::state_stream());
-    planner.emplace(p, t::kPlannerStatus, t::stream());
+    planner.emplace(p, t::kPlannerStatus, t::steps());
   }
   dds::Waiter waiter;
   waiter.add(status);

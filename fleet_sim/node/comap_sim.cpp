@@ -64,19 +64,18 @@ class SimService {
         health_(participant_, "sim", "sim", args.node.health_every),
         realtime_(args.mode == "realtime") {
     namespace t = dds::topics;
-    const dds::EndpointQos stream = t::stream(), sensors = t::sensors(realtime_);
+    const dds::EndpointQos stream = t::stream(), steps = t::steps();
     robots_w_ = std::make_unique<dds::Writer<msg::RobotInfoPubSubType>>(participant_, t::kRobots, t::presence());
     pose_w_ = std::make_unique<dds::Writer<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(realtime_));
-    depth_w_ = std::make_unique<dds::Writer<msg::DepthFramePubSubType>>(participant_, dds::topics::kDepth, sensors);
-    clock_w_ = std::make_unique<dds::Writer<msg::SimTickPubSubType>>(participant_, dds::topics::kClock, stream);
+    depth_w_ = std::make_unique<dds::Writer<msg::DepthFramePubSubType>>(participant_, t::kDepth, t::sensors(realtime_));
+    clock_w_ = std::make_unique<dds::Writer<msg::SimTickPubSubType>>(participant_, t::kClock, steps);
     episode_w_ = std::make_unique<dds::Writer<msg::EpisodeStatusPubSubType>>(
         participant_, t::kEpisode, t::state_stream());
-    reply_w_ = std::make_unique<dds::Writer<msg::FleetReplyPubSubType>>(participant_, dds::topics::kFleetReply, stream);
-    spawn_r_ = std::make_unique<dds::Reader<msg::SpawnRequestPubSubType>>(participant_, dds::topics::kSpawn, stream);
-    remove_r_ = std::make_unique<dds::Reader<msg::RemoveRequestPubSubType>>(participant_, dds::topics::kRemove, stream);
-    actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, stream);
-    status_r_ = std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(participant_, dds::topics::kPlannerStatus,
-                                                                            stream);
+    reply_w_ = std::make_unique<dds::Writer<msg::FleetReplyPubSubType>>(participant_, t::kFleetReply, stream);
+    spawn_r_ = std::make_unique<dds::Reader<msg::SpawnRequestPubSubType>>(participant_, t::kSpawn, stream);
+    remove_r_ = std::make_unique<dds::Reader<msg::RemoveRequestPubSubType>>(participant_, t::kRemove, stream);
+    actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, steps);
+    status_r_ = std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, steps);
     waiter_.add(*actions_r_);
     waiter_.add(*status_r_);
     map_.watch_with(waiter_);
@@ -149,24 +148,23 @@ class SimService {
   }
 
   bool wait_for_services() {
-    // Lockstep needs a mapper (a reader of sensor/depth and sim/clock) and a
-    // planner (a reader of state/pose and sim/clock, a writer of
-    // control/actions and plan/status) before the first step.
+    // Lockstep needs a mapping service and a planner before the first step.
+    // They are known by what only they write (map/updates; control/actions
+    // and plan/status): other readers of sim/clock (a recorder, a viewer)
+    // must not pass for them. Whether their readers have matched the
+    // simulator's writers yet does not matter: the lockstep topics are
+    // transient local, so the first step reaches them when they do.
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.wait_services_s);
     bool logged = false;
-    // Every endpoint of the first step must be matched, not just one per
-    // service: a tick sent before the planner's clock reader matched is lost
-    // (volatile), and the planner would never answer step 0.
     auto ready = [&] {
-      return depth_w_->matched_readers() >= 1 && pose_w_->matched_readers() >= 1 && clock_w_->matched_readers() >= 2 &&
-             actions_r_->matched_writers() >= 1 && status_r_->matched_writers() >= 1;
+      return map_.matched_writers() >= 1 && actions_r_->matched_writers() >= 1 && status_r_->matched_writers() >= 1;
     };
     while (!ready()) {
       if (dds::stop_requested()) return false;
       if (Clock::now() > deadline) {
-        spdlog::error("no mapping or planning service on domain {} after {:.0f} s (matched: mapping {}, planner {})",
-                      args_.node.domain, args_.wait_services_s, depth_w_->matched_readers(),
-                      actions_r_->matched_writers());
+        spdlog::error("no mapping or planning service on domain {} after {:.0f} s (mapping services seen: {}, "
+                      "planners: {})",
+                      args_.node.domain, args_.wait_services_s, map_.matched_writers(), actions_r_->matched_writers());
         return false;
       }
       if (!logged) spdlog::info("waiting for the mapping and planning services on domain {}", args_.node.domain);

@@ -23,6 +23,7 @@
 #include "comap/core/config.hpp"
 #include "comap/core/log.hpp"
 #include "comap/dds/convert.hpp"
+#include "comap/dds/domain_lease.hpp"
 #include "comap/dds/node.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
@@ -140,9 +141,14 @@ void write_text(const std::string& path, const std::string& text) {
   if (!(f << text)) throw Exception(ErrorCode::kIoError, "cannot write '" + path + "'");
 }
 
-/// A domain of its own for a demo over DDS, so that it meets no other run
-/// (tests draw 1..200 and keep 220..232).
-std::uint32_t private_domain() { return 201 + static_cast<std::uint32_t>(std::random_device{}() % 19); }
+/// A domain of its own for a demo over DDS, so that it meets no other run,
+/// another demo included (tests draw 1..200 and keep 220..232).
+comap::dds::DomainLease private_domain() {
+  auto lease = comap::dds::DomainLease::acquire(201, 219);
+  if (!lease) throw Exception(ErrorCode::kFailedPrecondition, "all 19 demo domains (201..219) are in use by other demos; "
+                                                         "pass --domain");
+  return std::move(*lease);
+}
 
 int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_spec, const std::string& planner,
              const std::string& out, int max_steps, bool inproc, DdsOptions dds_options, bool domain_given) {
@@ -178,7 +184,8 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
   } else {
     // The three services as processes on a domain of their own; the result
     // is what they publish, recorded here.
-    if (!domain_given) dds_options.domain = private_domain();
+    std::optional<comap::dds::DomainLease> lease;
+    if (!domain_given) dds_options.domain = lease.emplace(private_domain()).domain();
     cli::ServiceSpec r;
     r.domain = dds_options.domain;
     r.profile = dds_options.profile;

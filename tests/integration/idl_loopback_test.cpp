@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "comap/dds/domain_lease.hpp"
 #include "comap/dds/participant.hpp"
 #include "comap/dds/topics.hpp"
 #include "idl_smoke_samples.hpp"
@@ -18,10 +19,11 @@ namespace {
 
 using namespace std::chrono_literals;
 
-/// A random domain id per test process, so parallel tests never cross-talk.
-std::uint32_t random_domain() {
-  std::random_device rd;
-  return 1 + rd() % 200;
+/// A domain id no other test holds, so parallel tests never cross-talk.
+dds::DomainLease lease_domain() {
+  auto lease = dds::DomainLease::acquire(1, 200);
+  if (!lease) throw std::runtime_error("every DDS domain in 1..200 is held by another test");
+  return std::move(*lease);
 }
 
 pid_t spawn_writer(std::uint32_t domain) {
@@ -52,7 +54,8 @@ void expect_same_intrinsics(const msg::CameraIntrinsics& a, const msg::CameraInt
 }
 
 TEST(IdlLoopback, ASecondProcessReadsBackEveryField) {
-  const std::uint32_t domain = random_domain();
+  const dds::DomainLease lease = lease_domain();
+  const std::uint32_t domain = lease.domain();
   SCOPED_TRACE("DDS domain " + std::to_string(domain));
   const pid_t writer = spawn_writer(domain);
   ASSERT_GT(writer, 0);
@@ -91,7 +94,7 @@ TEST(IdlLoopback, ASecondProcessReadsBackEveryField) {
 
 TEST(Participant, AMissingProfileIsNamedNotIgnored) {
   try {
-    dds::Participant p(random_domain(), "t", "/nonexistent/profile.xml");
+    dds::Participant p(lease_domain().domain(), "t", "/nonexistent/profile.xml");
     FAIL() << "a missing profile must not fall back to Fast DDS defaults";
   } catch (const Exception& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("'/nonexistent/profile.xml'"));

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "comap/dds/convert.hpp"
+#include "comap/dds/domain_lease.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
@@ -28,15 +29,20 @@ namespace t = dds::topics;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-/// 1..200; the e2e tests of the comap command keep 220..232 for themselves.
-std::uint32_t random_domain() { return 1 + std::random_device{}() % 200; }
+/// A domain in 1..200 that no other test holds (the e2e tests of the comap
+/// command keep 220..232 for themselves).
+dds::DomainLease lease_domain() {
+  auto lease = dds::DomainLease::acquire(1, 200);
+  if (!lease) throw std::runtime_error("every DDS domain in 1..200 is held by another test");
+  return std::move(*lease);
+}
 
 /// One run of the services: a domain, a folder for the config and the logs,
 /// the children, and a participant of the test's own with a recorder.
 class ServiceRun {
  public:
   ServiceRun(const std::string& name, const Config& config, bool realtime = false)
-      : domain_(random_domain()), dir_(fs::temp_directory_path() / ("comap-" + name + "-" + std::to_string(getpid()))) {
+      : lease_(lease_domain()), domain_(lease_.domain()), dir_(fs::temp_directory_path() / ("comap-" + name + "-" + std::to_string(getpid()))) {
     fs::create_directories(dir_);
     config_file_ = (dir_ / "config.yaml").string();
     std::ofstream(config_file_) << to_yaml(config);
@@ -93,6 +99,7 @@ class ServiceRun {
   int step() const { return recorder_->status() ? static_cast<int>(recorder_->status()->step()) : -1; }
 
  private:
+  dds::DomainLease lease_;
   std::uint32_t domain_;
   fs::path dir_;
   std::string config_file_;
@@ -285,7 +292,7 @@ TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
 
   dds::Writer<msg::DepthFramePubSubType> depth(run.participant(), t::kDepth, t::sensors(false));
   dds::Writer<msg::RobotPosePubSubType> poses(run.participant(), t::kPose, t::poses(false));
-  dds::Writer<msg::ActionCommandPubSubType> actions(run.participant(), t::kActions, t::stream());
+  dds::Writer<msg::ActionCommandPubSubType> actions(run.participant(), t::kActions, t::steps());
   ASSERT_TRUE(depth.wait_for_readers(1, 10s));
   ASSERT_TRUE(actions.wait_for_readers(1, 10s));
   msg::DepthFrame nan_pose;

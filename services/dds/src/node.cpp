@@ -59,6 +59,7 @@ Health::Health(Participant& participant, std::string service, std::string kind, 
   last_.pid(static_cast<std::int32_t>(getpid()));
   last_.state("starting");
   writer_->write(last_);
+  written_ = last_;
 }
 
 Health::~Health() {
@@ -68,19 +69,23 @@ Health::~Health() {
 
 void Health::report(std::uint32_t episode, std::uint32_t step, const std::string& state, std::uint64_t rejected,
                     const std::string& detail) {
-  const bool changed = episode != last_.episode() || step != last_.step() || state != last_.state() ||
-                       rejected != last_.rejected();
+  // Compared with what was last written, not last reported: a change held
+  // back by the rate limit goes out with the next report.
+  const bool state_changed = state != written_.state();
+  const bool changed = state_changed || episode != written_.episode() || step != written_.step() ||
+                       rejected != written_.rejected();
   last_.episode(episode);
   last_.step(step);
   last_.state(state);
   last_.rejected(rejected);
   last_.detail(detail);
   const std::int64_t t = now_ms();
-  if (changed && t - last_write_ms_ >= 200) {
+  if (state_changed || (changed && t - last_write_ms_ >= 200)) {
     writer_->write(last_);
+    written_ = last_;
     last_write_ms_ = t;
   }
-  if (step >= last_logged_step_ + static_cast<std::uint32_t>(log_every_) || (state == "done" && changed)) {
+  if (step >= last_logged_step_ + static_cast<std::uint32_t>(log_every_) || (state == "done" && state_changed)) {
     spdlog::info("{} step {} {}: {}; {} rejected", last_.service(), step, state, detail, rejected);
     last_logged_step_ = step;
   }

@@ -57,7 +57,7 @@ class MappingService {
                                                                             t::map_snapshot(args.strength));
     depth_r_ = std::make_unique<dds::Reader<msg::DepthFramePubSubType>>(participant_, t::kDepth,
                                                                         t::sensors(args.best_effort));
-    clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::stream());
+    clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::steps());
     episode_r_ = std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(participant_, t::kEpisode,
                                                                              t::state_stream());
     resync_r_ = std::make_unique<dds::Reader<msg::MapResyncRequestPubSubType>>(participant_, t::kMapResync,

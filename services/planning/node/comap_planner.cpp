@@ -47,9 +47,9 @@ class PlannerService {
     planning::FleetPlanner check(options_);  // an unknown planner name fails here, at start
     namespace t = dds::topics;
     goals_w_ = std::make_unique<dds::Writer<msg::GoalAssignmentPubSubType>>(participant_, t::kGoals, t::state_stream());
-    actions_w_ = std::make_unique<dds::Writer<msg::ActionCommandPubSubType>>(participant_, t::kActions, t::stream());
-    status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::stream());
-    clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::stream());
+    actions_w_ = std::make_unique<dds::Writer<msg::ActionCommandPubSubType>>(participant_, t::kActions, t::steps());
+    status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::steps());
+    clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::steps());
     pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(args.realtime));
     episode_r_ = std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(participant_, t::kEpisode,
                                                                              t::state_stream());
@@ -60,11 +60,12 @@ class PlannerService {
     while (!dds::stop_requested()) {
       take_episode();
       take_map_and_poses();
-      while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
-      // In real time a tick that is not the latest is stale: its actions would come too late.
-      if (args_.realtime && ticks_.size() > 1) ticks_.erase(ticks_.begin(), ticks_.end() - 1);
-      while (!ticks_.empty() && try_decide(ticks_.front(), ticks_.size() > 1 || args_.realtime))
-        ticks_.erase(ticks_.begin());
+      // Only the newest tick is decided. In lockstep the simulator sends the
+      // next tick once this one is answered, so an older tick is one it gave
+      // up waiting for (or, after a restart, history); in real time its
+      // actions would come too late.
+      while (auto t = clock_r_->take()) tick_ = std::move(*t);
+      if (tick_ && try_decide(*tick_, args_.realtime)) tick_.reset();
       if (!map_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
       waiter_->wait(5ms);
     }
@@ -101,7 +102,7 @@ class PlannerService {
       done_ = e->done();
       poses_.clear();
       latest_.clear();
-      ticks_.clear();
+      tick_.reset();
       last_step_ = -1;
       spdlog::info("episode {} on {}: planning with {} ({} local planner)", episode_, e->scene(), args_.planner,
                    args_.local_planner);
@@ -126,7 +127,7 @@ class PlannerService {
   }
 
   /// Decides the step of `tick` once its map and every listed robot's pose
-  /// are in (`force`: a later tick came; decide with what there is). False: wait.
+  /// are in (`force`: decide with what there is). False: wait.
   bool try_decide(const msg::SimTick& tick, bool force) {
     if (!map_ || tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;
     if (tick.last() || done_) return true;  // the horizon: nothing to decide
@@ -212,7 +213,7 @@ class PlannerService {
   std::optional<dds::MapFollower> map_;
   std::optional<dds::Waiter> waiter_;
   std::optional<planning::FleetPlanner> fleet_;
-  std::vector<msg::SimTick> ticks_;
+  std::optional<msg::SimTick> tick_;  // the newest, not yet decided
   std::map<std::uint32_t, std::map<RobotId, planning::RobotStatus>> poses_;  // by step
   std::map<RobotId, std::pair<std::uint32_t, planning::RobotStatus>> latest_;  // the newest pose of each robot
   std::uint32_t episode_{0};

@@ -58,6 +58,8 @@ class MapFollower final {
   /// Takes what came in. Returns the messages refused (malformed), with why.
   std::vector<std::string> poll();
   const MapReplica& replica() const { return replica_; }
+  /// How many mapping services it follows (writers of map/updates matched).
+  int matched_writers() const { return patches_->matched_writers(); }
   /// Adds its readers to `waiter`.
   void watch_with(Waiter& waiter) {
     waiter.add(*patches_);

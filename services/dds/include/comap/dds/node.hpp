@@ -46,14 +46,16 @@ class Health final {
  public:
   Health(Participant& participant, std::string service, std::string kind, int log_every_steps);
   ~Health();
-  /// Publishes the health sample (when anything changed or a second passed)
+  /// Publishes the health sample (at once when the state changed, at most
+  /// five times a second when only the step or the rejections did)
   /// and logs it every log_every_steps steps.
   void report(std::uint32_t episode, std::uint32_t step, const std::string& state, std::uint64_t rejected,
               const std::string& detail);
 
  private:
   std::unique_ptr<Writer<msg::ServiceHealthPubSubType>> writer_;
-  msg::ServiceHealth last_;
+  msg::ServiceHealth last_;     // as last reported
+  msg::ServiceHealth written_;  // as last published
   int log_every_;
   std::int64_t last_write_ms_{0};
   std::uint32_t last_logged_step_{0};

@@ -28,15 +28,26 @@ inline constexpr const char* kHealth = "services/health";
 /// fleet/robots and services/health: one instance per robot or service,
 /// alive while its writer asserts liveliness (a crash is seen within 2 s).
 inline EndpointQos presence() { return {Durability::kState, 1, false, 2.0, -1}; }
-/// Per-step streams (sim/clock, control/actions, plan/status, fleet/*):
-/// reliable, 64 samples per instance kept for slow readers.
+/// Requests and replies (fleet/spawn, fleet/remove, fleet/reply): reliable,
+/// 64 samples per instance kept for slow readers.
 inline EndpointQos stream() { return {Durability::kStream, 64}; }
-/// sensor/depth and state/pose: reliable in lockstep, best effort in real
-/// time. Poses are small: 512 kept per robot, so that a recorder that falls
-/// behind for a second loses none.
-inline EndpointQos sensors(bool realtime) { return {Durability::kStream, 64, realtime}; }
-/// In lockstep they are transient local as well: a recorder that matched
-/// the simulator a moment after its first step still gets that step.
+/// The per-step handoffs of lockstep (sim/clock, control/actions,
+/// plan/status): reliable and transient local, 64 samples kept. Transient
+/// local because a volatile reader drops what was written between the
+/// writer matching it and it matching the writer: at start-up that was a
+/// lost tick 0 and a step that waited for its timeout. A late or restarted
+/// reader gets the recent steps too; the services act on the newest.
+inline EndpointQos steps() { return {Durability::kState, 64}; }
+/// sensor/depth: best effort in real time (the next frame is worth more
+/// than a resent one). In lockstep reliable and transient local, as steps(),
+/// with the last 32 frames of each robot kept: more than the 25 steps
+/// between map snapshots, so that a restarted mapping service rebuilds the
+/// map from its last snapshot and these frames.
+inline EndpointQos sensors(bool realtime) {
+  return realtime ? EndpointQos{Durability::kStream, 64, true} : EndpointQos{Durability::kState, 32};
+}
+/// state/pose: as sensor/depth; poses are small: 512 kept per robot, so
+/// that a recorder that falls behind for a second loses none.
 inline EndpointQos poses(bool realtime) {
   return realtime ? EndpointQos{Durability::kStream, 512, true} : EndpointQos{Durability::kState, 512};
 }
