@@ -20,3 +20,4 @@ comap_add_library(sim
 find_package(CLI11 REQUIRED)
 comap_add_program(comap-scene SOURCES tools/scene_preview.cpp DEPS comap::sim CLI11::CLI11)
 comap_add_program(comap-sim SOURCES node/comap_sim.cpp DEPS comap::sim comap::mapping comap::dds CLI11::CLI11)
+comap_add_program(comap-robot SOURCES node/comap_robot.cpp DEPS comap::sim comap::dds CLI11::CLI11)

@@ -3,7 +3,8 @@
 // Publishes every robot (fleet/robots), its pose and depth at every step
 // (state/pose, sensor/depth), then sim/clock; takes control/actions; spawns
 // and removes robots on fleet/spawn and fleet/remove (answering on
-// fleet/reply); keeps a copy of the map from map/updates to publish the
+// fleet/reply); gives a body to every robot that a process of its own
+// announces on fleet/robots, for as long as that process lives; keeps a copy of the map from map/updates to publish the
 // coverage on sim/episode.
 //
 // Lockstep (the default): after step t's observations the simulator waits
@@ -24,6 +25,7 @@
 #include "comap/dds/convert.hpp"
 #include "comap/dds/map_replica.hpp"
 #include "comap/dds/node.hpp"
+#include "comap/dds/roster.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/mapping/frontiers.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
@@ -97,6 +99,7 @@ class SimService {
     for (;;) {
       if (dds::stop_requested()) return finish("stopped");
       handle_fleet_requests();
+      handle_roster();
       const bool last = step_ >= max_steps_;
       publish_observations(last);
       if (realtime_) {
@@ -205,7 +208,11 @@ class SimService {
       msg::FleetReply reply;
       reply.request_id(r->request_id());
       reply.robot_id(r->robot_id());
-      auto ok = sim_.remove_robot(RobotId(r->robot_id()));
+      auto ok = external_.count(RobotId(r->robot_id()))
+                    ? Result<void>(make_error(ErrorCode::kFailedPrecondition,
+                                              "robot '" + r->robot_id() +
+                                                  "' is announced by its own process; stop that process to remove it"))
+                    : sim_.remove_robot(RobotId(r->robot_id()));
       reply.ok(ok.ok());
       if (ok) {
         msg::RobotInfo info;
@@ -219,6 +226,42 @@ class SimService {
       }
       reply_w_->write(reply);
     }
+  }
+
+  /// Robots announced on fleet/robots by processes of their own (comap-robot,
+  /// or a real platform's bridge) get a simulated body while their instance
+  /// lives: a disposal is a robot that left, a lapsed liveliness one that was
+  /// lost (its process died). The simulator's own announcements are skipped.
+  void handle_roster() {
+    std::vector<std::string> refused;
+    for (const auto& e : roster_.poll(&refused)) {
+      if (e.info.source() == "sim") continue;
+      using Kind = dds::FleetRoster::Event::Kind;
+      if (e.kind == Kind::kJoined) {
+        sim::SpawnRequest req;
+        req.id = e.id;
+        auto id = sim_.add_robot(req);
+        msg::FleetReply reply;  // the robot's process learns whether it was taken, and why not
+        reply.request_id(dds::roster_request_id(e.id));
+        reply.robot_id(e.id.str());
+        reply.ok(id.ok());
+        if (id) {
+          external_.insert(e.id);
+          spdlog::info("step {}: robot '{}' joined, announced by its own process (source '{}')", step_, e.id.str(),
+                       e.info.source());
+        } else {
+          reply.error(id.error().message);
+          rejected_.reject("fleet/robots '" + e.id.str() + "': " + id.error().message);
+        }
+        reply_w_->write(reply);
+      } else if (external_.erase(e.id)) {
+        (void)sim_.remove_robot(e.id);
+        latest_action_.erase(e.id);
+        spdlog::info("step {}: robot '{}' {}", step_, e.id.str(),
+                     e.kind == Kind::kLeft ? "left" : "lost: the liveliness of its process lapsed");
+      }
+    }
+    for (const auto& why : refused) rejected_.reject(why);
   }
 
   void publish_observations(bool last) {
@@ -366,6 +409,8 @@ class SimService {
   std::unique_ptr<dds::Reader<msg::ActionCommandPubSubType>> actions_r_;
   std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> status_r_;
   dds::Waiter waiter_;  // actions, planner status, map
+  dds::FleetRoster roster_{participant_};
+  std::set<RobotId> external_;  // robots whose own process announces them
   std::map<RobotId, std::pair<int, Action>> latest_action_;  // step it was for, action
   int step_{0};
   int max_steps_{0};

@@ -25,6 +25,7 @@
 #include "comap/dds/convert.hpp"
 #include "comap/dds/domain_lease.hpp"
 #include "comap/dds/node.hpp"
+#include "comap/dds/roster.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
@@ -338,18 +339,11 @@ int run_status(const DdsOptions& o, double wait_s) {
   comap::dds::Participant participant(o.domain, "comap-status", o.profile);
   comap::dds::Reader<msg::ServiceHealthPubSubType> health(participant, t::kHealth, t::presence());
   comap::dds::Reader<msg::EpisodeStatusPubSubType> episodes(participant, t::kEpisode, t::state_stream());
-  comap::dds::Reader<msg::RobotInfoPubSubType> robots(participant, t::kRobots, t::presence());
+  comap::dds::FleetRoster robots(participant);
   // Discovery and the transient-local state take a moment to arrive.
   std::map<std::string, msg::ServiceHealth> services;
-  std::map<std::string, std::string> robot_of_handle;  // Fast DDS 2.9 has no get_key_value
-  std::map<std::string, std::string> alive;            // handle -> robot id
   std::optional<msg::EpisodeStatus> episode;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int>(wait_s * 1000));
-  auto handle_key = [](const eprosima::fastdds::dds::SampleInfo& info) {
-    std::string k;
-    for (int i = 0; i < 16; ++i) k += static_cast<char>(info.instance_handle.value[i]);
-    return k;
-  };
   while (std::chrono::steady_clock::now() < deadline) {
     while (auto s = health.take_sample()) {
       if (s->data) services[s->data->service()] = *s->data;
@@ -358,11 +352,7 @@ int run_status(const DdsOptions& o, double wait_s) {
           it = it->second.state() == "stopped" ? services.erase(it) : std::next(it);
     }
     while (auto e = episodes.take()) episode = *e;
-    while (auto s = robots.take_sample()) {
-      const std::string k = handle_key(s->info);
-      if (s->data) alive[k] = s->data->robot_id();
-      else alive.erase(k);
-    }
+    robots.poll();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   std::printf("DDS domain %u\n", o.domain);
@@ -378,11 +368,9 @@ int run_status(const DdsOptions& o, double wait_s) {
                 episode->reason().c_str());
   else
     std::printf("no episode\n");
-  std::vector<std::string> ids;
-  for (const auto& [k, id] : alive) ids.push_back(id);
-  std::sort(ids.begin(), ids.end());
-  std::printf("robots alive: %zu", ids.size());
-  for (const auto& id : ids) std::printf(" %s", id.c_str());
+  std::printf("robots alive: %zu", robots.alive().size());
+  for (const auto& [id, info] : robots.alive())
+    std::printf(" %s%s", id.str().c_str(), info.source() == "sim" ? "" : (" (" + info.source() + ")").c_str());
   std::printf("\n");
   return services.empty() && !episode ? 2 : 0;
 }

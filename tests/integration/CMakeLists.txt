@@ -18,4 +18,4 @@ comap_add_test(services_test
   LABELS integration)
 target_include_directories(services_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
 target_compile_definitions(services_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-add_dependencies(services_test comap-sim comap-mapping comap-planner)
+add_dependencies(services_test comap-sim comap-mapping comap-planner comap-robot)

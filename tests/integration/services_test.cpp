@@ -4,6 +4,7 @@
 // malformed messages from a test publisher.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -228,6 +229,67 @@ TEST(Services, RobotsJoinAndLeaveMidRun) {
       EXPECT_GE(rec.left_step, 0);
       EXPECT_LE(rec.left_step, leave_step + 10);  // the recorder's step lags the simulator's a little
     }
+  }
+}
+
+TEST(Services, ARobotWhoseProcessIsKilledIsLostAndItsGoalGoesToTheOthers) {
+  const std::uint64_t seed = 5;
+  ServiceRun run("robot-crash", config_with_seed(seed), true);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals, t::state_stream());
+  dds::Reader<msg::SimTickPubSubType> ticks(run.participant(), t::kClock, t::steps());
+  run.start("mapping", "comap-mapping", {"--best-effort"});
+  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--realtime"});
+  run.start("sim", "comap-sim",
+            {"--scene", "gibson-large:1", "--seed", std::to_string(seed), "--robots", "2", "--mode", "realtime",
+             "--rate-hz", "20", "--max-steps", "600"});
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s));
+
+  // A robot with a process of its own joins, and gets a goal.
+  run.start("scout", "comap-robot", {"--id", "scout"});
+  std::optional<msg::GoalAssignment> scout_goal;
+  ASSERT_TRUE(run.wait(
+      [&] {
+        while (auto g = goals.take())
+          if (g->robot_id() == "scout" && g->has_goal()) scout_goal = *g;
+        return scout_goal.has_value();
+      },
+      30s));
+
+  // kill -9: its liveliness lapses, the simulator drops the body, the next
+  // tick lists the others only, and the planner plans again for them.
+  run.crash("scout");
+  std::optional<int> dropped_at;
+  ASSERT_TRUE(run.wait(
+      [&] {
+        while (auto t = ticks.take()) {
+          const auto& alive = t->robots_alive();
+          if (!dropped_at && t->step() > scout_goal->step() &&
+              std::find(alive.begin(), alive.end(), "scout") == alive.end())
+            dropped_at = static_cast<int>(t->step());
+        }
+        return dropped_at.has_value();
+      },
+      20s))
+      << "the simulator kept the killed robot";
+  std::optional<int> replanned_at;
+  ASSERT_TRUE(run.wait(
+      [&] {
+        while (auto g = goals.take())
+          if (g->robot_id() != "scout" && static_cast<int>(g->step()) >= *dropped_at &&
+              g->cycle() > scout_goal->cycle())
+            replanned_at = static_cast<int>(g->step());
+        return replanned_at.has_value();
+      },
+      20s));
+  EXPECT_LE(*replanned_at - *dropped_at, 2) << "its goal was not freed for the others at once";
+  EXPECT_NE(run.log("sim").find("robot 'scout' lost"), std::string::npos) << run.log("sim");
+
+  ASSERT_TRUE(run.wait([&] { return run.recorder().done(); }, 120s));
+  const auto r = run.recorder().result("greedy", seed);
+  EXPECT_EQ(r.robots, 3);
+  for (const auto& rec : r.robot_records) {
+    if (rec.id.str() == "scout") EXPECT_GE(rec.left_step, 0);
   }
 }
 

@@ -12,6 +12,7 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -151,10 +152,14 @@ class Reader final {
  public:
   using Message = typename PubSub::type;
 
-  Reader(Participant& participant, const std::string& topic_name, const EndpointQos& qos = {})
+  /// `listener` (optional, outliving the reader) hears the statuses in
+  /// `listener_mask` on Fast DDS's threads; data stays with take() and Waiter.
+  Reader(Participant& participant, const std::string& topic_name, const EndpointQos& qos = {},
+         eprosima::fastdds::dds::DataReaderListener* listener = nullptr,
+         eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none())
       : participant_(participant) {
     reader_ = participant.subscriber()->create_datareader(participant.topic<PubSub>(topic_name),
-                                                          Participant::reader_qos(qos));
+                                                          Participant::reader_qos(qos), listener, listener_mask);
     if (!reader_) throw Exception(ErrorCode::kInternal, "cannot create a reader on topic '" + topic_name + "'");
   }
   ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
