@@ -289,7 +289,9 @@ TEST(Services, ARobotWhoseProcessIsKilledIsLostAndItsGoalGoesToTheOthers) {
   const auto r = run.recorder().result("greedy", seed);
   EXPECT_EQ(r.robots, 3);
   for (const auto& rec : r.robot_records) {
-    if (rec.id.str() == "scout") EXPECT_GE(rec.left_step, 0);
+    if (rec.id.str() == "scout") {
+      EXPECT_GE(rec.left_step, 0);
+    }
   }
 }
 
