@@ -331,6 +331,7 @@ class SimService {
 
   void wait_lockstep(bool last) {
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.lockstep_timeout_s);
+    map_.expect(step_);
     for (;;) {
       drain_inputs();
       if (step_complete(last) || dds::stop_requested()) return;

@@ -5,7 +5,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(spdlog REQUIRED)
 
 comap_add_library(mapping
-  SOURCES src/mapper.cpp src/frontiers.cpp src/map_image.cpp
+  SOURCES src/mapper.cpp src/frontiers.cpp src/map_image.cpp src/state_file.cpp
   PUBLIC_DEPS comap::core
   PRIVATE_DEPS ${PCL_LIBRARIES} ${OpenCV_LIBS})
 target_include_directories(comap_mapping SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -59,7 +59,8 @@ class ServiceRun {
   cli::Recorder& recorder() { return *recorder_; }
 
   void start(const std::string& name, const std::string& program, std::vector<std::string> args) {
-    args.insert(args.begin(), {"--domain", std::to_string(domain_), "--config", config_file_, "--log-level", "info"});
+    args.insert(args.begin(), {"--domain", std::to_string(domain_), "--config", config_file_});
+    if (std::find(args.begin(), args.end(), "--log-level") == args.end()) args.insert(args.end(), {"--log-level", "info"});
     children_.insert_or_assign(name, cli::ChildProcess(name, std::string(COMAP_BIN_DIR) + "/" + program, args,
                                                        (dir_ / (name + ".log")).string()));
   }
@@ -76,6 +77,7 @@ class ServiceRun {
     children_.at(name).kill_hard();
     children_.erase(name);
   }
+  std::string path(const std::string& file) const { return (dir_ / file).string(); }
   std::string log(const std::string& name) const {
     std::ifstream f(dir_ / (name + ".log"));
     return std::string(std::istreambuf_iterator<char>(f), {});
@@ -115,22 +117,17 @@ Config config_with_seed(std::uint64_t seed) {
   return c;
 }
 
-TEST(Services, ALockstepRunRepeatsTheInProcessEpisode) {
-  const std::uint64_t seed = 11;
-  const Config config = config_with_seed(seed);
-  ServiceRun run("lockstep", config);
-  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
-  run.start_all("gibson-small:1", seed, "coscan");
-  ASSERT_TRUE(run.wait([&] { return run.recorder().done(); }, 180s)) << run.log("sim");
-  for (int i = 0; i < 100; ++i) run.recorder().poll(), std::this_thread::sleep_for(2ms);
-  const episode::EpisodeResult dds = run.recorder().result("coscan", seed);
-
+/// The in-process episode of the same scene, seed and planner.
+episode::EpisodeResult in_process(const Config& config, const std::string& scene, const std::string& planner) {
   episode::EpisodeOptions o;
   o.config = config;
-  o.global_planner = "coscan";
-  episode::Episode ep(sim::resolve_scene("gibson-small:1", config).build(), o);
-  const episode::EpisodeResult local = ep.run();
+  o.global_planner = planner;
+  episode::Episode ep(sim::resolve_scene(scene, config).build(), o);
+  return ep.run();
+}
 
+/// Every step, pose, goal and coverage value the same.
+void expect_same_run(const episode::EpisodeResult& dds, const episode::EpisodeResult& local) {
   EXPECT_EQ(dds.steps, local.steps);
   EXPECT_EQ(dds.terminated_by, local.terminated_by);
   EXPECT_EQ(dds.coverage_pct, local.coverage_pct);
@@ -147,11 +144,51 @@ TEST(Services, ALockstepRunRepeatsTheInProcessEpisode) {
       EXPECT_EQ(a.trajectory[k].x, b.trajectory[k].x) << a.id << " step " << k;
       EXPECT_EQ(a.trajectory[k].y, b.trajectory[k].y) << a.id << " step " << k;
       EXPECT_EQ(a.trajectory[k].theta, b.trajectory[k].theta) << a.id << " step " << k;
-      if (HasFailure()) return;
+      if (::testing::Test::HasFailure()) return;
     }
     ASSERT_EQ(a.goals.size(), b.goals.size()) << a.id;
     for (std::size_t k = 0; k < b.goals.size(); ++k) EXPECT_EQ(a.goals[k], b.goals[k]);
   }
+}
+
+/// Waits for the end of the run and for the recorder to take its last samples.
+episode::EpisodeResult final_result(ServiceRun& run, const std::string& planner, std::uint64_t seed) {
+  EXPECT_TRUE(run.wait([&] { return run.recorder().done(); }, 180s)) << run.log("sim");
+  for (int i = 0; i < 100; ++i) run.recorder().poll(), std::this_thread::sleep_for(2ms);
+  return run.recorder().result(planner, seed);
+}
+
+TEST(Services, ALockstepRunRepeatsTheInProcessEpisode) {
+  const std::uint64_t seed = 11;
+  const Config config = config_with_seed(seed);
+  ServiceRun run("lockstep", config);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  run.start_all("gibson-small:1", seed, "coscan");
+  const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+  expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
+}
+
+TEST(Services, AMappingServiceKilledAndRestartedLosesNothingOfTheMap) {
+  // No standby: the restarted service picks up from its state file (the
+  // snapshot of step 25 or 50) and the frames the simulator kept since; the
+  // simulator waits for it (lockstep), so the run is the in-process one.
+  const std::uint64_t seed = 12;
+  const Config config = config_with_seed(seed);
+  ServiceRun run("mapping-restart", config);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  const std::vector<std::string> mapping_args = {"--state", run.path("mapping.state")};
+  run.start("mapping", "comap-mapping", mapping_args);
+  run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)});
+  run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed), "--lockstep-timeout", "30"});
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 40; }, 120s));
+  run.crash("mapping");
+  const int killed_at = run.step();
+  std::this_thread::sleep_for(1500ms);
+  run.start("mapping", "comap-mapping", mapping_args);
+  const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+  EXPECT_GT(dds.steps, killed_at + 10) << "the run ended before the restart mattered";
+  EXPECT_NE(run.log("mapping").find("restored the map of step"), std::string::npos) << run.log("mapping");
+  expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
 }
 
 /// Sends a fleet request and waits for its reply.

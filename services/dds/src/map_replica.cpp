@@ -8,6 +8,13 @@
 
 namespace comap::dds {
 
+namespace {
+std::int64_t now_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
 Result<void> MapReplica::apply(const msg::MapPatch& m) {
   if (m.version() <= version_) return {};  // had it already (a snapshot covered it)
   if (m.version() != version_ + 1) {
@@ -51,23 +58,29 @@ MapFollower::MapFollower(Participant& p, const std::string& name, const GridGeom
 
 MapFollower::~MapFollower() = default;
 
+void MapFollower::expect(int step) {
+  if (step <= expected_step_) return;
+  expected_step_ = step;
+  expected_since_ms_ = now_ms();
+}
+
 std::vector<std::string> MapFollower::poll() {
   std::vector<std::string> refused;
-  // A snapshot only matters when it fills a gap or starts the copy; the
-  // latest one is kept by the reader (keep last 1), so nothing is lost here.
+  // A snapshot replaces the copy when it is newer or fills a gap (apply()
+  // looks at the version before decoding anything).
   while (auto s = snapshots_->take())
-    if (s->episode() == episode_ && (replica_.waiting_for_snapshot() || replica_.version() == 0))
+    if (s->episode() == episode_)
       if (auto ok = replica_.apply(*s); !ok) refused.push_back(ok.error().message);
   while (auto p = patches_->take()) {
     if (p->episode() != episode_) continue;
     if (auto ok = replica_.apply(*p); !ok && !replica_.waiting_for_snapshot()) refused.push_back(ok.error().message);
   }
   // A copy with nothing in it asks as well: it may have joined after the
-  // first patch and the snapshot went by (the mapping answers once it has a map).
-  if (replica_.waiting_for_snapshot() || replica_.version() == 0) {
-    const std::int64_t now = std::chrono::duration_cast<std::chrono::milliseconds>(
-                                 std::chrono::steady_clock::now().time_since_epoch())
-                                 .count();
+  // first patch and the snapshot went by (the mapping answers once it has a
+  // map). So does one whose expected step is overdue.
+  const std::int64_t now = now_ms();
+  const bool overdue = replica_.step() < expected_step_ && now - expected_since_ms_ >= 500;
+  if (replica_.waiting_for_snapshot() || replica_.version() == 0 || overdue) {
     if (now - last_request_ms_ >= 500) {
       msg::MapResyncRequest r;
       r.requester(name_);

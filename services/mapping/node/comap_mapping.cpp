@@ -9,6 +9,11 @@
 // size that does not match the intrinsics, an unknown robot) are refused,
 // counted and logged.
 //
+// Restart: with --state FILE the service saves its map with every snapshot;
+// started again with the same file it picks up from there, and integrates
+// the later steps from the frames the simulator keeps (transient local, the
+// last 32 steps in lockstep), so the map is the one that was lost.
+//
 // Hot standby: run a second instance with --strength lower than the
 // primary's. Both integrate every frame; readers follow the strongest live
 // writer (exclusive ownership), so when the primary dies the standby's
@@ -16,6 +21,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <set>
@@ -26,6 +32,7 @@
 #include "comap/dds/node.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/mapping/mapper.hpp"
+#include "comap/mapping/state_file.hpp"
 #include "comap/msg/mapPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
@@ -41,6 +48,7 @@ struct MappingArgs {
   int strength{100};
   bool best_effort{false};
   std::string name{"mapping"};
+  std::string state_file;  // empty: none
 };
 
 class MappingService {
@@ -78,7 +86,12 @@ class MappingService {
       take_frames();
       answer_resync_requests();
       while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
-      while (!ticks_.empty() && try_integrate(ticks_.front(), ticks_.size() > 1)) ticks_.erase(ticks_.begin());
+      // A step's missing frames are not coming once a frame of a later step
+      // came: the simulator's one writer sends them in order. (A later tick
+      // alone proves nothing: replayed history comes topic by topic.)
+      while (!ticks_.empty() &&
+             try_integrate(ticks_.front(), static_cast<std::int64_t>(ticks_.front().step()) < newest_frame_step_))
+        ticks_.erase(ticks_.begin());
       waiter_.wait(5ms);
     }
     return 0;
@@ -100,7 +113,10 @@ class MappingService {
       pending_.clear();
       ticks_.clear();
       last_step_ = -1;
+      newest_frame_step_ = -1;
+      version_ = 0;
       spdlog::info("episode {} on {}: a {} x {} map at {} m", episode_, e->scene(), g->width, g->height, g->resolution);
+      restore_state();
     }
   }
 
@@ -120,10 +136,46 @@ class MappingService {
         rejected_.reject(what + ": bad intrinsics");
         continue;
       }
+      if (f->episode() != episode_) continue;  // another episode's
       mapping::DepthFrame frame{*id, static_cast<int>(f->step()), *pose, k.mount_height_m(),
                                 {k.width(), k.height(), k.fx(), k.fy(), k.cx(), k.cy()}, std::move(*depth)};
+      newest_frame_step_ = std::max(newest_frame_step_, static_cast<std::int64_t>(f->step()));
       pending_[f->step()].push_back(std::move(frame));
     }
+  }
+
+  /// A restarted service picks up from its state file, if it is of this
+  /// episode: the later steps' frames come from the simulator's history.
+  void restore_state() {
+    if (args_.state_file.empty() || !std::filesystem::exists(args_.state_file)) return;
+    auto state = mapping::load_state(args_.state_file);
+    if (!state) {
+      // Kept aside, not overwritten: it may be worth a look.
+      const std::string aside = args_.state_file + ".unreadable";
+      std::filesystem::rename(args_.state_file, aside);
+      spdlog::error("{}; moved to '{}', starting from an empty map", state.error().message, aside);
+      return;
+    }
+    if (state->episode != episode_) {
+      spdlog::info("the state in '{}' is of episode {}, not {}: starting from an empty map", args_.state_file,
+                   state->episode, episode_);
+      return;
+    }
+    if (auto ok = mapper_->restore(state->static_map, state->robots); !ok) {
+      spdlog::error("mapping state '{}': {}; starting from an empty map", args_.state_file, ok.error().message);
+      return;
+    }
+    for (const auto& [id, pose] : state->robots) robots_.insert(id);
+    last_step_ = state->step;
+    version_ = state->version;
+    spdlog::info("restored the map of step {} (version {}, {} robots) from '{}'", last_step_, version_,
+                 robots_.size(), args_.state_file);
+  }
+
+  void save_state() {
+    if (args_.state_file.empty()) return;
+    mapping::MapperState s{episode_, last_step_, version_, mapper_->static_map(), mapper_->robots()};
+    if (auto ok = mapping::save_state(args_.state_file, s); !ok) spdlog::warn("{}", ok.error().message);
   }
 
   /// A reader that missed a patch asked for the whole map: send it now.
@@ -141,7 +193,7 @@ class MappingService {
   }
 
   /// Integrates the step of `tick` if all its frames are in (or `force`:
-  /// a later tick came, so the missing ones are not coming). False: wait.
+  /// the missing ones are not coming). False: wait.
   bool try_integrate(const msg::SimTick& tick, bool force) {
     if (tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;  // another episode's, or a repeat
     auto& frames = pending_[tick.step()];
@@ -152,7 +204,10 @@ class MappingService {
     };
     std::size_t in = 0;
     for (const RobotId& id : alive) in += frame_of(id) != frames.end();
-    if (in < alive.size() && !force) return false;  // wait for the rest
+    if (in < alive.size() && !force) {  // wait for the rest
+      spdlog::debug("step {}: {} of {} frames in; waiting", tick.step(), in, alive.size());
+      return false;
+    }
     for (const auto& f : frames)
       if (!alive.count(f.robot))
         rejected_.reject("sensor/depth from '" + f.robot.str() + "': not in the fleet at step " +
@@ -175,6 +230,7 @@ class MappingService {
         else rejected_.reject(ok.error().message);
       }
     const int integrated = mapper_->integrate_all(ordered);
+    spdlog::debug("step {}: integrated {} of {} frames{}", tick.step(), integrated, alive.size(), force ? " (forced)" : "");
     episode_ = tick.episode();
     last_step_ = static_cast<int>(tick.step());
     pending_.erase(pending_.begin(), pending_.upper_bound(tick.step()));
@@ -183,7 +239,10 @@ class MappingService {
     patch.step = last_step_;
     patch.version = ++version_;
     patch_w_->write(dds::to_msg(patch, episode_));
-    if (last_step_ % args_.snapshot_every == 0 || tick.last()) publish_snapshot();
+    if (last_step_ % args_.snapshot_every == 0 || tick.last()) {
+      publish_snapshot();
+      save_state();
+    }
     char detail[120];
     std::snprintf(detail, sizeof detail, "%d of %zu frames integrated, map version %u", integrated,
                   tick.robots_alive().size(), version_);
@@ -211,6 +270,7 @@ class MappingService {
   std::uint32_t episode_{0};
   std::uint32_t version_{0};
   int last_step_{-1};
+  std::int64_t newest_frame_step_{-1};  // of this episode's frames
 };
 
 }  // namespace
@@ -225,6 +285,8 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--best-effort", args.best_effort, "take sensor/depth best effort (for a simulator in real-time mode)");
   app.add_option("--name", args.name, "instance name on services/health (e.g. mapping-standby)");
+  app.add_option("--state", args.state_file,
+                 "state file, written with every snapshot; a restarted service picks up from it");
   CLI11_PARSE(app, argc, argv);
   try {
     comap::init_logging("comap-" + args.name, args.node.log_level);

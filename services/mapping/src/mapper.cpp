@@ -81,6 +81,23 @@ Result<void> Mapper::add_robot(const RobotId& id, const Pose2& pose) {
   return {};
 }
 
+Result<void> Mapper::restore(const OccupancyMap& static_map, const std::map<RobotId, Pose2>& robots) {
+  if (!robots_.empty()) return make_error(ErrorCode::kFailedPrecondition, "mapper: restore on a mapper with robots");
+  const GridGeometry& a = static_map.geometry();
+  const GridGeometry& b = static_.geometry();
+  if (a.width != b.width || a.height != b.height || a.resolution != b.resolution || a.origin != b.origin)
+    return make_error(ErrorCode::kInvalidArgument, "mapper: the saved map's geometry is not this mapper's");
+  for (const auto& [id, pose] : robots)
+    if (!pose.is_finite()) return make_error(ErrorCode::kInvalidArgument, "mapper: robot '" + id.str() + "' has a NaN pose");
+  static_ = static_map;
+  fused_ = static_map;
+  for (const auto& [id, pose] : robots) {
+    robots_[id] = pose;
+    stamp_robot(pose, +1);
+  }
+  return {};
+}
+
 Result<void> Mapper::remove_robot(const RobotId& id) {
   const auto it = robots_.find(id);
   if (it == robots_.end()) return make_error(ErrorCode::kNotFound, "mapper: no robot '" + id.str() + "'");

@@ -110,6 +110,9 @@ class PlannerService {
   }
 
   void take_map_and_poses() {
+    // Before the first episode is known, poses stay in the reader: taken now,
+    // they would be cleared when it comes, and lockstep never sends them again.
+    if (!map_) return;
     while (auto p = pose_r_->take()) {
       const std::string what = "state/pose from '" + p->robot_id() + "' step " + std::to_string(p->step());
       auto id = dds::robot_id_from_msg(p->robot_id(), what);
@@ -145,7 +148,12 @@ class PlannerService {
     }
     const dds::MapReplica& replica = map_->replica();
     const bool complete = replica.step() >= step && have == tick.robots_alive().size();
-    if (!complete && !force) return false;
+    if (replica.step() < step) map_->expect(step);
+    if (!complete && !force) {
+      spdlog::debug("step {}: waiting for {} (map at step {}, {} of {} poses)", step,
+                    replica.step() < step ? "the map" : "poses", replica.step(), have, tick.robots_alive().size());
+      return false;
+    }
     if (!complete) spdlog::warn("step {}: deciding without {}", step, replica.step() < step ? "its map" : "every pose");
 
     auto decision = fleet_->decide(replica.map(), robots);

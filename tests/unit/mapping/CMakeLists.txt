@@ -1,4 +1,4 @@
 comap_add_test(mapping_test
-  SOURCES mapper_test.cpp frontiers_test.cpp map_codec_test.cpp
+  SOURCES mapper_test.cpp frontiers_test.cpp map_codec_test.cpp state_file_test.cpp
   DEPS comap::mapping comap::sim
   LABELS unit)

@@ -57,6 +57,12 @@ class MapFollower final {
 
   /// Takes what came in. Returns the messages refused (malformed), with why.
   std::vector<std::string> poll();
+  /// The map of `step` is due (a lockstep step waits for it). If it is not
+  /// there half a second later, the follower asks for a snapshot: the patch
+  /// may have gone to a reader that had not matched a restarted mapping
+  /// service yet, or been dropped while ownership passed to a standby, and
+  /// no later patch would show the gap.
+  void expect(int step);
   const MapReplica& replica() const { return replica_; }
   /// How many mapping services it follows (writers of map/updates matched).
   int matched_writers() const { return patches_->matched_writers(); }
@@ -74,6 +80,8 @@ class MapFollower final {
   std::unique_ptr<Reader<msg::MapSnapshotPubSubType>> snapshots_;
   std::unique_ptr<Writer<msg::MapResyncRequestPubSubType>> resync_;
   std::int64_t last_request_ms_{0};
+  int expected_step_{-1};
+  std::int64_t expected_since_ms_{0};
 };
 
 }  // namespace comap::dds

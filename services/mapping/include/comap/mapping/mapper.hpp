@@ -82,6 +82,12 @@ class Mapper final {
   /// Moves a robot's body in the map (frames do this for their own robot).
   Result<void> update_pose(const RobotId& id, const Pose2& pose);
   bool has_robot(const RobotId& id) const { return robots_.count(id) != 0; }
+  /// The robots and where their bodies stand.
+  const std::map<RobotId, Pose2>& robots() const { return robots_; }
+  /// Starts a new mapper from a saved state (static_map() and robots() of
+  /// another): what it maps from here on is what that one would have. Only
+  /// on a mapper that has no robots yet; the geometry must match.
+  Result<void> restore(const OccupancyMap& static_map, const std::map<RobotId, Pose2>& robots);
 
   /// Integrates one frame. A malformed frame (unknown robot, size mismatch,
   /// bad intrinsics, NaN pose) is refused whole, counted and logged, and the
