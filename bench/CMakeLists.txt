@@ -34,3 +34,7 @@ target_include_directories(bench_services PRIVATE ${PROJECT_SOURCE_DIR}/services
 target_compile_definitions(bench_services PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(bench_services comap-sim comap-mapping comap-planner)
 comap_warnings(bench_services)
+
+add_executable(bench_dds_handoff bench_dds_handoff.cpp)
+target_link_libraries(bench_dds_handoff PRIVATE comap::dds CLI11::CLI11)
+comap_warnings(bench_dds_handoff)

@@ -198,13 +198,13 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))];
 }
 
-int lockstep(const std::string& scene, int steps) {
+int lockstep(const std::string& scene, int steps, const std::vector<int>& fleet_sizes, bool probe) {
   Config config;
   config.seed = 1;
   std::printf("scene %s, %d steps (the horizon), coscan; per step from step 1 to the end, medians of one run each\n\n",
               scene.c_str(), steps);
   std::printf("| robots | in process ms/step | lockstep over DDS ms/step | overhead ms/step | ratio |\n|---|---|---|---|---|\n");
-  for (int robots : {3, 32}) {
+  for (int robots : fleet_sizes) {
     config.episode.robots = robots;
     const double local = inproc_ms_per_step(config, scene, steps);
     const LockstepRun dds = run_lockstep(config, scene, robots, steps, false);
@@ -212,6 +212,7 @@ int lockstep(const std::string& scene, int steps) {
                 dds.ms_per_step / local);
     std::fflush(stdout);
   }
+  if (!probe) return 0;
   config.episode.robots = 3;
   const LockstepRun probed = run_lockstep(config, scene, 3, steps, true);
   std::printf("\nwith a probe on every topic (3 robots, %d steps):\n\n", probed.steps);
@@ -326,12 +327,16 @@ int main(int argc, char** argv) {
   auto* ls = app.add_subcommand("lockstep", "overhead per step, latency, bytes per topic");
   ls->add_option("--scene", scene);
   ls->add_option("--steps", steps);
+  std::vector<int> fleet_sizes{3, 32};
+  bool no_probe = false;
+  ls->add_option("--robots", fleet_sizes, "fleet sizes to time")->delimiter(',');
+  ls->add_flag("--no-probe", no_probe, "skip the latency and bytes run");
   auto* rt = app.add_subcommand("realtime", "real-time mode: missed steps, CPU, memory");
   rt->add_option("--scene", scene);
   rt->add_option("--robots", robots);
   rt->add_option("--rate-hz", rate);
   rt->add_option("--minutes", minutes);
   CLI11_PARSE(app, argc, argv);
-  if (*ls) return comap::lockstep(scene, steps);
+  if (*ls) return comap::lockstep(scene, steps, fleet_sizes, !no_probe);
   return comap::realtime(scene, robots, rate, minutes);
 }

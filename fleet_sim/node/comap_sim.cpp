@@ -78,7 +78,10 @@ class SimService {
     remove_r_ = std::make_unique<dds::Reader<msg::RemoveRequestPubSubType>>(participant_, t::kRemove, stream);
     actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, steps);
     status_r_ = std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, steps);
-    waiter_.add(*actions_r_);
+    // Woken by what completes a step, not by every input: the planner writes
+    // plan/status after its actions, so one wake-up a step instead of one per
+    // robot. The map wakes it for the last step, which wants no actions. The
+    // 5 ms timeout of the wait covers any other order.
     waiter_.add(*status_r_);
     map_.watch_with(waiter_);
     max_steps_ = args.max_steps > 0 ? args.max_steps : config_.episode.horizon_steps(sim_.scene().explorable_area_m2);
@@ -409,7 +412,7 @@ class SimService {
   std::unique_ptr<dds::Reader<msg::RemoveRequestPubSubType>> remove_r_;
   std::unique_ptr<dds::Reader<msg::ActionCommandPubSubType>> actions_r_;
   std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> status_r_;
-  dds::Waiter waiter_;  // actions, planner status, map
+  dds::Waiter waiter_;  // planner status, map
   dds::FleetRoster roster_{participant_};
   std::set<RobotId> external_;  // robots whose own process announces them
   std::map<RobotId, std::pair<int, Action>> latest_action_;  // step it was for, action
@@ -446,6 +449,7 @@ int main(int argc, char** argv) {
   try {
     comap::init_logging("comap-sim", args.node.log_level);
     comap::dds::install_stop_handlers();
+    comap::dds::keep_freed_memory();
     comap::Config config = args.node.load_config();
     config.seed = args.seed;
     spdlog::info("effective config:\n{}", comap::to_yaml(config));

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <malloc.h>
 
 #include "comap/dds/topics.hpp"
 
@@ -37,6 +38,11 @@ Config NodeArgs::load_config() const {
   Config c = config_file.empty() ? Config{} : comap::load_config(config_file);
   for (const auto& o : overrides) apply_override(c, o);
   return c;
+}
+
+void keep_freed_memory() {
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);  // trim the heap only past 256 MB free
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);   // the most glibc takes: blocks below 32 MB come from the heap
 }
 
 void install_stop_handlers() {

@@ -70,7 +70,9 @@ class MappingService {
                                                                              t::state_stream());
     resync_r_ = std::make_unique<dds::Reader<msg::MapResyncRequestPubSubType>>(participant_, t::kMapResync,
                                                                                t::stream());
-    waiter_.add(*depth_r_);
+    // The simulator sends a step's frames, then its tick: the tick wakes the
+    // service (the frames are in by then; the 5 ms timeout of the wait
+    // covers any other order).
     waiter_.add(*clock_r_);
     waiter_.add(*resync_r_);
   }
@@ -263,7 +265,7 @@ class MappingService {
   std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
   std::unique_ptr<dds::Reader<msg::MapResyncRequestPubSubType>> resync_r_;
-  dds::Waiter waiter_;  // frames, ticks, resync requests
+  dds::Waiter waiter_;  // ticks, resync requests
   std::vector<msg::SimTick> ticks_;
   std::map<std::uint32_t, std::vector<mapping::DepthFrame>> pending_;  // by step
   std::set<RobotId> robots_;
@@ -291,6 +293,7 @@ int main(int argc, char** argv) {
   try {
     comap::init_logging("comap-" + args.name, args.node.log_level);
     comap::dds::install_stop_handlers();
+    comap::dds::keep_freed_memory();
     const comap::Config config = args.node.load_config();
     spdlog::info("effective config:\n{}", comap::to_yaml(config));
     comap::MappingService service(args, config);

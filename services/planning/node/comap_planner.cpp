@@ -73,11 +73,14 @@ class PlannerService {
   }
 
  private:
-  /// Sleeps on every input of a step: ticks, poses, the episode, the map.
+  /// Sleeps until what completes a step may be in. In lockstep that is the
+  /// map: the poses and the tick come before it (the mapping service waits
+  /// for the tick), so waking on each of them would only cost wake-ups. In
+  /// real time the tick: the map may lag. The 5 ms timeout of the wait
+  /// covers any other order.
   void watch() {
     waiter_.emplace();
-    waiter_->add(*clock_r_);
-    waiter_->add(*pose_r_);
+    if (args_.realtime) waiter_->add(*clock_r_);
     waiter_->add(*episode_r_);
     if (map_) map_->watch_with(*waiter_);
   }
@@ -245,6 +248,7 @@ int main(int argc, char** argv) {
   try {
     comap::init_logging("comap-planner", args.node.log_level);
     comap::dds::install_stop_handlers();
+    comap::dds::keep_freed_memory();
     comap::Config config = args.node.load_config();
     config.seed = args.seed;
     spdlog::info("effective config:\n{}", comap::to_yaml(config));
