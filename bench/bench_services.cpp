@@ -58,13 +58,13 @@ struct Services {
   }
 
   Services(const Config& config, const std::string& scene, int robots, int max_steps, const std::string& mode,
-           double rate_hz) {
+           double rate_hz, int episodes = 1) {
     fs::create_directories(dir);
     spec.domain = lease.domain();
     spec.config_file = (dir / "config.yaml").string();
     std::ofstream(spec.config_file) << to_yaml(config);
     spec.scene = scene, spec.seed = config.seed, spec.robots = robots, spec.max_steps = max_steps;
-    spec.mode = mode, spec.rate_hz = rate_hz;
+    spec.mode = mode, spec.rate_hz = rate_hz, spec.episodes = episodes;
     spec.log_dir = dir.string(), spec.log_level = "warn", spec.program_dir = COMAP_BIN_DIR;
     children = cli::start_services(spec);
   }
@@ -259,27 +259,34 @@ int realtime(const std::string& scene, int robots, double rate_hz, double minute
   Config config;
   config.seed = 1;
   config.episode.robots = robots;
-  const int steps = static_cast<int>(minutes * 60 * rate_hz);
-  Services s(config, scene, robots, steps, "realtime", rate_hz);
+  // Episode after episode (the k-th with seed + k) until the time is up: an
+  // episode of 32 robots ends before 10 minutes on any preset.
+  Services s(config, scene, robots, 0, "realtime", rate_hz, 0);
   dds::Participant p(s.spec.domain, "bench_services");
   dds::Reader<msg::EpisodeStatusPubSubType> status(p, t::kEpisode, t::state_stream());
   dds::Reader<msg::ServiceHealthPubSubType> health(p, t::kHealth, t::presence());
-  std::printf("real time: %s, %d robots at %.1f Hz for %.1f minutes (%d steps)\n", scene.c_str(), robots, rate_hz,
-              minutes, steps);
+  std::printf("real time: %s, %d robots at %.1f Hz for %.1f minutes (%.0f steps), episode after episode\n",
+              scene.c_str(), robots, rate_hz, minutes, minutes * 60 * rate_hz);
   std::fflush(stdout);
   std::optional<Clock::time_point> t0;
   std::map<std::string, Usage> start_usage, peak;
   std::string sim_detail;
-  bool done = false;
-  int last_step = 0, last_print = -1;
-  while (!done) {
+  std::map<std::uint32_t, int> steps_of;  // by episode
+  std::map<std::uint32_t, std::pair<double, std::string>> end_of;  // coverage and why, by episode
+  int last_print = -1;
+  auto total_steps = [&] {
+    int n = 0;
+    for (const auto& [e, k] : steps_of) n += k;
+    return n;
+  };
+  while (!t0 || seconds(Clock::now() - *t0) < minutes * 60) {
     while (auto e = status.take()) {
       if (!t0 && e->step() >= 1) {
         t0 = Clock::now();
         for (auto& c : s.children) start_usage[c.name()] = usage_of(c.pid());
       }
-      last_step = static_cast<int>(e->step());
-      done = e->done();
+      steps_of[e->episode()] = static_cast<int>(e->step());
+      if (e->done()) end_of[e->episode()] = {e->coverage_pct(), e->reason()};
     }
     while (auto h = health.take())
       if (h->service() == "sim") sim_detail = h->detail();
@@ -292,9 +299,10 @@ int realtime(const std::string& scene, int robots, double rate_hz, double minute
       const Usage u = usage_of(c.pid());
       peak[c.name()].rss_mb = std::max(peak[c.name()].rss_mb, u.rss_mb);
     }
-    if (last_step / 300 > last_print / 300) {
-      last_print = last_step;
-      std::fprintf(stderr, "  step %d: %s\n", last_step, sim_detail.c_str());
+    if (total_steps() / 300 > last_print / 300) {
+      last_print = total_steps();
+      std::fprintf(stderr, "  step %d (episode %u): %s\n", last_print, steps_of.empty() ? 0 : steps_of.rbegin()->first,
+                   sim_detail.c_str());
     }
     std::this_thread::sleep_for(20ms);
   }
@@ -304,8 +312,15 @@ int realtime(const std::string& scene, int robots, double rate_hz, double minute
       if (h->service() == "sim") sim_detail = h->detail();
     std::this_thread::sleep_for(20ms);
   }
-  std::printf("\n%d steps in %.1f s (%.2f Hz); simulator: %s\n\n", last_step, wall, last_step / std::max(wall, 1e-9),
-              sim_detail.c_str());
+  const int steps = total_steps();
+  std::printf("\n%d steps in %.1f s (%.2f Hz) over %zu episodes; simulator: %s\n", steps, wall,
+              steps / std::max(wall, 1e-9), steps_of.size(), sim_detail.c_str());
+  for (const auto& [e, k] : steps_of)
+    if (auto it = end_of.find(e); it != end_of.end())
+      std::printf("  episode %u: %d steps, coverage %.1f %%, %s\n", e, k, it->second.first, it->second.second.c_str());
+    else
+      std::printf("  episode %u: %d steps when the time was up\n", e, k);
+  std::printf("\n");
   std::printf("| service | CPU (share of one core) | peak resident memory MB |\n|---|---|---|\n");
   for (auto& c : s.children) {
     const Usage u = usage_of(c.pid());

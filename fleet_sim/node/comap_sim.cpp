@@ -53,6 +53,7 @@ struct SimArgs {
   double lockstep_timeout_s{10.0};
   double wait_services_s{60.0};
   std::uint32_t episode{0};
+  int episodes{1};
 };
 
 class SimService {
@@ -61,8 +62,6 @@ class SimService {
       : args_(args),
         config_(std::move(config)),
         participant_(args.node.domain, "comap-sim", args.node.profile),
-        sim_(sim::resolve_scene(args.scene, config_).build(), config_),
-        map_(participant_, "sim", sim_.scene().map_geometry(config_.map.size_cells), args.episode),
         health_(participant_, "sim", "sim", args.node.health_every),
         realtime_(args.mode == "realtime") {
     namespace t = dds::topics;
@@ -78,29 +77,73 @@ class SimService {
     remove_r_ = std::make_unique<dds::Reader<msg::RemoveRequestPubSubType>>(participant_, t::kRemove, stream);
     actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, steps);
     status_r_ = std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, steps);
+  }
+
+  int run() {
+    for (int k = 0;; ++k) {
+      begin_episode(k);
+      publish_status(false, "");  // the map frame, for the services
+      if (k == 0 && !wait_for_services()) return 1;
+      const std::string reason = run_episode();
+      if (reason == "stopped" || (args_.episodes > 0 && k + 1 >= args_.episodes)) return finish(reason);
+      publish_status(true, reason);
+      spdlog::info("episode {} over at step {}: {}", episode_, step_, reason);
+    }
+  }
+
+ private:
+  /// Episode k: the scene again, spawns and noise from seed + k, the initial
+  /// robots; robots announced by processes of their own stay in the fleet.
+  void begin_episode(int k) {
+    config_.seed = base_seed_ + static_cast<std::uint64_t>(k);
+    episode_ = args_.episode + static_cast<std::uint32_t>(k);
+    std::set<RobotId> before;
+    if (sim_)
+      for (const RobotId& id : sim_->robot_ids()) before.insert(id);
+    sim_.emplace(sim::resolve_scene(args_.scene, config_).build(), config_);
+    waiter_.reset();  // it holds the old map follower's conditions
+    map_.emplace(participant_, "sim", sim_->scene().map_geometry(config_.map.size_cells), episode_);
     // Woken by what completes a step, not by every input: the planner writes
     // plan/status after its actions, so one wake-up a step instead of one per
     // robot. The map wakes it for the last step, which wants no actions. The
     // 5 ms timeout of the wait covers any other order.
-    waiter_.add(*status_r_);
-    map_.watch_with(waiter_);
-    max_steps_ = args.max_steps > 0 ? args.max_steps : config_.episode.horizon_steps(sim_.scene().explorable_area_m2);
-    const int robots = args.robots >= 0 ? args.robots : config_.episode.robots;
+    waiter_.emplace();
+    waiter_->add(*status_r_);
+    map_->watch_with(*waiter_);
+    step_ = 0;
+    planner_step_ = -1;
+    planner_done_ = false;
+    planner_reason_.clear();
+    latest_action_.clear();
+    max_steps_ = args_.max_steps > 0 ? args_.max_steps : config_.episode.horizon_steps(sim_->scene().explorable_area_m2);
+    const int robots = args_.robots >= 0 ? args_.robots : config_.episode.robots;
     for (int i = 0; i < robots; ++i) {
-      auto id = sim_.add_robot();
+      auto id = sim_->add_robot();
       if (!id) throw Exception(id.error());
       announce(*id);
+      before.erase(*id);
     }
-    spdlog::info("scene {}: {:.1f} m² explorable, horizon {} steps, {} robots, {} mode", sim_.scene().name,
-                 sim_.scene().explorable_area_m2, max_steps_, robots, args.mode);
+    for (const RobotId& id : external_) {
+      sim::SpawnRequest req;
+      req.id = id;
+      if (auto ok = sim_->add_robot(req); !ok) rejected_.reject("robot '" + id.str() + "': " + ok.error().message);
+      before.erase(id);
+    }
+    for (const RobotId& id : before) {  // joined the last episode through fleet/spawn: not in this one
+      msg::RobotInfo info;
+      info.robot_id(id.str());
+      robots_w_->dispose(info);
+    }
+    spdlog::info("episode {}: scene {}, {:.1f} m² explorable, horizon {} steps, {} robots, seed {}, {} mode", episode_,
+                 sim_->scene().name, sim_->scene().explorable_area_m2, max_steps_, sim_->robot_count(), config_.seed,
+                 args_.mode);
   }
 
-  int run() {
-    publish_status(false, "");  // the map frame, for the services
-    if (!wait_for_services()) return 1;
+  /// Steps until the horizon, the planner's end, or a stop; returns why it ended.
+  std::string run_episode() {
     auto next_tick = Clock::now();
     for (;;) {
-      if (dds::stop_requested()) return finish("stopped");
+      if (dds::stop_requested()) return "stopped";
       handle_fleet_requests();
       handle_roster();
       const bool last = step_ >= max_steps_;
@@ -117,20 +160,19 @@ class SimService {
         wait_lockstep(last);
       }
       publish_status(false, "");
-      if (last) return finish("horizon");
-      if (planner_done_) return finish(planner_reason_);
+      if (last) return "horizon";
+      if (planner_done_) return planner_reason_;
       std::map<RobotId, Action> actions;
-      for (const RobotId& id : sim_.robot_ids()) {
+      for (const RobotId& id : sim_->robot_ids()) {
         auto it = latest_action_.find(id);
         const bool fresh = it != latest_action_.end() && (realtime_ || it->second.first == step_);
         actions[id] = fresh ? it->second.second : Action::kStop;
       }
-      sim_.step(actions);
+      sim_->step(actions);
       ++step_;
     }
   }
 
- private:
   void announce(const RobotId& id) {
     msg::RobotInfo info;
     info.robot_id(id.str());
@@ -143,7 +185,7 @@ class SimService {
   }
 
   msg::CameraIntrinsics camera_msg(double mount_height_m) const {
-    const auto& c = sim_.camera();
+    const auto& c = sim_->camera();
     msg::CameraIntrinsics k;
     k.width(static_cast<std::uint16_t>(c.width));
     k.height(static_cast<std::uint16_t>(c.height));
@@ -163,19 +205,19 @@ class SimService {
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.wait_services_s);
     bool logged = false;
     auto ready = [&] {
-      return map_.matched_writers() >= 1 && actions_r_->matched_writers() >= 1 && status_r_->matched_writers() >= 1;
+      return map_->matched_writers() >= 1 && actions_r_->matched_writers() >= 1 && status_r_->matched_writers() >= 1;
     };
     while (!ready()) {
       if (dds::stop_requested()) return false;
       if (Clock::now() > deadline) {
         spdlog::error("no mapping or planning service on domain {} after {:.0f} s (mapping services seen: {}, "
                       "planners: {})",
-                      args_.node.domain, args_.wait_services_s, map_.matched_writers(), actions_r_->matched_writers());
+                      args_.node.domain, args_.wait_services_s, map_->matched_writers(), actions_r_->matched_writers());
         return false;
       }
       if (!logged) spdlog::info("waiting for the mapping and planning services on domain {}", args_.node.domain);
       logged = true;
-      health_.report(args_.episode, 0, "waiting", rejected_.count(), "waiting for mapping and planner");
+      health_.report(episode_, 0, "waiting", rejected_.count(), "waiting for mapping and planner");
       std::this_thread::sleep_for(20ms);
     }
     return true;
@@ -192,9 +234,9 @@ class SimService {
       if (r->has_pose()) {
         auto pose = dds::from_msg(r->pose(), "fleet/spawn '" + r->request_id() + "'");
         if (pose) req.pose = *pose;
-        id = pose ? sim_.add_robot(req) : Result<RobotId>(pose.error());
+        id = pose ? sim_->add_robot(req) : Result<RobotId>(pose.error());
       } else {
-        id = sim_.add_robot(req);
+        id = sim_->add_robot(req);
       }
       reply.ok(id.ok());
       if (id) {
@@ -215,7 +257,7 @@ class SimService {
                     ? Result<void>(make_error(ErrorCode::kFailedPrecondition,
                                               "robot '" + r->robot_id() +
                                                   "' is announced by its own process; stop that process to remove it"))
-                    : sim_.remove_robot(RobotId(r->robot_id()));
+                    : sim_->remove_robot(RobotId(r->robot_id()));
       reply.ok(ok.ok());
       if (ok) {
         msg::RobotInfo info;
@@ -243,7 +285,7 @@ class SimService {
       if (e.kind == Kind::kJoined) {
         sim::SpawnRequest req;
         req.id = e.id;
-        auto id = sim_.add_robot(req);
+        auto id = sim_->add_robot(req);
         msg::FleetReply reply;  // the robot's process learns whether it was taken, and why not
         reply.request_id(dds::roster_request_id(e.id));
         reply.robot_id(e.id.str());
@@ -258,7 +300,7 @@ class SimService {
         }
         reply_w_->write(reply);
       } else if (external_.erase(e.id)) {
-        (void)sim_.remove_robot(e.id);
+        (void)sim_->remove_robot(e.id);
         latest_action_.erase(e.id);
         spdlog::info("step {}: robot '{}' {}", step_, e.id.str(),
                      e.kind == Kind::kLeft ? "left" : "lost: the liveliness of its process lapsed");
@@ -269,20 +311,20 @@ class SimService {
 
   void publish_observations(bool last) {
     msg::SimTick tick;
-    tick.episode(args_.episode);
+    tick.episode(episode_);
     tick.step(static_cast<std::uint32_t>(step_));
     tick.last(last);
-    for (auto& o : sim_.observe()) {
+    for (auto& o : sim_->observe()) {
       msg::RobotPose pose;
       pose.robot_id(o.id.str());
-      pose.episode(args_.episode);
+      pose.episode(episode_);
       pose.step(static_cast<std::uint32_t>(step_));
       pose.pose(dds::to_msg(o.pose));
       pose.bumped(o.bumped);
       pose_w_->write(pose);
       msg::DepthFrame frame;
       frame.robot_id(o.id.str());
-      frame.episode(args_.episode);
+      frame.episode(episode_);
       frame.step(static_cast<std::uint32_t>(step_));
       frame.pose(dds::to_msg(o.pose));
       frame.intrinsics(camera_msg(o.camera.height_m));
@@ -303,29 +345,29 @@ class SimService {
         continue;
       }
       const RobotId id(a->robot_id());
-      if (!sim_.robot(id)) {
+      if (!sim_->robot(id)) {
         rejected_.reject(what + ": no such robot");
         continue;
       }
       latest_action_[id] = {static_cast<int>(a->step()), *action};
     }
     while (auto s = status_r_->take()) {
-      if (s->episode() != args_.episode) continue;
+      if (s->episode() != episode_) continue;
       planner_step_ = std::max(planner_step_, static_cast<int>(s->step()));
       if (s->done() && static_cast<int>(s->step()) == step_) {
         planner_done_ = true;
         planner_reason_ = s->reason();
       }
     }
-    for (const auto& why : map_.poll()) rejected_.reject(why);
+    for (const auto& why : map_->poll()) rejected_.reject(why);
   }
 
   bool step_complete(bool last) const {
-    if (map_.replica().step() < step_) return false;
+    if (map_->replica().step() < step_) return false;
     if (last) return true;
     if (planner_step_ < step_) return false;
     if (planner_done_) return true;
-    for (const RobotId& id : sim_.robot_ids()) {
+    for (const RobotId& id : sim_->robot_ids()) {
       auto it = latest_action_.find(id);
       if (it == latest_action_.end() || it->second.first != step_) return false;
     }
@@ -334,27 +376,27 @@ class SimService {
 
   void wait_lockstep(bool last) {
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.lockstep_timeout_s);
-    map_.expect(step_);
+    map_->expect(step_);
     for (;;) {
       drain_inputs();
       if (step_complete(last) || dds::stop_requested()) return;
       if (Clock::now() > deadline) {
         ++timeouts_;
         spdlog::warn("step {}: no {} after {:.1f} s; robots without an action stop", step_,
-                     map_.replica().step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
+                     map_->replica().step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
         return;
       }
-      waiter_.wait(5ms);
+      waiter_->wait(5ms);
     }
   }
 
   void publish_status(bool done, const std::string& reason) {
-    const auto cov = mapping::coverage(map_.replica().map(), sim_.scene());
+    const auto cov = mapping::coverage(map_->replica().map(), sim_->scene());
     msg::EpisodeStatus s;
-    s.episode(args_.episode);
-    s.scene(sim_.scene().name);
-    s.map_frame(dds::to_msg(map_.replica().map().geometry()));
-    s.scene_area_m2(sim_.scene().explorable_area_m2);
+    s.episode(episode_);
+    s.scene(sim_->scene().name);
+    s.map_frame(dds::to_msg(map_->replica().map().geometry()));
+    s.scene_area_m2(sim_->scene().explorable_area_m2);
     s.max_steps(static_cast<std::uint32_t>(max_steps_));
     s.step(static_cast<std::uint32_t>(step_));
     s.explored_m2(cov.covered_m2);
@@ -364,8 +406,8 @@ class SimService {
     episode_w_->write(s);
     char detail[160];
     std::snprintf(detail, sizeof detail, "%zu robots, coverage %.1f %%, %d timeouts, %d missed ticks",
-                  sim_.robot_count(), cov.percent, timeouts_, missed_);
-    health_.report(args_.episode, static_cast<std::uint32_t>(step_), done ? "done" : "running", rejected_.count(),
+                  sim_->robot_count(), cov.percent, timeouts_, missed_);
+    health_.report(episode_, static_cast<std::uint32_t>(step_), done ? "done" : "running", rejected_.count(),
                    detail);
   }
 
@@ -397,8 +439,6 @@ class SimService {
   SimArgs args_;
   Config config_;
   dds::Participant participant_;
-  sim::FleetSim sim_;
-  dds::MapFollower map_;
   dds::Health health_;
   dds::Rejections rejected_;
   bool realtime_;
@@ -412,7 +452,11 @@ class SimService {
   std::unique_ptr<dds::Reader<msg::RemoveRequestPubSubType>> remove_r_;
   std::unique_ptr<dds::Reader<msg::ActionCommandPubSubType>> actions_r_;
   std::unique_ptr<dds::Reader<msg::PlannerStatusPubSubType>> status_r_;
-  dds::Waiter waiter_;  // planner status, map
+  std::optional<sim::FleetSim> sim_;
+  std::optional<dds::MapFollower> map_;
+  std::optional<dds::Waiter> waiter_;  // planner status, map
+  std::uint64_t base_seed_{config_.seed};
+  std::uint32_t episode_{0};
   dds::FleetRoster roster_{participant_};
   std::set<RobotId> external_;  // robots whose own process announces them
   std::map<RobotId, std::pair<int, Action>> latest_action_;  // step it was for, action
@@ -444,7 +488,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.01, 3600.0));
   app.add_option("--wait-services", args.wait_services_s, "seconds to wait for the mapping and planning services")
       ->check(CLI::Range(0.0, 3600.0));
-  app.add_option("--episode", args.episode, "episode number carried in every message");
+  app.add_option("--episode", args.episode, "episode number carried in every message (of the first episode)");
+  app.add_option("--episodes", args.episodes,
+                 "episodes one after another, the k-th with seed + k (0: until stopped)")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   try {
     comap::init_logging("comap-sim", args.node.log_level);

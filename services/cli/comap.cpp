@@ -411,6 +411,8 @@ int main(int argc, char** argv) {
   up_cmd->add_option("--seed", up.seed, "seed for spawns, noise and planners");
   up_cmd->add_option("--robots", up.robots, "robots at the start")->check(CLI::Range(0, 256));
   up_cmd->add_option("--max-steps", up.max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
+  up_cmd->add_option("--episodes", up.episodes, "episodes one after another, the k-th with seed + k (0: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
   up_cmd->add_option("--mode", up.mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
   up_cmd->add_option("--rate-hz", up.rate_hz, "steps per second in real time")->check(CLI::Range(0.1, 1000.0));
   up_cmd->add_option("--out", up_out, "folder for the effective config and the services' logs");

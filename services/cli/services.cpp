@@ -107,8 +107,8 @@ std::vector<ChildProcess> start_services(const ServiceSpec& r) {
   out.emplace_back("planner", dir + "/comap-planner", planner_args, r.log_dir + "/planner.log");
   out.emplace_back("sim", dir + "/comap-sim",
                    with({"--scene", r.scene, "--seed", std::to_string(r.seed), "--robots", std::to_string(r.robots),
-                         "--max-steps", std::to_string(r.max_steps), "--mode", r.mode, "--rate-hz",
-                         std::to_string(r.rate_hz)}),
+                         "--max-steps", std::to_string(r.max_steps), "--episodes", std::to_string(r.episodes),
+                         "--mode", r.mode, "--rate-hz", std::to_string(r.rate_hz)}),
                    r.log_dir + "/sim.log");
   return out;
 }

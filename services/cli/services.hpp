@@ -54,6 +54,7 @@ struct ServiceSpec {
   std::string scene, planner = "coscan", local_planner = "fmm", mode = "lockstep";
   std::uint64_t seed = 1;
   int robots = 3, max_steps = 0;
+  int episodes = 1;  ///< one after another, the k-th with seed + k; 0: until stopped
   double rate_hz = 5.0;
   std::string log_dir;
   std::string log_level = "info";

@@ -92,7 +92,7 @@ class MappingService {
       // came: the simulator's one writer sends them in order. (A later tick
       // alone proves nothing: replayed history comes topic by topic.)
       while (!ticks_.empty() &&
-             try_integrate(ticks_.front(), static_cast<std::int64_t>(ticks_.front().step()) < newest_frame_step_))
+             try_integrate(ticks_.front(), StepKey{ticks_.front().episode(), ticks_.front().step()} < newest_frame_))
         ticks_.erase(ticks_.begin());
       waiter_.wait(5ms);
     }
@@ -103,7 +103,7 @@ class MappingService {
   /// A new episode (or the first one seen) sets the map's frame and starts an empty map.
   void take_episode() {
     while (auto e = episode_r_->take()) {
-      if (mapper_ && e->episode() == episode_) continue;
+      if (mapper_ && e->episode() <= episode_) continue;  // the current episode's, or an older one's
       auto g = dds::from_msg(e->map_frame(), "sim/episode " + std::to_string(e->episode()));
       if (!g) {
         rejected_.reject(g.error().message);
@@ -112,10 +112,9 @@ class MappingService {
       mapper_.emplace(*g, config_.mapping, config_.robot);
       episode_ = e->episode();
       robots_.clear();
-      pending_.clear();
-      ticks_.clear();
+      pending_.erase(pending_.begin(), pending_.lower_bound({episode_, 0}));  // a newer episode's frames stay
+      std::erase_if(ticks_, [&](const msg::SimTick& t) { return t.episode() < episode_; });
       last_step_ = -1;
-      newest_frame_step_ = -1;
       version_ = 0;
       spdlog::info("episode {} on {}: a {} x {} map at {} m", episode_, e->scene(), g->width, g->height, g->resolution);
       restore_state();
@@ -138,11 +137,12 @@ class MappingService {
         rejected_.reject(what + ": bad intrinsics");
         continue;
       }
-      if (f->episode() != episode_) continue;  // another episode's
+      if (f->episode() < episode_) continue;  // an episode that is over
       mapping::DepthFrame frame{*id, static_cast<int>(f->step()), *pose, k.mount_height_m(),
                                 {k.width(), k.height(), k.fx(), k.fy(), k.cx(), k.cy()}, std::move(*depth)};
-      newest_frame_step_ = std::max(newest_frame_step_, static_cast<std::int64_t>(f->step()));
-      pending_[f->step()].push_back(std::move(frame));
+      const StepKey key{f->episode(), f->step()};
+      newest_frame_ = std::max(newest_frame_, key);
+      pending_[key].push_back(std::move(frame));
     }
   }
 
@@ -197,8 +197,9 @@ class MappingService {
   /// Integrates the step of `tick` if all its frames are in (or `force`:
   /// the missing ones are not coming). False: wait.
   bool try_integrate(const msg::SimTick& tick, bool force) {
-    if (tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;  // another episode's, or a repeat
-    auto& frames = pending_[tick.step()];
+    if (tick.episode() > episode_) return false;  // its sim/episode sample is on the way
+    if (tick.episode() < episode_ || static_cast<int>(tick.step()) <= last_step_) return true;  // over, or a repeat
+    auto& frames = pending_[{tick.episode(), tick.step()}];
     std::set<RobotId> alive;
     for (const std::string& name : tick.robots_alive()) alive.emplace(name);
     auto frame_of = [&](const RobotId& id) {
@@ -235,7 +236,7 @@ class MappingService {
     spdlog::debug("step {}: integrated {} of {} frames{}", tick.step(), integrated, alive.size(), force ? " (forced)" : "");
     episode_ = tick.episode();
     last_step_ = static_cast<int>(tick.step());
-    pending_.erase(pending_.begin(), pending_.upper_bound(tick.step()));
+    pending_.erase(pending_.begin(), pending_.upper_bound({episode_, tick.step()}));
 
     MapPatch patch = encode_patch(mapper_->map(), mapper_->take_changed_tiles(), mapper_->tile_size());
     patch.step = last_step_;
@@ -267,12 +268,13 @@ class MappingService {
   std::unique_ptr<dds::Reader<msg::MapResyncRequestPubSubType>> resync_r_;
   dds::Waiter waiter_;  // ticks, resync requests
   std::vector<msg::SimTick> ticks_;
-  std::map<std::uint32_t, std::vector<mapping::DepthFrame>> pending_;  // by step
+  using StepKey = std::pair<std::uint32_t, std::uint32_t>;  // episode, step
+  std::map<StepKey, std::vector<mapping::DepthFrame>> pending_;
   std::set<RobotId> robots_;
   std::uint32_t episode_{0};
   std::uint32_t version_{0};
   int last_step_{-1};
-  std::int64_t newest_frame_step_{-1};  // of this episode's frames
+  StepKey newest_frame_{0, 0};  // of the frames seen
 };
 
 }  // namespace

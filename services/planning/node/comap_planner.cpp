@@ -91,6 +91,7 @@ class PlannerService {
         if (e->done()) done_ = true;
         continue;
       }
+      if (map_ && e->episode() < episode_) continue;  // an older episode's
       auto g = dds::from_msg(e->map_frame(), "sim/episode " + std::to_string(e->episode()));
       if (!g) {
         rejected_.reject(g.error().message);
@@ -103,9 +104,9 @@ class PlannerService {
       fleet_.emplace(options_);
       episode_ = e->episode();
       done_ = e->done();
-      poses_.clear();
+      poses_.erase(poses_.begin(), poses_.lower_bound({episode_, 0}));  // a newer episode's poses stay
       latest_.clear();
-      tick_.reset();
+      if (tick_ && tick_->episode() < episode_) tick_.reset();  // one of this episode may have come first
       last_step_ = -1;
       spdlog::info("episode {} on {}: planning with {} ({} local planner)", episode_, e->scene(), args_.planner,
                    args_.local_planner);
@@ -124,8 +125,9 @@ class PlannerService {
         rejected_.reject(!id ? id.error().message : pose.error().message);
         continue;
       }
+      if (p->episode() < episode_) continue;  // an episode that is over
+      poses_[{p->episode(), p->step()}][*id] = {*id, *pose, p->bumped()};
       if (p->episode() != episode_) continue;
-      poses_[p->step()][*id] = {*id, *pose, p->bumped()};
       if (auto& last = latest_[*id]; p->step() >= last.first) last = {p->step(), {*id, *pose, p->bumped()}};
     }
     if (map_)
@@ -135,10 +137,11 @@ class PlannerService {
   /// Decides the step of `tick` once its map and every listed robot's pose
   /// are in (`force`: decide with what there is). False: wait.
   bool try_decide(const msg::SimTick& tick, bool force) {
-    if (!map_ || tick.episode() != episode_ || static_cast<int>(tick.step()) <= last_step_) return true;
+    if (!map_ || tick.episode() > episode_) return false;  // its sim/episode sample is on the way
+    if (tick.episode() < episode_ || static_cast<int>(tick.step()) <= last_step_) return true;  // over, or a repeat
     if (tick.last() || done_) return true;  // the horizon: nothing to decide
     const int step = static_cast<int>(tick.step());
-    auto& poses = poses_[tick.step()];
+    auto& poses = poses_[{tick.episode(), tick.step()}];
     std::vector<planning::RobotStatus> robots;
     std::size_t have = 0;
     for (const std::string& name : tick.robots_alive()) {
@@ -161,7 +164,7 @@ class PlannerService {
 
     auto decision = fleet_->decide(replica.map(), robots);
     last_step_ = step;
-    poses_.erase(poses_.begin(), poses_.upper_bound(tick.step()));
+    poses_.erase(poses_.begin(), poses_.upper_bound({episode_, tick.step()}));
     if (!decision) {
       rejected_.reject("step " + std::to_string(step) + ": " + decision.error().message);
       return true;
@@ -225,7 +228,7 @@ class PlannerService {
   std::optional<dds::Waiter> waiter_;
   std::optional<planning::FleetPlanner> fleet_;
   std::optional<msg::SimTick> tick_;  // the newest, not yet decided
-  std::map<std::uint32_t, std::map<RobotId, planning::RobotStatus>> poses_;  // by step
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::map<RobotId, planning::RobotStatus>> poses_;  // by episode, step
   std::map<RobotId, std::pair<std::uint32_t, planning::RobotStatus>> latest_;  // the newest pose of each robot
   std::uint32_t episode_{0};
   int last_step_{-1};
