@@ -344,6 +344,7 @@ class SimService {
         rejected_.reject(action.error().message);
         continue;
       }
+      if (a->episode() != episode_) continue;  // a late answer to an episode that is over
       const RobotId id(a->robot_id());
       if (!sim_->robot(id)) {
         rejected_.reject(what + ": no such robot");

@@ -19,3 +19,9 @@ comap_add_test(services_test
 target_include_directories(services_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
 target_compile_definitions(services_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(services_test comap-sim comap-mapping comap-planner comap-robot)
+
+# The fleet roster and domain leases (comap::dds), in one process on the loopback.
+comap_add_test(roster_test
+  SOURCES roster_test.cpp
+  DEPS comap::dds
+  LABELS integration)

@@ -160,7 +160,9 @@ class PlannerService {
                     replica.step() < step ? "the map" : "poses", replica.step(), have, tick.robots_alive().size());
       return false;
     }
-    if (!complete) spdlog::warn("step {}: deciding without {}", step, replica.step() < step ? "its map" : "every pose");
+    if (!complete)  // in real time the map of a step comes after its tick, by design
+      spdlog::log(args_.realtime ? spdlog::level::debug : spdlog::level::warn, "step {}: deciding without {}", step,
+                  replica.step() < step ? "its map" : "every pose");
 
     auto decision = fleet_->decide(replica.map(), robots);
     last_step_ = step;
