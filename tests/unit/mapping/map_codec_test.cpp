@@ -13,25 +13,13 @@ namespace {
 TEST(MapCodec, TilesAndSnapshotsRoundTripOverAWholeEpisode) {
   const Scene scene = sim::generate_scene("gibson-large", 1);
   const GridGeometry geometry = scene.map_geometry(480);
-  Config config;
-  sim::FleetSim fleet(scene, config);
   Mapper mapper(geometry);
-  for (int i = 0; i < 3; ++i) {
-    const auto id = fleet.add_robot().value();
-    ASSERT_TRUE(mapper.add_robot(id, fleet.robot(id)->pose).ok());
-  }
+  testing::RandomWalk walk(scene, mapper, 5);
   OccupancyMap replica(geometry);
   ASSERT_TRUE(apply_patch(replica, encode_patch(mapper.map(), mapper.take_changed_tiles(), mapper.tile_size())).ok());
-  Rng rng(5);
   std::size_t bytes = 0;
   for (int t = 0; t < 300; ++t) {
-    std::map<RobotId, Action> actions;
-    for (const auto& id : fleet.robot_ids())
-      actions[id] = fleet.robot(id)->bumped || rng.bernoulli(0.2) ? Action::kTurnLeft : Action::kMoveForward;
-    fleet.step(actions);
-    std::vector<DepthFrame> frames;
-    for (const auto& o : fleet.observe()) frames.push_back(testing::frame_of(o, fleet.camera()));
-    ASSERT_EQ(mapper.integrate_all(frames), 3u);
+    ASSERT_EQ(mapper.integrate_all(walk.step()), 3u);
     const MapPatch patch = encode_patch(mapper.map(), mapper.take_changed_tiles(), mapper.tile_size());
     bytes += patch.byte_size();
     ASSERT_TRUE(apply_patch(replica, patch).ok());

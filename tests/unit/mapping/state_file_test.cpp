@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <fstream>
 
-#include "comap/core/rng.hpp"
 #include "comap/mapping/mapper.hpp"
 #include "comap/sim/scene_generator.hpp"
 #include "mapping_test_util.hpp"
@@ -25,24 +24,9 @@ std::string temp_path(const std::string& name) {
 TEST(MapperState, ARestoredMapperContinuesExactlyAsTheOneThatStopped) {
   const Scene scene = sim::generate_scene("gibson-large", 2);
   const GridGeometry geometry = scene.map_geometry(480);
-  Config config;
-  sim::FleetSim fleet(scene, config);
   Mapper original(geometry);
-  for (int i = 0; i < 3; ++i) {
-    const auto id = fleet.add_robot().value();
-    ASSERT_TRUE(original.add_robot(id, fleet.robot(id)->pose).ok());
-  }
-  Rng rng(9);
-  auto step = [&] {
-    std::map<RobotId, Action> actions;
-    for (const auto& id : fleet.robot_ids())
-      actions[id] = fleet.robot(id)->bumped || rng.bernoulli(0.2) ? Action::kTurnLeft : Action::kMoveForward;
-    fleet.step(actions);
-    std::vector<DepthFrame> frames;
-    for (const auto& o : fleet.observe()) frames.push_back(testing::frame_of(o, fleet.camera()));
-    return frames;
-  };
-  for (int t = 0; t < 60; ++t) original.integrate_all(step());
+  testing::RandomWalk walk(scene, original, 9);
+  for (int t = 0; t < 60; ++t) original.integrate_all(walk.step());
 
   const std::string path = temp_path("restore");
   MapperState saved{3, 59, 60, original.static_map(), original.robots()};
@@ -58,7 +42,7 @@ TEST(MapperState, ARestoredMapperContinuesExactlyAsTheOneThatStopped) {
   EXPECT_EQ(restored.map(), original.map());
 
   for (int t = 60; t < 160; ++t) {
-    const auto frames = step();
+    const auto frames = walk.step();
     original.integrate_all(frames);
     restored.integrate_all(frames);
   }
