@@ -1,6 +1,6 @@
 // The services over DDS against the in-process episode, on the same scene,
 // seed and horizon.
-//   bench_services lockstep [--scene S] [--steps N]
+//   bench_services lockstep [--scene S] [--steps N] [--robots 3,32] [--repeat K] [--no-probe]
 //       per-step time in process and in lockstep over DDS for 3 and 32
 //       robots (the overhead is the difference), the latency from a depth
 //       frame published to its map update received, and bytes per step on
@@ -198,19 +198,28 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))];
 }
 
-int lockstep(const std::string& scene, int steps, const std::vector<int>& fleet_sizes, bool probe) {
+int lockstep(const std::string& scene, int steps, const std::vector<int>& fleet_sizes, bool probe, int repeats) {
   Config config;
   config.seed = 1;
-  std::printf("scene %s, %d steps (the horizon), coscan; per step from step 1 to the end, medians of one run each\n\n",
-              scene.c_str(), steps);
-  std::printf("| robots | in process ms/step | lockstep over DDS ms/step | overhead ms/step | ratio |\n|---|---|---|---|---|\n");
+  std::printf("scene %s, %d steps (the horizon), coscan; per step from step 1 to the end; in process and over DDS\n"
+              "in turn, %d time(s) per fleet size (this machine is shared: the median of the overheads is the figure)\n\n",
+              scene.c_str(), steps, repeats);
+  std::printf("| robots | run | in process ms/step | lockstep over DDS ms/step | overhead ms/step | ratio |\n"
+              "|---|---|---|---|---|---|\n");
   for (int robots : fleet_sizes) {
     config.episode.robots = robots;
-    const double local = inproc_ms_per_step(config, scene, steps);
-    const LockstepRun dds = run_lockstep(config, scene, robots, steps, false);
-    std::printf("| %d | %.2f | %.2f | %+.2f | %.2fx |\n", robots, local, dds.ms_per_step, dds.ms_per_step - local,
-                dds.ms_per_step / local);
-    std::fflush(stdout);
+    std::vector<double> overheads, ratios;
+    for (int k = 1; k <= repeats; ++k) {
+      const double local = inproc_ms_per_step(config, scene, steps);
+      const LockstepRun dds = run_lockstep(config, scene, robots, steps, false);
+      overheads.push_back(dds.ms_per_step - local);
+      ratios.push_back(dds.ms_per_step / local);
+      std::printf("| %d | %d | %.2f | %.2f | %+.2f | %.2fx |\n", robots, k, local, dds.ms_per_step,
+                  dds.ms_per_step - local, dds.ms_per_step / local);
+      std::fflush(stdout);
+    }
+    if (repeats > 1)
+      std::printf("| %d | median | | | %+.2f | %.2fx |\n", robots, percentile(overheads, 0.5), percentile(ratios, 0.5));
   }
   if (!probe) return 0;
   config.episode.robots = 3;
@@ -346,12 +355,14 @@ int main(int argc, char** argv) {
   bool no_probe = false;
   ls->add_option("--robots", fleet_sizes, "fleet sizes to time")->delimiter(',');
   ls->add_flag("--no-probe", no_probe, "skip the latency and bytes run");
+  int repeats = 1;
+  ls->add_option("--repeat", repeats, "runs per fleet size, in process and over DDS in turn")->check(CLI::PositiveNumber);
   auto* rt = app.add_subcommand("realtime", "real-time mode: missed steps, CPU, memory");
   rt->add_option("--scene", scene);
   rt->add_option("--robots", robots);
   rt->add_option("--rate-hz", rate);
   rt->add_option("--minutes", minutes);
   CLI11_PARSE(app, argc, argv);
-  if (*ls) return comap::lockstep(scene, steps, fleet_sizes, !no_probe);
+  if (*ls) return comap::lockstep(scene, steps, fleet_sizes, !no_probe, repeats);
   return comap::realtime(scene, robots, rate, minutes);
 }
