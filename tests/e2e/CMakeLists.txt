@@ -26,3 +26,14 @@ comap_cli_error(robot_bad_pose "--pose takes x,y,theta: three finite numbers"
   robot add --domain 222 --pose 1,2 --timeout 1)
 comap_cli_error(status_of_an_empty_domain "services seen: 0.*no episode.*robots alive: 0"
   status --domain 223 --wait 0.5)
+
+# A robot's own process refuses what would make it another robot's twin, before it joins DDS.
+function(comap_program_error name program pattern)
+  add_test(NAME cli.${name} COMMAND $<TARGET_FILE:${program}> ${ARGN})
+  set_tests_properties(cli.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${pattern}" LABELS e2e)
+endfunction()
+comap_program_error(robot_process_without_id comap-robot "--id is required" --domain 224)
+string(REPEAT "r" 65 long_id)
+comap_program_error(robot_process_long_id comap-robot "--id: robot id longer than 64 characters" --domain 224 --id ${long_id})
+comap_program_error(robot_process_as_sim comap-robot "--source 'sim' is the simulator's own robots'"
+  --domain 224 --id scout --source sim)
