@@ -18,7 +18,6 @@
 #include <optional>
 #include <thread>
 
-#include "comap/core/log.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/node.hpp"
 #include "comap/dds/roster.hpp"
@@ -167,18 +166,15 @@ int main(int argc, char** argv) {
   app.add_option("--id", args.id, "the robot's id")->required();
   app.add_option("--source", args.source, "what announces it (fleet/robots source; not 'sim')");
   CLI11_PARSE(app, argc, argv);
-  try {
-    comap::init_logging("comap-robot", args.node.log_level);
-    comap::dds::install_stop_handlers();
-    if (auto id = comap::dds::robot_id_from_msg(args.id, "--id"); !id) throw comap::Exception(id.error());
-    if (args.source == "sim")
-      throw comap::Exception(comap::ErrorCode::kInvalidArgument, "--source 'sim' is the simulator's own robots'");
-    const comap::Config config = args.node.load_config();
-    spdlog::info("effective config:\n{}", comap::to_yaml(config));
-    comap::RobotProcess robot(args, config);
-    return robot.run();
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  return comap::dds::run_node(
+      "comap-robot", args.node,
+      [&](const comap::Config& config) {
+        comap::RobotProcess robot(args, config);
+        return robot.run();
+      },
+      [&](comap::Config&) {
+        if (auto id = comap::dds::robot_id_from_msg(args.id, "--id"); !id) throw comap::Exception(id.error());
+        if (args.source == "sim")
+          throw comap::Exception(comap::ErrorCode::kInvalidArgument, "--source 'sim' is the simulator's own robots'");
+      });
 }

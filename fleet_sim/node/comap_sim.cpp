@@ -21,7 +21,6 @@
 #include <set>
 #include <thread>
 
-#include "comap/core/log.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/map_replica.hpp"
 #include "comap/dds/node.hpp"
@@ -494,17 +493,11 @@ int main(int argc, char** argv) {
                  "episodes one after another, the k-th with seed + k (0: until stopped)")
       ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
-  try {
-    comap::init_logging("comap-sim", args.node.log_level);
-    comap::dds::install_stop_handlers();
-    comap::dds::keep_freed_memory();
-    comap::Config config = args.node.load_config();
-    config.seed = args.seed;
-    spdlog::info("effective config:\n{}", comap::to_yaml(config));
-    comap::SimService service(args, std::move(config));
-    return service.run();
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  return comap::dds::run_node(
+      "comap-sim", args.node,
+      [&](const comap::Config& config) {
+        comap::SimService service(args, config);
+        return service.run();
+      },
+      [&](comap::Config& config) { config.seed = args.seed; });
 }

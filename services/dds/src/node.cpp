@@ -9,6 +9,7 @@
 #include <csignal>
 #include <malloc.h>
 
+#include "comap/core/log.hpp"
 #include "comap/dds/topics.hpp"
 
 namespace comap::dds {
@@ -38,6 +39,22 @@ Config NodeArgs::load_config() const {
   Config c = config_file.empty() ? Config{} : comap::load_config(config_file);
   for (const auto& o : overrides) apply_override(c, o);
   return c;
+}
+
+int run_node(const std::string& name, const NodeArgs& args, const std::function<int(const Config&)>& run,
+             const std::function<void(Config&)>& adjust) {
+  try {
+    init_logging(name, args.log_level);
+    install_stop_handlers();
+    keep_freed_memory();
+    Config config = args.load_config();
+    if (adjust) adjust(config);
+    spdlog::info("effective config:\n{}", to_yaml(config));
+    return run(config);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
 }
 
 void keep_freed_memory() {

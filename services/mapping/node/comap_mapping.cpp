@@ -26,7 +26,6 @@
 #include <optional>
 #include <set>
 
-#include "comap/core/log.hpp"
 #include "comap/core/map_codec.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/node.hpp"
@@ -292,16 +291,8 @@ int main(int argc, char** argv) {
   app.add_option("--state", args.state_file,
                  "state file, written with every snapshot; a restarted service picks up from it");
   CLI11_PARSE(app, argc, argv);
-  try {
-    comap::init_logging("comap-" + args.name, args.node.log_level);
-    comap::dds::install_stop_handlers();
-    comap::dds::keep_freed_memory();
-    const comap::Config config = args.node.load_config();
-    spdlog::info("effective config:\n{}", comap::to_yaml(config));
+  return comap::dds::run_node("comap-" + args.name, args.node, [&](const comap::Config& config) {
     comap::MappingService service(args, config);
     return service.run();
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -13,7 +13,6 @@
 #include <map>
 #include <optional>
 
-#include "comap/core/log.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/map_replica.hpp"
 #include "comap/dds/node.hpp"
@@ -250,17 +249,11 @@ int main(int argc, char** argv) {
   app.add_flag("--realtime", args.realtime,
                "the simulator runs in real time: poses best effort, and only the latest tick is decided");
   CLI11_PARSE(app, argc, argv);
-  try {
-    comap::init_logging("comap-planner", args.node.log_level);
-    comap::dds::install_stop_handlers();
-    comap::dds::keep_freed_memory();
-    comap::Config config = args.node.load_config();
-    config.seed = args.seed;
-    spdlog::info("effective config:\n{}", comap::to_yaml(config));
-    comap::PlannerService service(args, config);
-    return service.run();
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  return comap::dds::run_node(
+      "comap-planner", args.node,
+      [&](const comap::Config& config) {
+        comap::PlannerService service(args, config);
+        return service.run();
+      },
+      [&](comap::Config& config) { config.seed = args.seed; });
 }

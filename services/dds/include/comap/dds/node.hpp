@@ -6,6 +6,7 @@
 // the process is, with a short liveliness lease) and a log line every N steps.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +34,14 @@ struct NodeArgs {
   /// The config file with the overrides applied; throws comap::Exception naming the bad key.
   Config load_config() const;
 };
+
+/// A service's main once its options are parsed: logs as `name` at
+/// args.log_level, installs the stop handlers, keeps freed memory, loads the
+/// config, lets `adjust` apply the service's own options to it (and check
+/// them), logs the effective config, and returns `run(config)`. Whatever is
+/// thrown on the way is logged as one error line, and the exit code is 1.
+int run_node(const std::string& name, const NodeArgs& args, const std::function<int(const Config&)>& run,
+             const std::function<void(Config&)>& adjust = {});
 
 /// Keeps the memory a step frees in the process for the next step. glibc
 /// gives freed memory at the top of the heap back to the kernel and the next
