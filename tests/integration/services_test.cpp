@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "comap/dds/convert.hpp"
@@ -275,6 +276,7 @@ TEST(Services, ARobotWhoseProcessIsKilledIsLostAndItsGoalGoesToTheOthers) {
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
   dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals, t::state_stream());
   dds::Reader<msg::SimTickPubSubType> ticks(run.participant(), t::kClock, t::steps());
+  dds::Reader<msg::PlannerStatusPubSubType> decisions(run.participant(), t::kPlannerStatus, t::steps());
   run.start("mapping", "comap-mapping", {"--best-effort"});
   run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--realtime"});
   run.start("sim", "comap-sim",
@@ -310,16 +312,21 @@ TEST(Services, ARobotWhoseProcessIsKilledIsLostAndItsGoalGoesToTheOthers) {
       20s))
       << "the simulator kept the killed robot";
   std::optional<int> replanned_at;
+  std::set<int> decided;  // the steps the planner decided (in real time it skips ticks when busy)
   ASSERT_TRUE(run.wait(
       [&] {
+        while (auto d = decisions.take()) decided.insert(static_cast<int>(d->step()));
         while (auto g = goals.take())
           if (g->robot_id() != "scout" && static_cast<int>(g->step()) >= *dropped_at &&
-              g->cycle() > scout_goal->cycle())
+              g->cycle() > scout_goal->cycle() && (!replanned_at || static_cast<int>(g->step()) < *replanned_at))
             replanned_at = static_cast<int>(g->step());
-        return replanned_at.has_value();
+        // (plan/status of a decision comes after its goals)
+        return replanned_at.has_value() && decided.lower_bound(*replanned_at) != decided.end();
       },
       20s));
-  EXPECT_LE(*replanned_at - *dropped_at, 2) << "its goal was not freed for the others at once";
+  // Its goal is free at once: the first decision on a tick without it plans again.
+  const auto first_decision = decided.lower_bound(*dropped_at);
+  EXPECT_EQ(*replanned_at, *first_decision) << "dropped at step " << *dropped_at;
   EXPECT_NE(run.log("sim").find("robot 'scout' lost"), std::string::npos) << run.log("sim");
 
   ASSERT_TRUE(run.wait([&] { return run.recorder().done(); }, 120s));
