@@ -45,6 +45,7 @@ class ServiceRun {
  public:
   ServiceRun(const std::string& name, const Config& config, bool realtime = false)
       : lease_(lease_domain()), domain_(lease_.domain()), dir_(fs::temp_directory_path() / ("comap-" + name + "-" + std::to_string(getpid()))) {
+    fs::remove_all(dir_);  // a folder left by an earlier process with this pid: its logs and state are not ours
     fs::create_directories(dir_);
     config_file_ = (dir_ / "config.yaml").string();
     std::ofstream(config_file_) << to_yaml(config);
