@@ -44,7 +44,10 @@ dds::DomainLease lease_domain() {
 class ServiceRun {
  public:
   ServiceRun(const std::string& name, const Config& config, bool realtime = false)
-      : lease_(lease_domain()), domain_(lease_.domain()), dir_(fs::temp_directory_path() / ("comap-" + name + "-" + std::to_string(getpid()))) {
+      : realtime_(realtime),
+        lease_(lease_domain()),
+        domain_(lease_.domain()),
+        dir_(fs::temp_directory_path() / ("comap-" + name + "-" + std::to_string(getpid()))) {
     fs::remove_all(dir_);  // a folder left by an earlier process with this pid: its logs and state are not ours
     fs::create_directories(dir_);
     config_file_ = (dir_ / "config.yaml").string();
@@ -66,11 +69,16 @@ class ServiceRun {
     children_.insert_or_assign(name, cli::ChildProcess(name, std::string(COMAP_BIN_DIR) + "/" + program, args,
                                                        (dir_ / (name + ".log")).string()));
   }
+  /// The three services. A real-time run steps at 20 Hz, slow enough for a
+  /// test to act mid-run; its sensors go best effort.
   void start_all(const std::string& scene, std::uint64_t seed, const std::string& planner,
                  std::vector<std::string> sim_args = {}) {
-    start("mapping", "comap-mapping", {});
-    start("planner", "comap-planner", {"--planner", planner, "--seed", std::to_string(seed)});
+    start("mapping", "comap-mapping", realtime_ ? std::vector<std::string>{"--best-effort"} : std::vector<std::string>{});
+    std::vector<std::string> planner_args{"--planner", planner, "--seed", std::to_string(seed)};
+    if (realtime_) planner_args.push_back("--realtime");
+    start("planner", "comap-planner", planner_args);
     sim_args.insert(sim_args.end(), {"--scene", scene, "--seed", std::to_string(seed)});
+    if (realtime_) sim_args.insert(sim_args.end(), {"--mode", "realtime", "--rate-hz", "20"});
     start("sim", "comap-sim", sim_args);
   }
   cli::ChildProcess& child(const std::string& name) { return children_.at(name); }
@@ -104,6 +112,7 @@ class ServiceRun {
   int step() const { return recorder_->status() ? static_cast<int>(recorder_->status()->step()) : -1; }
 
  private:
+  bool realtime_;
   dds::DomainLease lease_;
   std::uint32_t domain_;
   fs::path dir_;
@@ -215,12 +224,7 @@ TEST(Services, RobotsJoinAndLeaveMidRun) {
   ServiceRun run("fleet", config_with_seed(seed), true);
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
   dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals, t::state_stream());
-  // Real time at 20 Hz: slow enough for a test to act mid-run.
-  run.start("mapping", "comap-mapping", {"--best-effort"});
-  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--realtime"});
-  run.start("sim", "comap-sim",
-            {"--scene", "gibson-large:1", "--seed", std::to_string(seed), "--mode", "realtime", "--rate-hz", "20",
-             "--max-steps", "400"});
+  run.start_all("gibson-large:1", seed, "greedy", {"--max-steps", "400"});
   ASSERT_TRUE(run.wait([&] { return run.step() >= 20; }, 60s));
 
   msg::SpawnRequest add;
@@ -278,11 +282,7 @@ TEST(Services, ARobotWhoseProcessIsKilledIsLostAndItsGoalGoesToTheOthers) {
   dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals, t::state_stream());
   dds::Reader<msg::SimTickPubSubType> ticks(run.participant(), t::kClock, t::steps());
   dds::Reader<msg::PlannerStatusPubSubType> decisions(run.participant(), t::kPlannerStatus, t::steps());
-  run.start("mapping", "comap-mapping", {"--best-effort"});
-  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--realtime"});
-  run.start("sim", "comap-sim",
-            {"--scene", "gibson-large:1", "--seed", std::to_string(seed), "--robots", "2", "--mode", "realtime",
-             "--rate-hz", "20", "--max-steps", "600"});
+  run.start_all("gibson-large:1", seed, "greedy", {"--robots", "2", "--max-steps", "600"});
   ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s));
 
   // A robot with a process of its own joins, and gets a goal.
@@ -392,11 +392,7 @@ TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
   ServiceRun run("bad-input", config_with_seed(seed), true);
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
   dds::Reader<msg::ServiceHealthPubSubType> health(run.participant(), t::kHealth, t::presence());
-  run.start("mapping", "comap-mapping", {"--best-effort"});
-  run.start("planner", "comap-planner", {"--planner", "greedy", "--seed", std::to_string(seed), "--realtime"});
-  run.start("sim", "comap-sim",
-            {"--scene", "gibson-middle:1", "--seed", std::to_string(seed), "--mode", "realtime", "--rate-hz", "20",
-             "--max-steps", "120"});
+  run.start_all("gibson-middle:1", seed, "greedy", {"--max-steps", "120"});
   ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s));
 
   dds::Writer<msg::DepthFramePubSubType> depth(run.participant(), t::kDepth, t::sensors(false));
