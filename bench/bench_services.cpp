@@ -58,14 +58,14 @@ struct Services {
   }
 
   Services(const Config& config, const std::string& scene, int robots, int max_steps, const std::string& mode,
-           double rate_hz, int episodes = 1) {
+           double rate_hz, int episodes = 1, const std::string& programs = COMAP_BIN_DIR) {
     fs::create_directories(dir);
     spec.domain = lease.domain();
     spec.config_file = (dir / "config.yaml").string();
     std::ofstream(spec.config_file) << to_yaml(config);
     spec.scene = scene, spec.seed = config.seed, spec.robots = robots, spec.max_steps = max_steps;
     spec.mode = mode, spec.rate_hz = rate_hz, spec.episodes = episodes;
-    spec.log_dir = dir.string(), spec.log_level = "warn", spec.program_dir = COMAP_BIN_DIR;
+    spec.log_dir = dir.string(), spec.log_level = "warn", spec.program_dir = programs;
     children = cli::start_services(spec);
   }
 };
@@ -116,8 +116,9 @@ struct LockstepRun {
   std::vector<std::pair<std::string, Traffic>> traffic;
 };
 
-LockstepRun run_lockstep(const Config& config, const std::string& scene, int robots, int max_steps, bool probe) {
-  Services s(config, scene, robots, max_steps, "lockstep", 5);
+LockstepRun run_lockstep(const Config& config, const std::string& scene, int robots, int max_steps, bool probe,
+                         const std::string& programs = COMAP_BIN_DIR) {
+  Services s(config, scene, robots, max_steps, "lockstep", 5, 1, programs);
   dds::Participant p(s.spec.domain, "bench_services");
   dds::Reader<msg::EpisodeStatusPubSubType> status(p, t::kEpisode, t::state_stream());
   std::optional<Probe<msg::DepthFramePubSubType>> depth;
@@ -198,28 +199,38 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))];
 }
 
-int lockstep(const std::string& scene, int steps, const std::vector<int>& fleet_sizes, bool probe, int repeats) {
-  Config config;
-  config.seed = 1;
+int lockstep(Config config, const std::string& scene, int steps, const std::vector<int>& fleet_sizes, bool probe,
+             int repeats, const std::string& against) {
   std::printf("scene %s, %d steps (the horizon), coscan; per step from step 1 to the end; in process and over DDS\n"
               "in turn, %d time(s) per fleet size (this machine is shared: the median of the overheads is the figure)\n\n",
               scene.c_str(), steps, repeats);
-  std::printf("| robots | run | in process ms/step | lockstep over DDS ms/step | overhead ms/step | ratio |\n"
-              "|---|---|---|---|---|---|\n");
+  std::printf("| robots | run | in process ms/step | lockstep over DDS ms/step | overhead ms/step | ratio |%s\n"
+              "|---|---|---|---|---|---|%s\n",
+              against.empty() ? "" : " services of --against ms/step | their overhead |",
+              against.empty() ? "" : "---|---|");
   for (int robots : fleet_sizes) {
     config.episode.robots = robots;
-    std::vector<double> overheads, ratios;
+    std::vector<double> overheads, ratios, their_overheads;
     for (int k = 1; k <= repeats; ++k) {
       const double local = inproc_ms_per_step(config, scene, steps);
       const LockstepRun dds = run_lockstep(config, scene, robots, steps, false);
       overheads.push_back(dds.ms_per_step - local);
       ratios.push_back(dds.ms_per_step / local);
-      std::printf("| %d | %d | %.2f | %.2f | %+.2f | %.2fx |\n", robots, k, local, dds.ms_per_step,
+      std::printf("| %d | %d | %.2f | %.2f | %+.2f | %.2fx |", robots, k, local, dds.ms_per_step,
                   dds.ms_per_step - local, dds.ms_per_step / local);
+      if (!against.empty()) {
+        const LockstepRun theirs = run_lockstep(config, scene, robots, steps, false, against);
+        their_overheads.push_back(theirs.ms_per_step - local);
+        std::printf(" %.2f | %+.2f |", theirs.ms_per_step, theirs.ms_per_step - local);
+      }
+      std::printf("\n");
       std::fflush(stdout);
     }
-    if (repeats > 1)
-      std::printf("| %d | median | | | %+.2f | %.2fx |\n", robots, percentile(overheads, 0.5), percentile(ratios, 0.5));
+    if (repeats > 1) {
+      std::printf("| %d | median | | | %+.2f | %.2fx |", robots, percentile(overheads, 0.5), percentile(ratios, 0.5));
+      if (!against.empty()) std::printf(" | %+.2f |", percentile(their_overheads, 0.5));
+      std::printf("\n");
+    }
   }
   if (!probe) return 0;
   config.episode.robots = 3;
@@ -357,12 +368,24 @@ int main(int argc, char** argv) {
   ls->add_flag("--no-probe", no_probe, "skip the latency and bytes run");
   int repeats = 1;
   ls->add_option("--repeat", repeats, "runs per fleet size, in process and over DDS in turn")->check(CLI::PositiveNumber);
+  std::vector<std::string> overrides;
+  ls->add_option("--set", overrides, "override one config key for both runs, e.g. --set sim.threads=1");
+  std::string against;
+  ls->add_option("--against", against,
+                 "a folder with another build's comap-sim, comap-mapping and comap-planner, run in turn with this "
+                 "build's (to compare two builds on this noisy machine)")
+      ->check(CLI::ExistingDirectory);
   auto* rt = app.add_subcommand("realtime", "real-time mode: missed steps, CPU, memory");
   rt->add_option("--scene", scene);
   rt->add_option("--robots", robots);
   rt->add_option("--rate-hz", rate);
   rt->add_option("--minutes", minutes);
   CLI11_PARSE(app, argc, argv);
-  if (*ls) return comap::lockstep(scene, steps, fleet_sizes, !no_probe, repeats);
+  if (*ls) {
+    comap::Config config;
+    config.seed = 1;
+    for (const auto& o : overrides) comap::apply_override(config, o);
+    return comap::lockstep(config, scene, steps, fleet_sizes, !no_probe, repeats, against);
+  }
   return comap::realtime(scene, robots, rate, minutes);
 }

@@ -155,10 +155,10 @@ class SimService {
           std::this_thread::sleep_for(1ms);
         }
         drain_inputs();
+        publish_status(false, "");
       } else {
         wait_lockstep(last);
       }
-      publish_status(false, "");
       if (last) return "horizon";
       if (planner_done_) return planner_reason_;
       std::map<RobotId, Action> actions;
@@ -308,19 +308,15 @@ class SimService {
     for (const auto& why : refused) rejected_.reject(why);
   }
 
+  /// The frames, then the tick, then the poses: the mapping service starts
+  /// on the tick, and the planner needs the poses only once the map is in.
   void publish_observations(bool last) {
     msg::SimTick tick;
     tick.episode(episode_);
     tick.step(static_cast<std::uint32_t>(step_));
     tick.last(last);
-    for (auto& o : sim_->observe()) {
-      msg::RobotPose pose;
-      pose.robot_id(o.id.str());
-      pose.episode(episode_);
-      pose.step(static_cast<std::uint32_t>(step_));
-      pose.pose(dds::to_msg(o.pose));
-      pose.bumped(o.bumped);
-      pose_w_->write(pose);
+    const std::vector<sim::Observation> observations = sim_->observe();
+    for (const auto& o : observations) {
       msg::DepthFrame frame;
       frame.robot_id(o.id.str());
       frame.episode(episode_);
@@ -332,6 +328,15 @@ class SimService {
       tick.robots_alive().push_back(o.id.str());
     }
     clock_w_->write(tick);
+    for (const auto& o : observations) {
+      msg::RobotPose pose;
+      pose.robot_id(o.id.str());
+      pose.episode(episode_);
+      pose.step(static_cast<std::uint32_t>(step_));
+      pose.pose(dds::to_msg(o.pose));
+      pose.bumped(o.bumped);
+      pose_w_->write(pose);
+    }
   }
 
   /// Takes whatever came in: actions, the planner's status, map patches.
@@ -377,17 +382,26 @@ class SimService {
   void wait_lockstep(bool last) {
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.lockstep_timeout_s);
     map_->expect(step_);
+    bool published = false;
     for (;;) {
       drain_inputs();
-      if (step_complete(last) || dds::stop_requested()) return;
+      // The step's coverage is known once its map is in: computed and sent
+      // while the planner decides, not after it (in process it is one more
+      // thing done in turn, here it is off the step's critical path).
+      if (!published && map_->replica().step() >= step_) {
+        publish_status(false, "");
+        published = true;
+      }
+      if (step_complete(last) || dds::stop_requested()) break;
       if (Clock::now() > deadline) {
         ++timeouts_;
         spdlog::warn("step {}: no {} after {:.1f} s; robots without an action stop", step_,
                      map_->replica().step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
-        return;
+        break;
       }
       waiter_->wait(5ms);
     }
+    if (!published) publish_status(false, "");
   }
 
   void publish_status(bool done, const std::string& reason) {

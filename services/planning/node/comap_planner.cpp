@@ -52,6 +52,7 @@ class PlannerService {
     pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(args.realtime));
     episode_r_ = std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(participant_, t::kEpisode,
                                                                              t::state_stream());
+    pose_waiter_.add(*pose_r_);
   }
 
   int run() {
@@ -64,19 +65,22 @@ class PlannerService {
       // up waiting for (or, after a restart, history); in real time its
       // actions would come too late.
       while (auto t = clock_r_->take()) tick_ = std::move(*t);
+      waiting_for_poses_ = false;
       if (tick_ && try_decide(*tick_, args_.realtime)) tick_.reset();
       if (!map_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
-      waiter_->wait(5ms);
+      (waiting_for_poses_ ? pose_waiter_ : *waiter_).wait(5ms);
     }
     return 0;
   }
 
  private:
   /// Sleeps until what completes a step may be in. In lockstep that is the
-  /// map: the poses and the tick come before it (the mapping service waits
-  /// for the tick), so waking on each of them would only cost wake-ups. In
-  /// real time the tick: the map may lag. The 5 ms timeout of the wait
-  /// covers any other order.
+  /// map: the tick comes before it (the mapping service waits for it), and
+  /// so do the poses, as a rule (the simulator sends them right after the
+  /// tick), so waking on each of them would only cost wake-ups; a step whose
+  /// map is in and a pose is not waits on the poses (pose_waiter_). In real
+  /// time the tick: the map may lag. The 5 ms timeout of the wait covers any
+  /// other order.
   void watch() {
     waiter_.emplace();
     if (args_.realtime) waiter_->add(*clock_r_);
@@ -154,6 +158,7 @@ class PlannerService {
     const dds::MapReplica& replica = map_->replica();
     const bool complete = replica.step() >= step && have == tick.robots_alive().size();
     if (replica.step() < step) map_->expect(step);
+    waiting_for_poses_ = !force && replica.step() >= step && !complete;
     if (!complete && !force) {
       spdlog::debug("step {}: waiting for {} (map at step {}, {} of {} poses)", step,
                     replica.step() < step ? "the map" : "poses", replica.step(), have, tick.robots_alive().size());
@@ -170,7 +175,6 @@ class PlannerService {
       rejected_.reject("step " + std::to_string(step) + ": " + decision.error().message);
       return true;
     }
-    if (decision->planned && !decision->done) publish_goals(robots, step);
     for (std::size_t i = 0; i < decision->actions.size(); ++i) {
       msg::ActionCommand a;
       a.robot_id(robots[i].id.str());
@@ -190,6 +194,9 @@ class PlannerService {
     s.plan_ms_total(stats.plan_s * 1e3);
     s.goals_given_up(static_cast<std::uint32_t>(stats.goals_given_up));
     status_w_->write(s);
+    // The goals after the status: the simulator steps on the actions and the
+    // status, and need not wait for these.
+    if (decision->planned && !decision->done) publish_goals(robots, step);
     if (decision->done) done_ = true;
     char detail[160];
     std::snprintf(detail, sizeof detail, "%zu robots, cycle %d, %d plans of %.1f ms on average%s", robots.size(),
@@ -227,6 +234,8 @@ class PlannerService {
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
   std::optional<dds::MapFollower> map_;
   std::optional<dds::Waiter> waiter_;
+  dds::Waiter pose_waiter_;        // a step whose map is in waits for its poses on this one
+  bool waiting_for_poses_{false};
   std::optional<planning::FleetPlanner> fleet_;
   std::optional<msg::SimTick> tick_;  // the newest, not yet decided
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::map<RobotId, planning::RobotStatus>> poses_;  // by episode, step
