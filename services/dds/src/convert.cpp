@@ -1,5 +1,6 @@
 #include "comap/dds/convert.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "comap/core/depth_mm.hpp"
@@ -64,7 +65,7 @@ Result<RobotId> robot_id_from_msg(const std::string& id, const std::string& what
 
 std::vector<std::uint16_t> depth_to_msg(const std::vector<float>& metres) {
   std::vector<std::uint16_t> mm(metres.size());
-  for (std::size_t i = 0; i < metres.size(); ++i) mm[i] = depth_to_mm(metres[i]);
+  std::transform(metres.begin(), metres.end(), mm.begin(), depth_to_mm);
   return mm;
 }
 
@@ -78,7 +79,8 @@ Result<std::vector<float>> depth_from_msg(const msg::DepthFrame& f) {
                                                        std::to_string(k.width()) + " x " + std::to_string(k.height()) +
                                                        " image");
   std::vector<float> metres(expected);
-  for (std::size_t i = 0; i < expected; ++i) metres[i] = depth_from_mm(f.depth_mm()[i]);
+  const std::uint16_t* mm = f.depth_mm().data();  // hoisted: the loop vectorises
+  for (std::size_t i = 0; i < expected; ++i) metres[i] = depth_from_mm(mm[i]);
   return metres;
 }
 

@@ -88,7 +88,9 @@ Qos with_preset(Qos qos, const EndpointQos& q) {
 fdds::DataWriterQos Participant::writer_qos(const EndpointQos& q) {
   fdds::DataWriterQos qos = with_preset(fdds::DATAWRITER_QOS_DEFAULT, q);
   if (q.ownership_strength >= 0) qos.ownership_strength().value = static_cast<std::uint32_t>(q.ownership_strength);
-  qos.reliable_writer_qos().times.nackSupressionDuration = eprosima::fastrtps::Duration_t(0, 20'000'000);
+  qos.reliable_writer_qos().times.nackSupressionDuration = eprosima::fastrtps::Duration_t(0, 100'000'000);
+  qos.reliable_writer_qos().disable_heartbeat_piggyback = true;
+  qos.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
   return qos;
 }
 
