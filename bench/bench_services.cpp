@@ -139,26 +139,35 @@ LockstepRun run_lockstep(const Config& config, const std::string& scene, int rob
     goals.emplace(p, t::kGoals, t::state_stream());
     planner.emplace(p, t::kPlannerStatus, t::steps());
   }
+  // The probe stamps samples as they come, so it sleeps on the readers.
+  // Without it, the bench looks ten times a second: the simulator's own send
+  // times (source timestamps) time the steps, and a bench woken by every
+  // step's status would take CPU from the services it measures.
   dds::Waiter waiter;
-  waiter.add(status);
   if (probe) {
+    waiter.add(status);
     waiter.add(*depth->reader);
     waiter.add(*patch->reader);
   }
   std::map<std::uint32_t, Clock::time_point> first_frame;
   std::vector<double> latency_ms;
-  std::optional<Clock::time_point> t_first;
+  std::optional<std::int64_t> t_first_ns;  // the simulator's clock
+  std::int64_t t_last_ns = 0;
   int first_step = 0, last_step = 0;
   std::uint64_t status_bytes = 0, status_samples = 0;
   bool done = false;
   const auto deadline = Clock::now() + 30min;
   while (!done && Clock::now() < deadline) {
-    while (auto e = status.take()) {
-      status_bytes += msg::EpisodeStatus::getCdrSerializedSize(*e);
+    while (auto sample = status.take_sample()) {
+      if (!sample->data) continue;
+      const msg::EpisodeStatus& e = *sample->data;
+      const std::int64_t sent_ns = sample->info.source_timestamp.to_ns();
+      status_bytes += msg::EpisodeStatus::getCdrSerializedSize(e);
       ++status_samples;
-      if (e->step() >= 1 && !t_first) t_first = Clock::now(), first_step = static_cast<int>(e->step());
-      last_step = static_cast<int>(e->step());
-      done = e->done();
+      if (e.step() >= 1 && !t_first_ns) t_first_ns = sent_ns, first_step = static_cast<int>(e.step());
+      last_step = static_cast<int>(e.step());
+      t_last_ns = sent_ns;
+      done = e.done();
     }
     if (probe) {
       const auto now = Clock::now();
@@ -175,14 +184,12 @@ LockstepRun run_lockstep(const Config& config, const std::string& scene, int rob
                      c.log_path().c_str());
         std::exit(1);
       }
-    // Sleep on the readers, not on a timer: a polling bench would take CPU
-    // from the services it measures.
-    waiter.wait(50ms);
+    if (probe) waiter.wait(50ms);
+    else std::this_thread::sleep_for(100ms);
   }
-  const auto t_end = Clock::now();
   LockstepRun r;
   r.steps = last_step;
-  r.ms_per_step = t_first ? seconds(t_end - *t_first) * 1e3 / std::max(1, last_step - first_step) : 0;
+  r.ms_per_step = t_first_ns ? (t_last_ns - *t_first_ns) * 1e-6 / std::max(1, last_step - first_step) : 0;
   r.latency_ms = std::move(latency_ms);
   if (probe) {
     r.traffic = {{"sensor/depth", depth->traffic},  {"state/pose", pose->traffic},     {"sim/clock", clock->traffic},
