@@ -433,6 +433,8 @@ class SimService {
     episode_w_->wait_for_acknowledgments(2000ms);
     while (!dds::stop_requested()) {
       handle_fleet_requests_after_end();
+      drain_inputs();  // late actions and map patches: refused ones are still counted
+      health_.update_rejected(rejected_.count());
       std::this_thread::sleep_for(20ms);
     }
     return 0;

@@ -399,6 +399,7 @@ TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
   dds::Writer<msg::RobotPosePubSubType> poses(run.participant(), t::kPose, t::poses(false));
   dds::Writer<msg::ActionCommandPubSubType> actions(run.participant(), t::kActions, t::steps());
   ASSERT_TRUE(depth.wait_for_readers(1, 10s));
+  ASSERT_TRUE(poses.wait_for_readers(2, 10s));  // the planner and the recorder
   ASSERT_TRUE(actions.wait_for_readers(1, 10s));
   msg::DepthFrame nan_pose;
   nan_pose.robot_id("robot_0");

@@ -114,6 +114,11 @@ void Health::report(std::uint32_t episode, std::uint32_t step, const std::string
   }
 }
 
+void Health::update_rejected(std::uint64_t rejected) {
+  if (last_.state().empty() || rejected == last_.rejected()) return;  // nothing reported yet, or nothing new
+  report(last_.episode(), last_.step(), last_.state(), rejected, last_.detail());
+}
+
 void Rejections::reject(const std::string& why) {
   ++count_;
   if (count_ <= 10 || count_ % 100 == 0) spdlog::warn("rejected ({} so far): {}", count_, why);

@@ -88,19 +88,6 @@ Qos with_preset(Qos qos, const EndpointQos& q) {
 fdds::DataWriterQos Participant::writer_qos(const EndpointQos& q) {
   fdds::DataWriterQos qos = with_preset(fdds::DATAWRITER_QOS_DEFAULT, q);
   if (q.ownership_strength >= 0) qos.ownership_strength().value = static_cast<std::uint32_t>(q.ownership_strength);
-  // Reliability at a few wake-ups a step (docs/topics.md, "Reliability at
-  // low cost"). Fast DDS's defaults cost a lockstep step about 25 thread
-  // wake-ups across the three services: a heartbeat piggybacked on nearly
-  // every depth frame (each answered by an ACKNACK from the reader's event
-  // thread), and a NACK suppression timer of 0 s, armed by every sample for
-  // every reader on the event thread. Instead: a heartbeat every 100 ms (a
-  // lost sample comes again within about 200 ms), NACKs for a sample ignored
-  // for 100 ms after it was sent (on this host's loopback it is still on its
-  // way then).
-  auto& reliable = qos.reliable_writer_qos();
-  reliable.disable_heartbeat_piggyback = true;
-  reliable.times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
-  reliable.times.nackSupressionDuration = eprosima::fastrtps::Duration_t(0, 100'000'000);
   return qos;
 }
 

@@ -93,6 +93,7 @@ class MappingService {
       while (!ticks_.empty() &&
              try_integrate(ticks_.front(), StepKey{ticks_.front().episode(), ticks_.front().step()} < newest_frame_))
         ticks_.erase(ticks_.begin());
+      health_.update_rejected(rejected_.count() + mapper_->rejections().frames_rejected());
       waiter_.wait(5ms);
     }
     return 0;

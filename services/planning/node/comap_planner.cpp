@@ -68,6 +68,7 @@ class PlannerService {
       waiting_for_poses_ = false;
       if (tick_ && try_decide(*tick_, args_.realtime)) tick_.reset();
       if (!map_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
+      health_.update_rejected(rejected_.count());
       (waiting_for_poses_ ? pose_waiter_ : *waiter_).wait(5ms);
     }
     return 0;

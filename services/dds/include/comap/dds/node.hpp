@@ -66,6 +66,10 @@ class Health final {
   /// and logs it every log_every_steps steps.
   void report(std::uint32_t episode, std::uint32_t step, const std::string& state, std::uint64_t rejected,
               const std::string& detail);
+  /// The last report again with `rejected`, if that changed (rate limited
+  /// as report): a message refused after a service's last step, or between
+  /// two of its reports, is counted on services/health all the same.
+  void update_rejected(std::uint64_t rejected);
 
  private:
   std::unique_ptr<Writer<msg::ServiceHealthPubSubType>> writer_;
