@@ -22,11 +22,6 @@
       <transport_descriptor>
         <transport_id>comap_shm</transport_id>
         <type>SHM</type>
-        <!-- A 32-robot lockstep step sends 590 kB of depth at once, more than
-             the default 512 kB segment: a sample that finds no room is
-             dropped for its reader and waits for a heartbeat to come again.
-             4 MB holds a 32-robot step seven times over. -->
-        <segment_size>4194304</segment_size>
       </transport_descriptor>
     </transport_descriptors>
 
