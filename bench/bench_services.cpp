@@ -1,10 +1,12 @@
 // The services over DDS against the in-process episode, on the same scene,
 // seed and horizon.
 //   bench_services lockstep [--scene S] [--steps N] [--robots 3,32] [--repeat K] [--no-probe]
+//                           [--set KEY=VALUE ...] [--against DIR]
 //       per-step time in process and in lockstep over DDS for 3 and 32
 //       robots (the overhead is the difference), the latency from a depth
 //       frame published to its map update received, and bytes per step on
-//       each topic
+//       each topic; --against also runs the services of another build (DIR)
+//       in turn, to compare two builds
 //   bench_services realtime [--robots 32] [--rate-hz 5] [--minutes 10]
 //       real-time mode: steps run and missed, CPU and memory of each service
 // The services run as processes from build/bin, on the loopback profile, on
