@@ -44,7 +44,7 @@ class RobotProcess {
       : args_(args),
         id_(args.id),
         participant_(args.node.domain, "comap-robot-" + args.id, args.node.profile),
-        health_(participant_, "robot-" + args.id, "robot", args.node.health_every) {
+        health_(participant_, "robot-" + args.id, "robot", args.node.health_every, &rejected_) {
     namespace t = dds::topics;
     info_w_ = std::make_unique<dds::Writer<msg::RobotInfoPubSubType>>(participant_, t::kRobots, t::presence());
     reply_r_ = std::make_unique<dds::Reader<msg::FleetReplyPubSubType>>(participant_, t::kFleetReply, t::stream());
@@ -79,7 +79,7 @@ class RobotProcess {
       }
       take_ticks();
       take_goals();
-      while (auto a = actions_r_->take())
+      while (auto a = dds::take_checked(*actions_r_, rejected_))
         if (a->robot_id() == id_.str()) ++actions_;
       char detail[160];
       if (goal_) std::snprintf(detail, sizeof detail, "goal (%.2f, %.2f), %d actions", goal_->x, goal_->y, actions_);
@@ -96,7 +96,7 @@ class RobotProcess {
  private:
   /// The simulator's answer to our announcement: nullopt while none, or it took us.
   std::optional<std::string> take_reply() {
-    while (auto r = reply_r_->take()) {
+    while (auto r = dds::take_checked(*reply_r_, rejected_)) {
       if (r->request_id() != dds::roster_request_id(id_)) continue;
       if (!r->ok()) return r->error();
       spdlog::info("the simulator gave robot '{}' a body", id_.str());
@@ -105,7 +105,7 @@ class RobotProcess {
   }
 
   void take_ticks() {
-    while (auto t = clock_r_->take()) {
+    while (auto t = dds::take_checked(*clock_r_, rejected_)) {
       const bool listed = std::find(t->robots_alive().begin(), t->robots_alive().end(), id_.str()) !=
                           t->robots_alive().end();
       episode_ = t->episode();
@@ -118,7 +118,7 @@ class RobotProcess {
   }
 
   void take_goals() {
-    while (auto g = goals_r_->take()) {
+    while (auto g = dds::take_checked(*goals_r_, rejected_)) {
       if (g->robot_id() != id_.str()) continue;
       if (!g->has_goal()) {
         if (goal_) spdlog::info("step {}: no goal (cycle {})", g->step(), g->cycle());
@@ -127,7 +127,7 @@ class RobotProcess {
       }
       auto p = dds::from_msg(g->goal(), "plan/goals for '" + id_.str() + "'");
       if (!p) {
-        rejected_.reject(p.error().message);
+        rejected_.reject(dds::reason::kNotFinite, p.error().message);
         continue;
       }
       if (!goal_ || (*goal_ - *p).norm() > 1e-6)

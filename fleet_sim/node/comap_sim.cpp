@@ -61,7 +61,7 @@ class SimService {
       : args_(args),
         config_(std::move(config)),
         participant_(args.node.domain, "comap-sim", args.node.profile),
-        health_(participant_, "sim", "sim", args.node.health_every),
+        health_(participant_, "sim", "sim", args.node.health_every, &rejected_),
         realtime_(args.mode == "realtime") {
     namespace t = dds::topics;
     const dds::EndpointQos stream = t::stream(), steps = t::steps();
@@ -125,7 +125,7 @@ class SimService {
     for (const RobotId& id : external_) {
       sim::SpawnRequest req;
       req.id = id;
-      if (auto ok = sim_->add_robot(req); !ok) rejected_.reject("robot '" + id.str() + "': " + ok.error().message);
+      if (auto ok = sim_->add_robot(req); !ok) rejected_.reject(dds::reason::kRefused, "robot '" + id.str() + "': " + ok.error().message);
       before.erase(id);
     }
     for (const RobotId& id : before) {  // joined the last episode through fleet/spawn: not in this one
@@ -146,7 +146,7 @@ class SimService {
       handle_fleet_requests();
       handle_roster();
       const bool last = step_ >= max_steps_;
-      publish_observations(last);
+      guarded_step("observing", [&] { publish_observations(last); });
       if (realtime_) {
         next_tick += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / args_.rate_hz));
         if (Clock::now() > next_tick) ++missed_;
@@ -167,7 +167,7 @@ class SimService {
         const bool fresh = it != latest_action_.end() && (realtime_ || it->second.first == step_);
         actions[id] = fresh ? it->second.second : Action::kStop;
       }
-      sim_->step(actions);
+      guarded_step("stepping", [&] { sim_->step(actions); });
       ++step_;
     }
   }
@@ -222,53 +222,89 @@ class SimService {
     return true;
   }
 
+  /// A request that is malformed or cannot be granted is answered with the
+  /// reason (when its request id can be echoed) and counted.
   void handle_fleet_requests() {
-    while (auto r = spawn_r_->take()) {
+    auto answer = [&](const std::string& request_id, const std::string& robot_id, const Result<void>& ok) {
+      if (request_id.size() > dds::kMaxTextLength) return;  // the asker cannot be told: it is counted
       msg::FleetReply reply;
-      reply.request_id(r->request_id());
-      sim::SpawnRequest req;
-      if (!r->robot_id().empty()) req.id = RobotId(r->robot_id());
-      if (!r->near_robot_id().empty()) req.near = RobotId(r->near_robot_id());
-      Result<RobotId> id = make_error(ErrorCode::kInvalidArgument, "");
-      if (r->has_pose()) {
-        auto pose = dds::from_msg(r->pose(), "fleet/spawn '" + r->request_id() + "'");
-        if (pose) req.pose = *pose;
-        id = pose ? sim_->add_robot(req) : Result<RobotId>(pose.error());
-      } else {
-        id = sim_->add_robot(req);
+      reply.request_id(request_id);
+      reply.robot_id(robot_id);
+      reply.ok(ok.ok());
+      if (!ok) reply.error(ok.error().message);
+      reply_w_->write(reply);
+    };
+    while (auto s = spawn_r_->take_sample()) {
+      if (!s->data) continue;
+      const msg::SpawnRequest& r = *s->data;
+      if (auto bad = dds::check(r)) {
+        rejected_.reject(*bad, dds::sender_of(s->info));
+        answer(r.request_id(), "", make_error(ErrorCode::kInvalidArgument, bad->message));
+        continue;
       }
-      reply.ok(id.ok());
+      sim::SpawnRequest req;
+      if (!r.robot_id().empty()) req.id = RobotId(r.robot_id());
+      if (!r.near_robot_id().empty()) req.near = RobotId(r.near_robot_id());
+      if (r.has_pose()) req.pose = Pose2(r.pose().x(), r.pose().y(), r.pose().theta());
+      Result<RobotId> id = guarded<RobotId>("fleet/spawn", [&] { return sim_->add_robot(req); });
       if (id) {
-        reply.robot_id(id->str());
+        answer(r.request_id(), id->str(), {});
         announce(*id);
         spdlog::info("step {}: robot '{}' joined", step_, id->str());
       } else {
-        reply.error(id.error().message);
-        rejected_.reject("fleet/spawn '" + r->request_id() + "': " + id.error().message);
+        rejected_.reject(dds::reason::kRefused, "fleet/spawn '" + r.request_id() + "': " + id.error().message,
+                         dds::sender_of(s->info));
+        answer(r.request_id(), r.robot_id(), id.error());
       }
-      reply_w_->write(reply);
     }
-    while (auto r = remove_r_->take()) {
-      msg::FleetReply reply;
-      reply.request_id(r->request_id());
-      reply.robot_id(r->robot_id());
-      auto ok = external_.count(RobotId(r->robot_id()))
-                    ? Result<void>(make_error(ErrorCode::kFailedPrecondition,
-                                              "robot '" + r->robot_id() +
-                                                  "' is announced by its own process; stop that process to remove it"))
-                    : sim_->remove_robot(RobotId(r->robot_id()));
-      reply.ok(ok.ok());
+    while (auto s = remove_r_->take_sample()) {
+      if (!s->data) continue;
+      const msg::RemoveRequest& r = *s->data;
+      if (auto bad = dds::check(r)) {
+        rejected_.reject(*bad, dds::sender_of(s->info));
+        answer(r.request_id(), "", make_error(ErrorCode::kInvalidArgument, bad->message));
+        continue;
+      }
+      const RobotId id(r.robot_id());
+      auto ok = external_.count(id) ? Result<void>(make_error(ErrorCode::kFailedPrecondition,
+                                                              "robot '" + id.str() +
+                                                                  "' is announced by its own process; stop that "
+                                                                  "process to remove it"))
+                                    : guarded<void>("fleet/remove", [&] { return sim_->remove_robot(id); });
       if (ok) {
         msg::RobotInfo info;
-        info.robot_id(r->robot_id());
+        info.robot_id(id.str());
         robots_w_->dispose(info);
-        latest_action_.erase(RobotId(r->robot_id()));
-        spdlog::info("step {}: robot '{}' left", step_, r->robot_id());
+        latest_action_.erase(id);
+        spdlog::info("step {}: robot '{}' left", step_, id.str());
       } else {
-        reply.error(ok.error().message);
-        rejected_.reject("fleet/remove '" + r->request_id() + "': " + ok.error().message);
+        rejected_.reject(dds::reason::kRefused, "fleet/remove '" + r.request_id() + "': " + ok.error().message,
+                         dds::sender_of(s->info));
       }
-      reply_w_->write(reply);
+      answer(r.request_id(), id.str(), ok);
+    }
+  }
+
+  /// A step's work that threw is reported and the episode goes on: the
+  /// services wait out the step (lockstep) or take the next one.
+  template <class F>
+  void guarded_step(const char* what, F&& f) {
+    try {
+      f();
+    } catch (const std::exception& e) {
+      rejected_.reject(dds::reason::kFailed, "step " + std::to_string(step_) + ": " + what + " failed: " + e.what());
+      health_.update_rejected(rejected_.count());
+    }
+  }
+
+  /// `f()`, with whatever a library throws for this one request turned into
+  /// its error: one request must not end the simulator.
+  template <class T, class F>
+  Result<T> guarded(const char* what, F&& f) {
+    try {
+      return f();
+    } catch (const std::exception& e) {
+      return make_error(ErrorCode::kInternal, std::string(what) + " failed: " + e.what());
     }
   }
 
@@ -277,17 +313,20 @@ class SimService {
   /// lives: a disposal is a robot that left, a lapsed liveliness one that was
   /// lost (its process died). The simulator's own announcements are skipped.
   void handle_roster() {
-    std::vector<std::string> refused;
-    for (const auto& e : roster_.poll(&refused)) {
+    for (const auto& e : roster_.poll(&rejected_)) {
       if (e.info.source() == "sim") continue;
       using Kind = dds::FleetRoster::Event::Kind;
-      if (e.kind == Kind::kJoined) {
+      msg::FleetReply reply;  // the robot's process learns whether it was taken, and why not
+      reply.request_id(dds::roster_request_id(e.id));
+      reply.robot_id(e.id.str());
+      if (e.kind == Kind::kClaimed) {
+        reply.ok(false);
+        reply.error("robot '" + e.id.str() + "' is already in the fleet");
+        reply_w_->write(reply);
+      } else if (e.kind == Kind::kJoined) {
         sim::SpawnRequest req;
         req.id = e.id;
-        auto id = sim_->add_robot(req);
-        msg::FleetReply reply;  // the robot's process learns whether it was taken, and why not
-        reply.request_id(dds::roster_request_id(e.id));
-        reply.robot_id(e.id.str());
+        auto id = guarded<RobotId>("fleet/robots", [&] { return sim_->add_robot(req); });
         reply.ok(id.ok());
         if (id) {
           external_.insert(e.id);
@@ -295,7 +334,7 @@ class SimService {
                        e.info.source());
         } else {
           reply.error(id.error().message);
-          rejected_.reject("fleet/robots '" + e.id.str() + "': " + id.error().message);
+          rejected_.reject(dds::reason::kRefused, "fleet/robots '" + e.id.str() + "': " + id.error().message);
         }
         reply_w_->write(reply);
       } else if (external_.erase(e.id)) {
@@ -305,7 +344,6 @@ class SimService {
                      e.kind == Kind::kLeft ? "left" : "lost: the liveliness of its process lapsed");
       }
     }
-    for (const auto& why : refused) rejected_.reject(why);
   }
 
   /// The frames, then the tick, then the poses: the mapping service starts
@@ -340,31 +378,59 @@ class SimService {
   }
 
   /// Takes whatever came in: actions, the planner's status, map patches.
+  /// Only the planner followed (planner_) is heard, and only about the
+  /// episode and the step in play: an action for a step that is over would
+  /// replace the robot's action of this step, one for a step to come cannot
+  /// be an answer.
   void drain_inputs() {
-    while (auto a = actions_r_->take()) {
-      const std::string what = "control/actions for '" + a->robot_id() + "' step " + std::to_string(a->step());
-      auto action = dds::from_msg(a->action(), what);
-      if (!action) {
-        rejected_.reject(action.error().message);
+    while (auto s = dds::take_checked_sample(*actions_r_, rejected_)) {
+      const msg::ActionCommand& a = *s->data;
+      const std::string what = "control/actions for '" + a.robot_id() + "' step " + std::to_string(a.step());
+      const std::string sender = dds::sender_of(s->info);
+      if (!planner_.admit(s->info, rejected_, what)) continue;
+      if (a.episode() != episode_) {
+        // a late answer to an episode that is over is no fault; one from the future is
+        if (a.episode() > episode_) rejected_.reject(dds::reason::kFuture, what + ": episode " + std::to_string(a.episode()), sender);
         continue;
       }
-      if (a->episode() != episode_) continue;  // a late answer to an episode that is over
-      const RobotId id(a->robot_id());
+      const RobotId id(a.robot_id());
       if (!sim_->robot(id)) {
-        rejected_.reject(what + ": no such robot");
+        rejected_.reject(dds::reason::kUnknownRobot, what + ": no such robot", sender);
         continue;
       }
-      latest_action_[id] = {static_cast<int>(a->step()), *action};
+      const int step = static_cast<int>(a.step());
+      if (step > step_) {
+        rejected_.reject(dds::reason::kFuture, what + ": the simulator is at step " + std::to_string(step_), sender);
+        continue;
+      }
+      if (auto it = latest_action_.find(id); it != latest_action_.end() && step < it->second.first) {
+        rejected_.reject(dds::reason::kStale,
+                         what + ": an action for step " + std::to_string(it->second.first) + " came first", sender);
+        continue;
+      }
+      latest_action_[id] = {step, *dds::from_msg(a.action(), what)};
     }
-    while (auto s = status_r_->take()) {
-      if (s->episode() != episode_) continue;
-      planner_step_ = std::max(planner_step_, static_cast<int>(s->step()));
-      if (s->done() && static_cast<int>(s->step()) == step_) {
+    while (auto s = dds::take_checked_sample(*status_r_, rejected_)) {
+      const msg::PlannerStatus& st = *s->data;
+      const std::string what = "plan/status step " + std::to_string(st.step());
+      if (!planner_.admit(s->info, rejected_, what)) continue;
+      if (st.episode() != episode_) {
+        if (st.episode() > episode_)
+          rejected_.reject(dds::reason::kFuture, what + ": episode " + std::to_string(st.episode()), dds::sender_of(s->info));
+        continue;
+      }
+      if (static_cast<int>(st.step()) > step_) {
+        rejected_.reject(dds::reason::kFuture, what + ": the simulator is at step " + std::to_string(step_),
+                         dds::sender_of(s->info));
+        continue;
+      }
+      planner_step_ = std::max(planner_step_, static_cast<int>(st.step()));
+      if (st.done() && static_cast<int>(st.step()) == step_) {
         planner_done_ = true;
-        planner_reason_ = s->reason();
+        planner_reason_ = st.reason();
       }
     }
-    for (const auto& why : map_->poll()) rejected_.reject(why);
+    map_->poll(rejected_);
   }
 
   bool step_complete(bool last) const {
@@ -474,6 +540,7 @@ class SimService {
   std::uint64_t base_seed_{config_.seed};
   std::uint32_t episode_{0};
   dds::FleetRoster roster_{participant_};
+  dds::Authority planner_{participant_, "planner"};  // whose actions and status are heard
   std::set<RobotId> external_;  // robots whose own process announces them
   std::map<RobotId, std::pair<int, Action>> latest_action_;  // step it was for, action
   int step_{0};

@@ -174,7 +174,7 @@ Result<Pose2> FleetSim::choose_spawn_pose(const SpawnRequest& request, Rng& rng)
 Result<RobotId> FleetSim::add_robot(const SpawnRequest& request) {
   RobotId id;
   if (request.id) {
-    if (request.id->empty()) return make_error(ErrorCode::kInvalidArgument, "robot id must not be empty");
+    if (auto ok = make_robot_id(request.id->str(), "spawn"); !ok) return ok.error();
     if (robot(*request.id)) return make_error(ErrorCode::kAlreadyExists, "robot '" + request.id->str() + "' already exists");
     id = *request.id;
   } else {

@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "comap/core/config.hpp"
+#include "comap/core/ids.hpp"
 #include "comap/core/log.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/domain_lease.hpp"
@@ -314,8 +315,15 @@ int fleet_request(const DdsOptions& o, const char* topic, typename PubSub::type 
   throw Exception(ErrorCode::kInternal, "the simulator did not answer within " + CLI::detail::to_string(timeout_s) + " s");
 }
 
+void check_robot_id(const std::string& id, const char* what) {
+  if (auto ok = make_robot_id(id, what); !ok) throw Exception(ok.error());
+}
+
 int run_robot_add(const DdsOptions& o, const std::string& id, const std::string& near, const std::vector<double>& pose,
                   double timeout_s) {
+  // The simulator checks these too: refused here, the user hears why at once.
+  if (!id.empty()) check_robot_id(id, "--id");
+  if (!near.empty()) check_robot_id(near, "--near");
   msg::SpawnRequest r;
   r.robot_id(id);
   r.near_robot_id(near);
@@ -329,6 +337,7 @@ int run_robot_add(const DdsOptions& o, const std::string& id, const std::string&
 }
 
 int run_robot_remove(const DdsOptions& o, const std::string& id, double timeout_s) {
+  check_robot_id(id, "robot remove");
   msg::RemoveRequest r;
   r.robot_id(id);
   return fleet_request<msg::RemoveRequestPubSubType>(o, comap::dds::topics::kRemove, r, "remove", timeout_s);

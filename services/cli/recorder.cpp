@@ -15,18 +15,26 @@ Recorder::Recorder(dds::Participant& p, bool realtime)
       planner_r_(std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(p, t::kPlannerStatus, t::steps())),
       episode_r_(std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(p, t::kEpisode, t::state_stream())),
       clock_r_(std::make_unique<dds::Reader<msg::SimTickPubSubType>>(p, t::kClock, t::steps())),
-      participant_(p) {}
+      participant_(p),
+      sim_(p, "simulator"),
+      planner_(p, "planner") {}
 
+// What the services hear is what is recorded: well-formed samples from the
+// simulator and the planner they follow (see dds/inbound.hpp).
 void Recorder::poll() {
-  while (auto e = episode_r_->take()) {
+  auto from = [&](dds::Authority& a, const auto& s) { return a.admit(s->info, rejected_, "recorder"); };
+  while (auto s = dds::take_checked_sample(*episode_r_, rejected_)) {
+    if (!from(sim_, s)) continue;
+    auto& e = s->data;
     if (!map_)
       if (auto g = dds::from_msg(e->map_frame(), "sim/episode")) map_.emplace(participant_, "recorder", *g, e->episode());
     coverage_[static_cast<int>(e->step())] = e->coverage_pct();
     status_ = std::move(*e);
   }
-  while (auto p = pose_r_->take()) {
+  while (auto s = dds::take_checked_sample(*pose_r_, rejected_)) {
+    if (!from(sim_, s)) continue;
+    auto& p = s->data;
     auto pose = dds::from_msg(p->pose(), "state/pose");
-    if (!pose || p->robot_id().empty()) continue;
     const RobotId id(p->robot_id());
     const int step = static_cast<int>(p->step());
     auto [it, fresh] = robots_.try_emplace(id);
@@ -39,15 +47,17 @@ void Recorder::poll() {
     r.bumps += p->bumped();
     last_seen_[id] = step;
   }
-  while (auto tick = clock_r_->take())
-    for (const std::string& name : tick->robots_alive())
-      if (std::find(join_order_.begin(), join_order_.end(), RobotId(name)) == join_order_.end())
-        join_order_.emplace_back(name);
-  while (auto g = goals_r_->take())
-    if (g->has_goal() && !g->robot_id().empty())
-      if (auto goal = dds::from_msg(g->goal(), "plan/goals")) goals_[{RobotId(g->robot_id()), g->cycle()}] = *goal;
-  while (auto s = planner_r_->take()) planner_ = std::move(*s);
-  if (map_) (void)map_->poll();
+  while (auto s = dds::take_checked_sample(*clock_r_, rejected_))
+    if (from(sim_, s))
+        for (const std::string& name : s->data->robots_alive())
+        if (std::find(join_order_.begin(), join_order_.end(), RobotId(name)) == join_order_.end())
+          join_order_.emplace_back(name);
+  while (auto s = dds::take_checked_sample(*goals_r_, rejected_))
+    if (from(planner_, s) && s->data->has_goal())
+      goals_[{RobotId(s->data->robot_id()), s->data->cycle()}] = Point2{s->data->goal().x(), s->data->goal().y()};
+  while (auto s = dds::take_checked_sample(*planner_r_, rejected_))
+    if (from(planner_, s)) planner_status_ = std::move(*s->data);
+  if (map_) map_->poll(rejected_);  // the map as the services see it: what they refuse, it refuses
 }
 
 episode::EpisodeResult Recorder::result(const std::string& planner, std::uint64_t seed) const {
@@ -62,10 +72,10 @@ episode::EpisodeResult Recorder::result(const std::string& planner, std::uint64_
     r.explored_m2 = status_->explored_m2();
     r.terminated_by = status_->done() ? status_->reason() : "running";
   }
-  if (planner_) {
-    r.global_plans = static_cast<int>(planner_->plans());
-    r.global_plan_ms_mean = planner_->plans() ? planner_->plan_ms_total() / planner_->plans() : 0.0;
-    r.goals_given_up = static_cast<int>(planner_->goals_given_up());
+  if (planner_status_) {
+    r.global_plans = static_cast<int>(planner_status_->plans());
+    r.global_plan_ms_mean = planner_status_->plans() ? planner_status_->plan_ms_total() / planner_status_->plans() : 0.0;
+    r.goals_given_up = static_cast<int>(planner_status_->goals_given_up());
   }
   for (const auto& [step, cov] : coverage_) r.coverage_curve.push_back(cov);
   for (const RobotId& id : join_order_) {

@@ -43,9 +43,12 @@ class Recorder final {
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
   std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
   std::optional<msg::EpisodeStatus> status_;
-  std::optional<msg::PlannerStatus> planner_;
+  std::optional<msg::PlannerStatus> planner_status_;
   dds::Participant& participant_;
   std::optional<dds::MapFollower> map_;
+  dds::Rejections rejected_;
+  dds::Authority sim_;      // whose episode, clock and poses are recorded
+  dds::Authority planner_;  // whose goals and status
   std::map<int, double> coverage_;                      // by step
   std::map<RobotId, episode::RobotRecord> robots_;
   std::map<RobotId, int> last_seen_;                    // step of the latest pose

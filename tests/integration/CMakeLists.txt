@@ -25,3 +25,9 @@ comap_add_test(roster_test
   SOURCES roster_test.cpp
   DEPS comap::dds
   LABELS integration)
+
+# What a service reads from DDS, checked (comap::dds inbound.hpp), in one process.
+comap_add_test(inbound_test
+  SOURCES inbound_test.cpp
+  DEPS comap::dds
+  LABELS unit)

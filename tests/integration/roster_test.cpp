@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "comap/dds/domain_lease.hpp"
@@ -73,6 +74,74 @@ TEST(FleetRoster, RobotsJoinLeaveAndAreLostWithTheirWriter) {
   ASSERT_EQ(lost.size(), 1u);
   EXPECT_EQ(lost[0].kind, dds::FleetRoster::Event::Kind::kLost);
   EXPECT_EQ(lost[0].id, RobotId("b"));
+  EXPECT_TRUE(roster.alive().empty());
+}
+
+// A second writer announcing an id already in the fleet (comap-robot --id
+// robot_0 beside the simulator's robot_0) is refused: the robot stays its
+// first writer's, and neither the claimant's disposal nor its end removes it.
+TEST(FleetRoster, ASecondWritersClaimOnAnIdIsRefusedAndCannotRemoveTheRobot) {
+  auto lease = dds::DomainLease::acquire(1, 200);
+  ASSERT_TRUE(lease.has_value());
+  dds::Participant services(lease->domain(), "roster_test");
+  dds::FleetRoster roster(services);
+  dds::Rejections rejected;
+  auto poll = [&](std::chrono::milliseconds timeout) {
+    std::vector<dds::FleetRoster::Event> all;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      for (auto& e : roster.poll(&rejected)) all.push_back(std::move(e));
+      std::this_thread::sleep_for(10ms);
+    }
+    return all;
+  };
+  dds::Participant sim(lease->domain(), "roster_test_sim");
+  dds::Writer<msg::RobotInfoPubSubType> owner(sim, t::kRobots, t::presence());
+  owner.write(robot("robot_0"));
+  ASSERT_EQ(events(roster, 1).size(), 1u);
+  {
+    dds::Participant impostor(lease->domain(), "roster_test_impostor");
+    dds::Writer<msg::RobotInfoPubSubType> claim(impostor, t::kRobots, t::presence());
+    ASSERT_TRUE(claim.wait_for_readers(1, 10s));
+    claim.write(robot("robot_0"));
+    auto claimed = poll(1500ms);
+    ASSERT_EQ(claimed.size(), 1u);
+    EXPECT_EQ(claimed[0].kind, dds::FleetRoster::Event::Kind::kClaimed);
+    EXPECT_EQ(rejected.count(dds::reason::kRefused), 1u);
+    claim.dispose(robot("robot_0"));
+    EXPECT_TRUE(poll(1500ms).empty());
+    EXPECT_EQ(rejected.count(dds::reason::kRefused), 2u);
+  }  // the claimant's participant is gone
+  EXPECT_TRUE(poll(4000ms).empty());
+  ASSERT_EQ(roster.alive().count(RobotId("robot_0")), 1u);
+}
+
+TEST(FleetRoster, MalformedAnnouncementsAreCountedByReason) {
+  auto lease = dds::DomainLease::acquire(1, 200);
+  ASSERT_TRUE(lease.has_value());
+  dds::Participant services(lease->domain(), "roster_test");
+  dds::FleetRoster roster(services);
+  dds::Rejections rejected;
+  dds::Participant other(lease->domain(), "roster_test_other");
+  dds::Writer<msg::RobotInfoPubSubType> w(other, t::kRobots, t::presence());
+  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  w.write(robot("bad id"));
+  msg::RobotInfo nan_body = robot("r1");
+  nan_body.body().radius_m(std::nan(""));
+  w.write(nan_body);
+  msg::RobotInfo bad_state = robot("r2");
+  bad_state.state(static_cast<msg::RobotState>(7));
+  w.write(bad_state);
+  w.write(robot(std::string(200, 'z')));  // past the id rule, inside what a DDS key may hold
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (rejected.count() < 4 && std::chrono::steady_clock::now() < deadline) {
+    EXPECT_TRUE(roster.poll(&rejected).empty());
+    std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_EQ(rejected.count(dds::reason::kBadId), 1u);
+  EXPECT_EQ(rejected.count(dds::reason::kNotFinite), 1u);
+  EXPECT_EQ(rejected.count(dds::reason::kBadEnum), 1u);
+  EXPECT_EQ(rejected.count(dds::reason::kTooLong), 1u);
   EXPECT_TRUE(roster.alive().empty());
 }
 

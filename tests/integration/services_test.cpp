@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -17,6 +20,8 @@
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
+#include "comap/msg/mapPubSubTypes.h"
+#include "comap/msg/simPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
 #include "comap/msg/planPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
@@ -444,6 +449,377 @@ TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
   EXPECT_NE(run.log("mapping").find("depth values for a 96 x 96 image"), std::string::npos);
   EXPECT_NE(run.log("sim").find("unknown action 42"), std::string::npos);
   EXPECT_NE(run.log("sim").find("'nobody'"), std::string::npos);
+}
+
+/// A participant that is not one of the services, writing to every topic a
+/// service reads, with the QoS the services read them with.
+class Stranger {
+ public:
+  explicit Stranger(std::uint32_t domain)
+      : p_(domain, "stranger"),
+        depth(p_, t::kDepth, t::sensors(false)),
+        pose(p_, t::kPose, t::poses(false)),
+        clock(p_, t::kClock, t::steps()),
+        episode(p_, t::kEpisode, t::state_stream()),
+        actions(p_, t::kActions, t::steps()),
+        status(p_, t::kPlannerStatus, t::steps()),
+        patches(p_, t::kMapUpdates, t::map_updates(1)),
+        snapshots(p_, t::kMapSnapshot, t::map_snapshot(1)),
+        resync(p_, t::kMapResync, t::stream()),
+        spawn(p_, t::kSpawn, t::stream()),
+        remove(p_, t::kRemove, t::stream()),
+        robots(p_, t::kRobots, t::presence()) {}
+
+  /// Until the services' readers matched (the recorder's count too where it reads).
+  bool matched(std::chrono::seconds timeout) {
+    return depth.wait_for_readers(1, timeout) && pose.wait_for_readers(2, timeout) &&
+           clock.wait_for_readers(3, timeout) && episode.wait_for_readers(3, timeout) &&
+           actions.wait_for_readers(1, timeout) && status.wait_for_readers(2, timeout) &&
+           resync.wait_for_readers(1, timeout) && spawn.wait_for_readers(1, timeout) &&
+           remove.wait_for_readers(1, timeout) && robots.wait_for_readers(1, timeout);
+  }
+
+  dds::Participant p_;
+  dds::Writer<msg::DepthFramePubSubType> depth;
+  dds::Writer<msg::RobotPosePubSubType> pose;
+  dds::Writer<msg::SimTickPubSubType> clock;
+  dds::Writer<msg::EpisodeStatusPubSubType> episode;
+  dds::Writer<msg::ActionCommandPubSubType> actions;
+  dds::Writer<msg::PlannerStatusPubSubType> status;
+  dds::Writer<msg::MapPatchPubSubType> patches;
+  dds::Writer<msg::MapSnapshotPubSubType> snapshots;
+  dds::Writer<msg::MapResyncRequestPubSubType> resync;
+  dds::Writer<msg::SpawnRequestPubSubType> spawn;
+  dds::Writer<msg::RemoveRequestPubSubType> remove;
+  dds::Writer<msg::RobotInfoPubSubType> robots;
+};
+
+msg::DepthFrame good_frame(const std::string& robot, std::uint32_t episode, std::uint32_t step) {
+  msg::DepthFrame f;
+  f.robot_id(robot);
+  f.episode(episode);
+  f.step(step);
+  f.intrinsics().width(96), f.intrinsics().height(96), f.intrinsics().fx(48), f.intrinsics().fy(48);
+  f.intrinsics().cx(48), f.intrinsics().cy(48), f.intrinsics().max_range_m(3.2), f.intrinsics().mount_height_m(0.5);
+  f.depth_mm().assign(96 * 96, 1000);
+  return f;
+}
+
+/// One of each kind of bad sample on every topic a service reads: malformed
+/// (over-long, empty, NaN, infinite, unknown enum, wrong size), and well
+/// formed but about steps and episodes past and to come and robots unknown,
+/// from a participant that is not the simulator or the planner.
+void send_bad_samples(Stranger& s, int step) {
+  const auto now = static_cast<std::uint32_t>(step);
+  const double nan = std::nan("");
+  const std::string huge(300, 'x');
+  for (std::uint32_t episode : {0u, 1u, 1000000u})
+    for (std::uint32_t at : {0u, now, now + 1, now + 25, 4000000000u}) {
+      s.depth.write(good_frame("robot_0", episode, at));  // well formed, but not the simulator's
+      s.depth.write(good_frame("nobody", episode, at));
+      msg::RobotPose p;
+      p.robot_id("robot_1"), p.episode(episode), p.step(at), p.pose().x(1.0);
+      s.pose.write(p);
+      msg::SimTick tick;
+      tick.episode(episode), tick.step(at), tick.robots_alive({"robot_0", "ghost"});
+      s.clock.write(tick);
+      msg::ActionCommand a;
+      a.robot_id("robot_0"), a.episode(episode), a.step(at), a.action(msg::ACTION_TURN_LEFT);
+      s.actions.write(a);
+      a.robot_id("nobody");
+      s.actions.write(a);
+      msg::PlannerStatus st;
+      st.episode(episode), st.step(at), st.done(true), st.reason("no_reachable_frontier");
+      s.status.write(st);
+    }
+  auto nan_frame = good_frame("robot_0", 0, now + 1);
+  nan_frame.pose().x(nan);
+  s.depth.write(nan_frame);
+  auto short_frame = good_frame("robot_0", 0, now + 1);
+  short_frame.depth_mm().resize(100);
+  s.depth.write(short_frame);
+  auto bad_intrinsics = good_frame("robot_2", 0, now + 1);
+  bad_intrinsics.intrinsics().fx(-1);
+  s.depth.write(bad_intrinsics);
+  s.depth.write(good_frame("", 0, now + 1));
+  s.depth.write(good_frame(std::string(200, 'r'), 0, now + 1));
+  msg::RobotPose inf_pose;
+  inf_pose.robot_id("robot_0"), inf_pose.step(now + 1), inf_pose.pose().theta(std::numeric_limits<double>::infinity());
+  s.pose.write(inf_pose);
+  msg::SimTick bad_tick;
+  bad_tick.step(now + 1), bad_tick.robots_alive({"robot_0", "bad id"});
+  s.clock.write(bad_tick);
+  msg::EpisodeStatus future;
+  future.episode(7), future.scene("elsewhere"), future.max_steps(10), future.step(5);
+  future.map_frame().width(100), future.map_frame().height(100), future.map_frame().resolution(0.1);
+  s.episode.write(future);
+  future.episode(0), future.coverage_pct(nan);
+  s.episode.write(future);
+  future.coverage_pct(0), future.map_frame().resolution(0);
+  s.episode.write(future);
+  msg::ActionCommand bad_action;
+  bad_action.robot_id("robot_0"), bad_action.step(now + 1), bad_action.action(static_cast<msg::Action>(42));
+  s.actions.write(bad_action);
+  msg::PlannerStatus long_reason;
+  long_reason.step(now), long_reason.reason(std::string(5000, 'r'));
+  s.status.write(long_reason);
+  msg::MapPatch patch;
+  patch.step(now + 1), patch.version(1000000), patch.tile_size(32), patch.encoding("rle2");
+  s.patches.write(patch);
+  msg::MapSnapshot snapshot;
+  snapshot.step(now + 1), snapshot.version(1000000), snapshot.encoding("nonsense");
+  s.snapshots.write(snapshot);
+  msg::MapResyncRequest resync;
+  resync.requester(std::string(100000, 'q'));
+  s.resync.write(resync);
+  msg::SpawnRequest spawn;
+  spawn.request_id("fuzz-1"), spawn.robot_id(huge);  // killed the simulator once
+  s.spawn.write(spawn);
+  spawn.request_id("fuzz-2"), spawn.robot_id("bad id");
+  s.spawn.write(spawn);
+  spawn.request_id("fuzz-3"), spawn.robot_id("robot_0");  // taken
+  s.spawn.write(spawn);
+  spawn.request_id("fuzz-4"), spawn.robot_id(""), spawn.near_robot_id("nobody");
+  s.spawn.write(spawn);
+  spawn.request_id("fuzz-5"), spawn.near_robot_id(""), spawn.has_pose(true), spawn.pose().x(nan);
+  s.spawn.write(spawn);
+  spawn.request_id(std::string(1000, 'q')), spawn.has_pose(false);
+  s.spawn.write(spawn);
+  msg::RemoveRequest remove;
+  remove.request_id("fuzz-6"), remove.robot_id("nobody");
+  s.remove.write(remove);
+  remove.request_id("fuzz-7"), remove.robot_id(huge);
+  s.remove.write(remove);
+  msg::RobotInfo claim;  // robot_0 is the simulator's: a second writer's claim is refused
+  claim.robot_id("robot_0"), claim.source("stranger");
+  s.robots.write(claim);
+  claim.robot_id("bad id");
+  s.robots.write(claim);
+  claim.robot_id("r9"), claim.body().radius_m(nan);
+  s.robots.write(claim);
+}
+
+/// The latest health sample of each service, with its rejections by reason.
+struct SeenHealth {
+  std::map<std::string, msg::ServiceHealth> by_service;
+  void take(dds::Reader<msg::ServiceHealthPubSubType>& r) {
+    while (auto s = r.take()) by_service[s->service()] = *s;
+  }
+  std::uint64_t count(const std::string& service, const std::string& reason) const {
+    auto it = by_service.find(service);
+    if (it == by_service.end()) return 0;
+    for (const auto& c : it->second.rejections())
+      if (c.reason() == reason) return c.count();
+    return 0;
+  }
+  std::string describe() const {
+    std::string out;
+    for (const auto& [name, h] : by_service) {
+      out += name + ":";
+      for (const auto& c : h.rejections()) out += " " + c.reason() + "=" + std::to_string(c.count());
+      out += "\n";
+    }
+    return out;
+  }
+};
+
+// Hardening: a participant that is none of the services sends bad samples of
+// every kind to every topic a service reads while a lockstep run goes on.
+// The services keep serving, the run is the in-process episode bit for bit,
+// and every rejection is counted by reason on services/health.
+TEST(Services, AStrangersBadSamplesOnEveryTopicChangeNothingAndAreCountedByReason) {
+  const std::uint64_t seed = 12;
+  const Config config = config_with_seed(seed);
+  ServiceRun run("stranger", config);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  dds::Reader<msg::ServiceHealthPubSubType> health(run.participant(), t::kHealth, t::presence());
+  Stranger stranger(run.domain());
+  run.start_all("gibson-middle:1", seed, "coscan");
+  ASSERT_TRUE(stranger.matched(30s));
+  // The services follow the simulator and the planner they heard first: let them.
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 3; }, 60s));
+  for (int round = 0; round < 5 && !run.recorder().done(); ++round) {
+    send_bad_samples(stranger, std::max(run.step(), 0));
+    run.wait([] { return false; }, 0s);
+    std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_FALSE(run.recorder().done()) << "the run ended before the stranger was done: use a larger scene";
+  const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+  expect_same_run(dds, in_process(config, "gibson-middle:1", "coscan"));
+  for (const char* name : {"mapping", "planner", "sim"}) EXPECT_TRUE(run.child(name).running()) << name;
+
+  SeenHealth seen;
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"mapping", dds::reason::kForeign},  {"mapping", dds::reason::kNotFinite}, {"mapping", dds::reason::kBadSize},
+      {"mapping", dds::reason::kBadId},    {"mapping", dds::reason::kTooLong},   {"mapping", dds::reason::kOutOfRange},
+      {"planner", dds::reason::kForeign},  {"planner", dds::reason::kNotFinite}, {"planner", dds::reason::kBadId},
+      {"sim", dds::reason::kForeign},      {"sim", dds::reason::kBadEnum},       {"sim", dds::reason::kTooLong},
+      {"sim", dds::reason::kBadId},        {"sim", dds::reason::kRefused},       {"sim", dds::reason::kNotFinite}};
+  EXPECT_TRUE(run.wait(
+      [&] {
+        seen.take(health);
+        return std::all_of(expected.begin(), expected.end(),
+                           [&](const auto& e) { return seen.count(e.first, e.second) > 0; });
+      },
+      20s))
+      << seen.describe();
+  EXPECT_NE(run.log("sim").find("not from the planner this service follows"), std::string::npos);
+  EXPECT_NE(run.log("mapping").find("not from the simulator this service follows"), std::string::npos);
+}
+
+/// Random samples: every field drawn from values that break it and values
+/// that do not, on every topic, seeded and bounded in count.
+class Fuzzer {
+ public:
+  explicit Fuzzer(std::uint64_t seed) : rng_(seed) {}
+
+  std::string text() {
+    switch (pick(6)) {
+      case 0: return "";
+      case 1: return std::string(pick(400), static_cast<char>('a' + pick(26)));
+      case 2: return "robot_" + std::to_string(pick(4));
+      case 3: return std::string(1, static_cast<char>(pick(256)));
+      case 4: return "bad id";
+      default: return std::string(pick(70), 'r');
+    }
+  }
+  double number() {
+    static const double odd[] = {std::nan(""), std::numeric_limits<double>::infinity(),
+                                 -std::numeric_limits<double>::infinity(), 1e300, -1e300, 0.0, -1.0};
+    return pick(2) ? odd[pick(7)] : std::uniform_real_distribution<double>(-50, 50)(rng_);
+  }
+  std::uint32_t count() {
+    static const std::uint32_t odd[] = {0u, 1u, 2u, 100u, 65535u, 4294967295u};
+    return odd[pick(6)];
+  }
+  std::size_t pick(std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_); }
+
+  void send_one(Stranger& s) {
+    switch (pick(12)) {
+      case 0: {
+        auto f = good_frame(text(), count(), count());
+        f.pose().x(number()), f.pose().theta(number()), f.intrinsics().fx(number());
+        f.intrinsics().width(static_cast<std::uint16_t>(count())), f.depth_mm().resize(pick(2) ? 96 * 96 : pick(20000));
+        s.depth.write(f);
+        break;
+      }
+      case 1: {
+        msg::RobotPose p;
+        p.robot_id(text()), p.episode(count()), p.step(count()), p.pose().x(number()), p.pose().theta(number());
+        s.pose.write(p);
+        break;
+      }
+      case 2: {
+        msg::SimTick t;
+        t.episode(count()), t.step(count()), t.last(pick(2));
+        for (std::size_t i = pick(5); i > 0; --i) t.robots_alive().push_back(text());
+        s.clock.write(t);
+        break;
+      }
+      case 3: {
+        msg::EpisodeStatus e;
+        e.episode(count()), e.step(count()), e.max_steps(count()), e.scene(text()), e.coverage_pct(number());
+        e.map_frame().width(static_cast<std::uint16_t>(count())), e.map_frame().height(static_cast<std::uint16_t>(count()));
+        e.map_frame().resolution(number()), e.done(pick(2));
+        s.episode.write(e);
+        break;
+      }
+      case 4: {
+        msg::ActionCommand a;
+        a.robot_id(text()), a.episode(count()), a.step(count()), a.action(static_cast<msg::Action>(pick(6)));
+        s.actions.write(a);
+        break;
+      }
+      case 5: {
+        msg::PlannerStatus st;
+        st.episode(count()), st.step(count()), st.done(pick(2)), st.reason(text()), st.plan_ms_total(number());
+        s.status.write(st);
+        break;
+      }
+      case 6: {
+        msg::MapPatch p;
+        p.episode(count()), p.step(count()), p.version(count()), p.tile_size(static_cast<std::uint16_t>(count()));
+        p.encoding(pick(2) ? "rle2" : text());
+        msg::MapTile tile;
+        tile.tile_x(static_cast<std::uint16_t>(count())), tile.data().assign(pick(3000), static_cast<std::uint8_t>(pick(256)));
+        p.tiles().push_back(tile);
+        s.patches.write(p);
+        break;
+      }
+      case 7: {
+        msg::MapSnapshot m;
+        m.episode(count()), m.version(count()), m.encoding(pick(2) ? "rle2" : text());
+        m.frame().width(static_cast<std::uint16_t>(count())), m.frame().resolution(number());
+        m.data().assign(pick(3000), static_cast<std::uint8_t>(pick(256)));
+        s.snapshots.write(m);
+        break;
+      }
+      case 8: {
+        msg::MapResyncRequest r;
+        r.requester(text()), r.have_version(count());
+        s.resync.write(r);
+        break;
+      }
+      case 9: {  // always broken somewhere: a well-formed spawn is a robot that joins, by design
+        msg::SpawnRequest r;
+        r.request_id(text()), r.robot_id(pick(2) ? "bad id" : std::string(65 + pick(300), 'x'));
+        r.near_robot_id(text()), r.has_pose(pick(2)), r.pose().x(number());
+        s.spawn.write(r);
+        break;
+      }
+      case 10: {
+        msg::RemoveRequest r;
+        r.request_id(text()), r.robot_id(pick(2) ? "nobody" : text());
+        if (r.robot_id().rfind("robot_", 0) == 0) r.robot_id("nobody");  // removing a robot is a request, not an attack
+        s.remove.write(r);
+        break;
+      }
+      default: {  // a well-formed announcement is a robot that joins, by design: broken ids only
+        msg::RobotInfo info;
+        info.robot_id(pick(2) ? "bad id" : std::string(65 + pick(150), 'x'));
+        info.source(text()), info.body().radius_m(number()), info.state(static_cast<msg::RobotState>(pick(4)));
+        s.robots.write(info);
+      }
+    }
+  }
+
+ private:
+  std::mt19937_64 rng_;
+};
+
+// A seeded random fuzzer over the same message types: 3000 samples while a
+// lockstep run goes on. The run still equals the in-process episode.
+TEST(Services, ARandomFuzzerOverEveryTopicChangesNothing) {
+  const std::uint64_t seed = 13;
+  const Config config = config_with_seed(seed);
+  ServiceRun run("fuzz", config);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  dds::Reader<msg::ServiceHealthPubSubType> health(run.participant(), t::kHealth, t::presence());
+  Stranger stranger(run.domain());
+  run.start_all("gibson-middle:1", seed, "coscan");
+  ASSERT_TRUE(stranger.matched(30s));
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 3; }, 60s));
+  Fuzzer fuzzer(seed);
+  const auto until = Clock::now() + 20s;
+  int sent = 0;
+  for (; sent < 3000 && Clock::now() < until && !run.recorder().done(); ++sent) {
+    fuzzer.send_one(stranger);
+    if (sent % 50 == 0) run.wait([] { return false; }, 0s), std::this_thread::sleep_for(2ms);
+  }
+  EXPECT_GE(sent, 300) << "the run ended before the fuzzer sent enough: use a larger scene";
+  const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+  expect_same_run(dds, in_process(config, "gibson-middle:1", "coscan"));
+  for (const char* name : {"mapping", "planner", "sim"}) EXPECT_TRUE(run.child(name).running()) << name;
+  SeenHealth seen;
+  EXPECT_TRUE(run.wait(
+      [&] {
+        seen.take(health);
+        std::uint64_t total = 0;
+        for (const auto& [name, h] : seen.by_service) total += h.rejected();
+        return total > 0;
+      },
+      20s));
+  std::printf("fuzzer: %d samples; rejected by reason:\n%s", sent, seen.describe().c_str());
 }
 
 }  // namespace

@@ -57,11 +57,7 @@ Result<Action> from_msg(msg::Action a, const std::string& what) {
                     what + ": unknown action " + std::to_string(static_cast<std::uint32_t>(a)));
 }
 
-Result<RobotId> robot_id_from_msg(const std::string& id, const std::string& what) {
-  if (id.empty()) return make_error(ErrorCode::kInvalidArgument, what + ": empty robot id");
-  if (id.size() > 64) return make_error(ErrorCode::kInvalidArgument, what + ": robot id longer than 64 characters");
-  return RobotId(id);
-}
+Result<RobotId> robot_id_from_msg(const std::string& id, const std::string& what) { return make_robot_id(id, what); }
 
 std::vector<std::uint16_t> depth_to_msg(const std::vector<float>& metres) {
   std::vector<std::uint16_t> mm(metres.size());

@@ -64,16 +64,17 @@ void MapFollower::expect(int step) {
   expected_since_ms_ = now_ms();
 }
 
-std::vector<std::string> MapFollower::poll() {
-  std::vector<std::string> refused;
+void MapFollower::poll(Rejections& rejected) {
   // A snapshot replaces the copy when it is newer or fills a gap (apply()
-  // looks at the version before decoding anything).
-  while (auto s = snapshots_->take())
+  // looks at the version before decoding anything). Another episode's map
+  // is not refused: a newer one's may come before its sim/episode sample.
+  while (auto s = take_checked(*snapshots_, rejected))
     if (s->episode() == episode_)
-      if (auto ok = replica_.apply(*s); !ok) refused.push_back(ok.error().message);
-  while (auto p = patches_->take()) {
+      if (auto ok = replica_.apply(*s); !ok) rejected.reject(reason::kBadMap, ok.error().message);
+  while (auto p = take_checked(*patches_, rejected)) {
     if (p->episode() != episode_) continue;
-    if (auto ok = replica_.apply(*p); !ok && !replica_.waiting_for_snapshot()) refused.push_back(ok.error().message);
+    if (auto ok = replica_.apply(*p); !ok && !replica_.waiting_for_snapshot())
+      rejected.reject(reason::kBadMap, ok.error().message);
   }
   // A copy with nothing in it asks as well: it may have joined after the
   // first patch and the snapshot went by (the mapping answers once it has a
@@ -89,7 +90,6 @@ std::vector<std::string> MapFollower::poll() {
       last_request_ms_ = now;
     }
   }
-  return refused;
 }
 
 }  // namespace comap::dds

@@ -74,15 +74,16 @@ bool stop_requested() { return g_stop.load(); }
 
 void request_stop() { g_stop.store(true); }
 
-Health::Health(Participant& participant, std::string service, std::string kind, int log_every_steps)
-    : log_every_(log_every_steps) {
+Health::Health(Participant& participant, std::string service, std::string kind, int log_every_steps,
+               const Rejections* rejections)
+    : rejections_(nullptr), log_every_(log_every_steps) {
   writer_ = std::make_unique<Writer<msg::ServiceHealthPubSubType>>(participant, topics::kHealth, topics::presence());
   last_.service(std::move(service));
   last_.kind(std::move(kind));
   last_.pid(static_cast<std::int32_t>(getpid()));
   last_.state("starting");
-  writer_->write(last_);
-  written_ = last_;
+  publish();
+  rejections_ = rejections;  // a member of the service that may not be constructed before this point
 }
 
 Health::~Health() {
@@ -104,8 +105,7 @@ void Health::report(std::uint32_t episode, std::uint32_t step, const std::string
   last_.detail(detail);
   const std::int64_t t = now_ms();
   if (state_changed || (changed && t - last_write_ms_ >= 200)) {
-    writer_->write(last_);
-    written_ = last_;
+    publish();
     last_write_ms_ = t;
   }
   if (step >= last_logged_step_ + static_cast<std::uint32_t>(log_every_) || (state == "done" && state_changed)) {
@@ -114,14 +114,23 @@ void Health::report(std::uint32_t episode, std::uint32_t step, const std::string
   }
 }
 
+void Health::publish() {
+  if (rejections_) {
+    last_.rejections().clear();
+    for (const auto& [reason, n] : rejections_->by_reason()) {
+      msg::RejectionCount c;
+      c.reason(reason);
+      c.count(n);
+      last_.rejections().push_back(std::move(c));
+    }
+  }
+  writer_->write(last_);
+  written_ = last_;
+}
+
 void Health::update_rejected(std::uint64_t rejected) {
   if (last_.state().empty() || rejected == last_.rejected()) return;  // nothing reported yet, or nothing new
   report(last_.episode(), last_.step(), last_.state(), rejected, last_.detail());
-}
-
-void Rejections::reject(const std::string& why) {
-  ++count_;
-  if (count_ <= 10 || count_ % 100 == 0) spdlog::warn("rejected ({} so far): {}", count_, why);
 }
 
 }  // namespace comap::dds

@@ -1,6 +1,7 @@
 #include "comap/dds/participant.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
@@ -17,8 +18,38 @@ std::string default_profile_path() {
   return COMAP_DEFAULT_PROFILE;
 }
 
+/// The participants discovery saw leave, heard on Fast DDS's discovery thread.
+class Participant::Departures final : public fdds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    if (info.status != Status::REMOVED_PARTICIPANT && info.status != Status::DROPPED_PARTICIPANT) return;
+    Prefix p;
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = info.info.m_guid.guidPrefix.value[i];
+    std::lock_guard lock(mutex_);
+    left_.insert(p);
+  }
+  bool has_left(const Prefix& p) const {
+    std::lock_guard lock(mutex_);
+    return left_.count(p) > 0;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::set<Prefix> left_;
+};
+
+Participant::Prefix Participant::prefix_of(const fdds::SampleInfo& info) {
+  Prefix p;
+  const auto& guid = info.sample_identity.writer_guid();
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] = guid.guidPrefix.value[i];
+  return p;
+}
+
+bool Participant::has_left(const Prefix& prefix) const { return departures_->has_left(prefix); }
+
 Participant::Participant(std::uint32_t domain_id, const std::string& name, const std::string& profile_path)
-    : domain_id_(domain_id) {
+    : domain_id_(domain_id), departures_(std::make_unique<Departures>()) {
   const std::string path = profile_path.empty() ? default_profile_path() : profile_path;
   if (!std::filesystem::is_regular_file(path))
     throw Exception(ErrorCode::kNotFound, "DDS profile '" + path + "': no such file");
@@ -33,7 +64,7 @@ Participant::Participant(std::uint32_t domain_id, const std::string& name, const
     throw Exception(ErrorCode::kNotFound, "DDS profile '" + path + "': defines no participant profile named '" +
                                               kParticipantProfile + "'");
   qos.name(name);
-  participant_ = factory->create_participant(domain_id, qos);
+  participant_ = factory->create_participant(domain_id, qos, departures_.get(), fdds::StatusMask::none());
   if (!participant_)
     throw Exception(ErrorCode::kInternal, "cannot join DDS domain " + std::to_string(domain_id) + " with profile '" +
                                               path + "'");

@@ -7,6 +7,8 @@
 
 namespace comap::dds {
 
+using eprosima::fastdds::dds::SampleInfo;
+
 namespace {
 
 template <class H>
@@ -50,7 +52,7 @@ FleetRoster::FleetRoster(Participant& participant)
 
 FleetRoster::~FleetRoster() { reader_.reset(); }
 
-std::vector<FleetRoster::Event> FleetRoster::poll(std::vector<std::string>* refused) {
+std::vector<FleetRoster::Event> FleetRoster::poll(Rejections* rejected) {
   std::vector<Event> events;
   auto end = [&](const RobotId& id, Event::Kind kind) {
     auto a = alive_.find(id);
@@ -59,23 +61,40 @@ std::vector<FleetRoster::Event> FleetRoster::poll(std::vector<std::string>* refu
     alive_.erase(a);
     writer_of_.erase(id);
   };
+  auto refuse = [&](const char* why, std::string message, const SampleInfo& info) {
+    if (rejected) rejected->reject(why, std::move(message), sender_of(info));
+  };
   while (auto s = reader_->take_sample()) {
     const Handle h = bytes_of(s->info.instance_handle);
+    const Handle writer = bytes_of(s->info.publication_handle);
     if (s->data) {
-      auto id = robot_id_from_msg(s->data->robot_id(), "fleet/robots");
-      if (!id) {
-        if (refused) refused->push_back(id.error().message);
+      if (auto bad = check(*s->data)) {
+        refuse(bad->reason.c_str(), bad->message, s->info);
         continue;
       }
-      id_of_[h] = *id;
-      writer_of_[*id] = bytes_of(s->info.publication_handle);
-      const bool is_new = !alive_.count(*id);
-      alive_[*id] = *s->data;
-      if (is_new) events.push_back({Event::Kind::kJoined, *id, *s->data});
+      const RobotId id(s->data->robot_id());
+      if (auto w = writer_of_.find(id); w != writer_of_.end() && w->second != writer) {
+        refuse(reason::kRefused, "fleet/robots '" + id.str() + "': already in the fleet, announced by another writer",
+               s->info);
+        events.push_back({Event::Kind::kClaimed, id, *s->data});
+        continue;
+      }
+      id_of_[h] = id;
+      writer_of_[id] = writer;
+      const bool is_new = !alive_.count(id);
+      alive_[id] = *s->data;
+      if (is_new) events.push_back({Event::Kind::kJoined, id, *s->data});
       continue;
     }
     auto it = id_of_.find(h);
     if (it == id_of_.end()) continue;  // an instance that ended before we saw it alive
+    // Only the robot's own writer ends it here; its end without a word comes through watch_.
+    if (auto w = writer_of_.find(it->second); w != writer_of_.end() && w->second != writer) {
+      if (s->info.instance_state == eprosima::fastdds::dds::NOT_ALIVE_DISPOSED_INSTANCE_STATE)
+        refuse(reason::kRefused, "fleet/robots '" + it->second.str() + "': disposed by a writer that did not announce it",
+               s->info);
+      continue;
+    }
     const RobotId id = it->second;
     id_of_.erase(it);
     end(id, s->info.instance_state == eprosima::fastdds::dds::NOT_ALIVE_DISPOSED_INSTANCE_STATE ? Event::Kind::kLeft

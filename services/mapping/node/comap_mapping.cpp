@@ -56,7 +56,7 @@ class MappingService {
       : args_(args),
         config_(config),
         participant_(args.node.domain, "comap-" + args.name, args.node.profile),
-        health_(participant_, args.name, "mapping", args.node.health_every) {
+        health_(participant_, args.name, "mapping", args.node.health_every, &rejected_) {
     namespace t = dds::topics;
     patch_w_ = std::make_unique<dds::Writer<msg::MapPatchPubSubType>>(participant_, t::kMapUpdates,
                                                                       t::map_updates(args.strength));
@@ -86,12 +86,11 @@ class MappingService {
       }
       take_frames();
       answer_resync_requests();
-      while (auto t = clock_r_->take()) ticks_.push_back(std::move(*t));
+      take_ticks();
       // A step's missing frames are not coming once a frame of a later step
       // came: the simulator's one writer sends them in order. (A later tick
       // alone proves nothing: replayed history comes topic by topic.)
-      while (!ticks_.empty() &&
-             try_integrate(ticks_.front(), StepKey{ticks_.front().episode(), ticks_.front().step()} < newest_frame_))
+      while (!ticks_.empty() && integrate_guarded(ticks_.front()))
         ticks_.erase(ticks_.begin());
       health_.update_rejected(rejected_.count() + mapper_->rejections().frames_rejected());
       waiter_.wait(5ms);
@@ -102,11 +101,13 @@ class MappingService {
  private:
   /// A new episode (or the first one seen) sets the map's frame and starts an empty map.
   void take_episode() {
-    while (auto e = episode_r_->take()) {
+    while (auto s = dds::take_checked_sample(*episode_r_, rejected_)) {
+      const auto& e = s->data;
+      if (!sim_.admit(s->info, rejected_, "sim/episode " + std::to_string(e->episode()))) continue;
       if (mapper_ && e->episode() <= episode_) continue;  // the current episode's, or an older one's
       auto g = dds::from_msg(e->map_frame(), "sim/episode " + std::to_string(e->episode()));
       if (!g) {
-        rejected_.reject(g.error().message);
+        rejected_.reject(dds::reason::kOutOfRange, g.error().message, dds::sender_of(s->info));
         continue;
       }
       mapper_.emplace(*g, config_.mapping, config_.robot);
@@ -122,27 +123,40 @@ class MappingService {
   }
 
   void take_frames() {
-    while (auto f = depth_r_->take()) {
+    while (auto s = dds::take_checked_sample(*depth_r_, rejected_)) {
+      auto& f = s->data;
       const std::string what = "sensor/depth from '" + f->robot_id() + "' step " + std::to_string(f->step());
-      auto id = dds::robot_id_from_msg(f->robot_id(), what);
+      if (!sim_.admit(s->info, rejected_, what)) continue;
+      // checked: the id, the pose and the size are good
+      const RobotId id(f->robot_id());
       auto pose = dds::from_msg(f->pose(), what);
       auto depth = dds::depth_from_msg(*f);
-      if (!id || !pose || !depth) {
-        rejected_.reject(!id ? id.error().message : !pose ? pose.error().message : depth.error().message);
-        continue;
-      }
       const auto& k = f->intrinsics();
-      if (!(k.fx() > 0 && k.fy() > 0 && std::isfinite(k.cx()) && std::isfinite(k.cy()) &&
-            std::isfinite(k.mount_height_m()))) {
-        rejected_.reject(what + ": bad intrinsics");
-        continue;
-      }
       if (f->episode() < episode_) continue;  // an episode that is over
-      mapping::DepthFrame frame{*id, static_cast<int>(f->step()), *pose, k.mount_height_m(),
+      // a step already integrated: history replayed to a restarted service
+      if (static_cast<int>(f->step()) <= last_step_ && f->episode() == episode_) continue;
+      mapping::DepthFrame frame{id, static_cast<int>(f->step()), *pose, k.mount_height_m(),
                                 {k.width(), k.height(), k.fx(), k.fy(), k.cx(), k.cy()}, std::move(*depth)};
       const StepKey key{f->episode(), f->step()};
       newest_frame_ = std::max(newest_frame_, key);
       pending_[key].push_back(std::move(frame));
+    }
+  }
+
+  void take_ticks() {
+    while (auto s = dds::take_checked_sample(*clock_r_, rejected_))
+      if (sim_.admit(s->info, rejected_, "sim/clock step " + std::to_string(s->data->step())))
+        ticks_.push_back(std::move(*s->data));
+  }
+
+  /// try_integrate, with what a library throws for this step reported and
+  /// the step given up: one step must not end the service.
+  bool integrate_guarded(const msg::SimTick& tick) {
+    try {
+      return try_integrate(tick, StepKey{tick.episode(), tick.step()} < newest_frame_);
+    } catch (const std::exception& e) {
+      rejected_.reject(dds::reason::kFailed, "step " + std::to_string(tick.step()) + ": integrating failed: " + e.what());
+      return true;
     }
   }
 
@@ -183,7 +197,7 @@ class MappingService {
   /// A reader that missed a patch asked for the whole map: send it now.
   void answer_resync_requests() {
     bool asked = false;
-    while (auto r = resync_r_->take()) asked = true;
+    while (auto r = dds::take_checked(*resync_r_, rejected_)) asked = true;
     if (asked && last_step_ >= 0) publish_snapshot();
   }
 
@@ -213,8 +227,8 @@ class MappingService {
     }
     for (const auto& f : frames)
       if (!alive.count(f.robot))
-        rejected_.reject("sensor/depth from '" + f.robot.str() + "': not in the fleet at step " +
-                         std::to_string(tick.step()));
+        rejected_.reject(dds::reason::kUnknownRobot, "sensor/depth from '" + f.robot.str() +
+                                                         "': not in the fleet at step " + std::to_string(tick.step()));
     std::vector<mapping::DepthFrame> ordered;  // in the tick's order: the simulator's
     for (const std::string& name : tick.robots_alive())
       if (auto it = frame_of(RobotId(name)); it != frames.end()) ordered.push_back(std::move(*it));
@@ -230,7 +244,7 @@ class MappingService {
     for (const auto& f : ordered)
       if (!robots_.count(f.robot)) {
         if (auto ok = mapper_->add_robot(f.robot, f.pose); ok) robots_.insert(f.robot);
-        else rejected_.reject(ok.error().message);
+        else rejected_.reject(dds::reason::kFailed, ok.error().message);
       }
     const int integrated = mapper_->integrate_all(ordered);
     spdlog::debug("step {}: integrated {} of {} frames{}", tick.step(), integrated, alive.size(), force ? " (forced)" : "");
@@ -260,6 +274,7 @@ class MappingService {
   std::optional<mapping::Mapper> mapper_;
   dds::Health health_;
   dds::Rejections rejected_;
+  dds::Authority sim_{participant_, "simulator"};  // whose episode, clock and frames are heard
   std::unique_ptr<dds::Writer<msg::MapPatchPubSubType>> patch_w_;
   std::unique_ptr<dds::Writer<msg::MapSnapshotPubSubType>> snapshot_w_;
   std::unique_ptr<dds::Reader<msg::DepthFramePubSubType>> depth_r_;

@@ -42,7 +42,7 @@ class PlannerService {
       : args_(args),
         options_{config, args.planner, args.local_planner},
         participant_(args.node.domain, "comap-planner", args.node.profile),
-        health_(participant_, "planner", "planner", args.node.health_every) {
+        health_(participant_, "planner", "planner", args.node.health_every, &rejected_) {
     planning::FleetPlanner check(options_);  // an unknown planner name fails here, at start
     namespace t = dds::topics;
     goals_w_ = std::make_unique<dds::Writer<msg::GoalAssignmentPubSubType>>(participant_, t::kGoals, t::state_stream());
@@ -64,9 +64,10 @@ class PlannerService {
       // next tick once this one is answered, so an older tick is one it gave
       // up waiting for (or, after a restart, history); in real time its
       // actions would come too late.
-      while (auto t = clock_r_->take()) tick_ = std::move(*t);
+      while (auto t = dds::take_checked_sample(*clock_r_, rejected_))
+        if (sim_.admit(t->info, rejected_, "sim/clock step " + std::to_string(t->data->step()))) tick_ = std::move(*t->data);
       waiting_for_poses_ = false;
-      if (tick_ && try_decide(*tick_, args_.realtime)) tick_.reset();
+      if (tick_ && decide_guarded(*tick_)) tick_.reset();
       if (!map_) health_.report(0, 0, "waiting", rejected_.count(), "waiting for an episode on sim/episode");
       health_.update_rejected(rejected_.count());
       (waiting_for_poses_ ? pose_waiter_ : *waiter_).wait(5ms);
@@ -90,7 +91,9 @@ class PlannerService {
   }
 
   void take_episode() {
-    while (auto e = episode_r_->take()) {
+    while (auto s = dds::take_checked_sample(*episode_r_, rejected_)) {
+      const auto& e = s->data;
+      if (!sim_.admit(s->info, rejected_, "sim/episode " + std::to_string(e->episode()))) continue;
       if (map_ && e->episode() == episode_) {
         if (e->done()) done_ = true;
         continue;
@@ -98,7 +101,7 @@ class PlannerService {
       if (map_ && e->episode() < episode_) continue;  // an older episode's
       auto g = dds::from_msg(e->map_frame(), "sim/episode " + std::to_string(e->episode()));
       if (!g) {
-        rejected_.reject(g.error().message);
+        rejected_.reject(dds::reason::kOutOfRange, g.error().message, dds::sender_of(s->info));
         continue;
       }
       waiter_.reset();  // it holds the old follower's readers' conditions
@@ -121,21 +124,31 @@ class PlannerService {
     // Before the first episode is known, poses stay in the reader: taken now,
     // they would be cleared when it comes, and lockstep never sends them again.
     if (!map_) return;
-    while (auto p = pose_r_->take()) {
+    while (auto s = dds::take_checked_sample(*pose_r_, rejected_)) {
+      const auto& p = s->data;
       const std::string what = "state/pose from '" + p->robot_id() + "' step " + std::to_string(p->step());
-      auto id = dds::robot_id_from_msg(p->robot_id(), what);
+      if (!sim_.admit(s->info, rejected_, what)) continue;
+      auto id = dds::robot_id_from_msg(p->robot_id(), what);  // checked: both are good
       auto pose = dds::from_msg(p->pose(), what);
-      if (!id || !pose) {
-        rejected_.reject(!id ? id.error().message : pose.error().message);
-        continue;
-      }
       if (p->episode() < episode_) continue;  // an episode that is over
       poses_[{p->episode(), p->step()}][*id] = {*id, *pose, p->bumped()};
       if (p->episode() != episode_) continue;
       if (auto& last = latest_[*id]; p->step() >= last.first) last = {p->step(), {*id, *pose, p->bumped()}};
     }
-    if (map_)
-      for (const auto& why : map_->poll()) rejected_.reject(why);
+    if (map_) map_->poll(rejected_);
+  }
+
+  /// try_decide, with what a library throws for this step reported: the
+  /// step is given up (its robots stop, or keep their last action in real
+  /// time) and the service goes on.
+  bool decide_guarded(const msg::SimTick& tick) {
+    try {
+      return try_decide(tick, args_.realtime);
+    } catch (const std::exception& e) {
+      rejected_.reject(dds::reason::kFailed, "step " + std::to_string(tick.step()) + ": deciding failed: " + e.what());
+      last_step_ = std::max(last_step_, static_cast<int>(tick.step()));
+      return true;
+    }
   }
 
   /// Decides the step of `tick` once its map and every listed robot's pose
@@ -173,7 +186,7 @@ class PlannerService {
     last_step_ = step;
     poses_.erase(poses_.begin(), poses_.upper_bound({episode_, tick.step()}));
     if (!decision) {
-      rejected_.reject("step " + std::to_string(step) + ": " + decision.error().message);
+      rejected_.reject(dds::reason::kFailed, "step " + std::to_string(step) + ": " + decision.error().message);
       return true;
     }
     for (std::size_t i = 0; i < decision->actions.size(); ++i) {
@@ -227,6 +240,7 @@ class PlannerService {
   dds::Participant participant_;
   dds::Health health_;
   dds::Rejections rejected_;
+  dds::Authority sim_{participant_, "simulator"};  // whose episode, clock and poses are heard
   std::unique_ptr<dds::Writer<msg::GoalAssignmentPubSubType>> goals_w_;
   std::unique_ptr<dds::Writer<msg::ActionCommandPubSubType>> actions_w_;
   std::unique_ptr<dds::Writer<msg::PlannerStatusPubSubType>> status_w_;

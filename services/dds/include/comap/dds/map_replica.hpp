@@ -13,6 +13,7 @@
 
 #include "comap/core/occupancy_map.hpp"
 #include "comap/core/result.hpp"
+#include "comap/dds/inbound.hpp"
 #include "comap/dds/participant.hpp"
 #include "comap/msg/map.h"
 #include "comap/msg/mapPubSubTypes.h"
@@ -55,8 +56,8 @@ class MapFollower final {
               std::uint32_t episode);
   ~MapFollower();
 
-  /// Takes what came in. Returns the messages refused (malformed), with why.
-  std::vector<std::string> poll();
+  /// Takes what came in; what is refused (malformed, or does not apply) is counted in `rejected`.
+  void poll(Rejections& rejected);
   /// The map of `step` is due (a lockstep step waits for it). If it is not
   /// there half a second later, the follower asks for a snapshot: the patch
   /// may have gone to a reader that had not matched a restarted mapping

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "comap/core/config.hpp"
+#include "comap/dds/inbound.hpp"
 #include "comap/dds/participant.hpp"
 #include "comap/msg/healthPubSubTypes.h"
 
@@ -59,7 +60,9 @@ void request_stop();
 /// The service's health on services/health plus a periodic log line.
 class Health final {
  public:
-  Health(Participant& participant, std::string service, std::string kind, int log_every_steps);
+  /// `rejections` (optional, outliving this) are published by reason with every sample.
+  Health(Participant& participant, std::string service, std::string kind, int log_every_steps,
+         const Rejections* rejections = nullptr);
   ~Health();
   /// Publishes the health sample (at once when the state changed, at most
   /// five times a second when only the step or the rejections did)
@@ -72,23 +75,15 @@ class Health final {
   void update_rejected(std::uint64_t rejected);
 
  private:
+  void publish();
+
   std::unique_ptr<Writer<msg::ServiceHealthPubSubType>> writer_;
+  const Rejections* rejections_;
   msg::ServiceHealth last_;     // as last reported
   msg::ServiceHealth written_;  // as last published
   int log_every_;
   std::int64_t last_write_ms_{0};
   std::uint32_t last_logged_step_{0};
-};
-
-/// Logs a rejected message (one warning per reason and sender, then one in a
-/// hundred) and counts it.
-class Rejections final {
- public:
-  void reject(const std::string& why);
-  std::uint64_t count() const { return count_; }
-
- private:
-  std::uint64_t count_{0};
 };
 
 }  // namespace comap::dds

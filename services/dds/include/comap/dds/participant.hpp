@@ -18,10 +18,14 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -58,6 +62,23 @@ struct EndpointQos {
   int ownership_strength{-1};
 };
 
+/// A fastddsgen type whose key computation cannot throw. The generated
+/// getKey serializes the key into a buffer sized for 255-character strings
+/// and throws past it, on whatever thread Fast DDS calls it from (a writer's
+/// write, or a reader given a sample without a key hash by another vendor):
+/// one over-long robot id ended the simulator. Such a key is refused instead.
+template <class PubSub>
+class KeySafe final : public PubSub {
+ public:
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5 = false) override {
+    try {
+      return PubSub::getKey(data, handle, force_md5);
+    } catch (...) {
+      return false;
+    }
+  }
+};
+
 class Participant final {
  public:
   /// Loads `profile_path` (empty: default_profile_path()) and joins `domain_id`.
@@ -68,6 +89,13 @@ class Participant final {
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
 
+  /// A participant's identity on the domain: its GUID prefix.
+  using Prefix = std::array<std::uint8_t, 12>;
+  static Prefix prefix_of(const eprosima::fastdds::dds::SampleInfo& info);
+  /// True once discovery saw `prefix` leave the domain (removed, or dropped
+  /// when its lease lapsed: a killed process).
+  bool has_left(const Prefix& prefix) const;
+
   eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
@@ -76,7 +104,7 @@ class Participant final {
   /// The topic `name` of type PubSub, registering the type on first use.
   template <class PubSub>
   eprosima::fastdds::dds::Topic* topic(const std::string& name) {
-    eprosima::fastdds::dds::TypeSupport type(new PubSub());
+    eprosima::fastdds::dds::TypeSupport type(new KeySafe<PubSub>());
     type.register_type(participant_);  // registering an already known type is a no-op
     return find_or_create_topic(name, type.get_type_name());
   }
@@ -87,7 +115,10 @@ class Participant final {
  private:
   eprosima::fastdds::dds::Topic* find_or_create_topic(const std::string& name, const std::string& type_name);
 
+  class Departures;
+
   std::uint32_t domain_id_;
+  std::unique_ptr<Departures> departures_;  // before participant_: it outlives the participant's threads
   eprosima::fastdds::dds::DomainParticipant* participant_{nullptr};
   eprosima::fastdds::dds::Publisher* publisher_{nullptr};
   eprosima::fastdds::dds::Subscriber* subscriber_{nullptr};

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "comap/core/ids.hpp"
+#include "comap/dds/inbound.hpp"
 #include "comap/dds/participant.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 
@@ -30,6 +31,7 @@ class FleetRoster final {
       kJoined,  ///< a new instance, alive
       kLeft,    ///< disposed by its writer
       kLost,    ///< no writer alive any more (liveliness lost)
+      kClaimed, ///< another writer announced an id already in the fleet: refused, the robot stays its first writer's
     };
     Kind kind;
     RobotId id;
@@ -40,9 +42,12 @@ class FleetRoster final {
   ~FleetRoster();
 
   /// Takes what came on fleet/robots, and the ends of the writers that
-  /// announced robots. Malformed announcements (an empty or
-  /// unprintable id) are returned in `refused`, with why.
-  std::vector<Event> poll(std::vector<std::string>* refused = nullptr);
+  /// announced robots. Malformed announcements (a bad id, a NaN body), a
+  /// second writer's claim on a robot's id and a disposal by a writer that
+  /// did not announce the robot are counted in `rejected`, if given.
+  /// A robot belongs to the writer that announced it first: only that
+  /// writer's disposal or end removes it.
+  std::vector<Event> poll(Rejections* rejected = nullptr);
   /// The robots alive now, by id.
   const std::map<RobotId, msg::RobotInfo>& alive() const { return alive_; }
 
