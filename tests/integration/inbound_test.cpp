@@ -163,7 +163,7 @@ TEST(Inbound, RejectionsAreCountedByReason) {
 
 // fastddsgen sizes a key buffer for 255-character strings and its getKey
 // throws past it: from a writer's write that ended the simulator. KeySafe
-// refuses the key instead, and a write of such a sample returns.
+// refuses the key instead, and a writer refuses such a sample.
 TEST(Inbound, AKeyTooLongForItsBufferIsRefusedNotThrown) {
   dds::KeySafe<msg::RobotInfoPubSubType> type;
   msg::RobotInfo info;
@@ -177,7 +177,7 @@ TEST(Inbound, AKeyTooLongForItsBufferIsRefusedNotThrown) {
   ASSERT_TRUE(lease.has_value());
   dds::Participant p(lease->domain(), "inbound_test");
   dds::Writer<msg::RobotInfoPubSubType> w(p, dds::topics::kRobots, dds::topics::presence());
-  (void)w.write(info);  // returns, whatever it says
+  EXPECT_FALSE(w.write(info));
   info.robot_id("robot_1");
   EXPECT_TRUE(w.write(info));
 }

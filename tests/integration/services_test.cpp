@@ -445,7 +445,7 @@ TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
       << "mapping " << seen["mapping"].rejected() << ", planner " << seen["planner"].rejected() << ", sim "
       << seen["sim"].rejected();
   for (const char* name : {"mapping", "planner", "sim"}) EXPECT_TRUE(run.child(name).running()) << name;
-  EXPECT_NE(run.log("mapping").find("is not finite"), std::string::npos);
+  EXPECT_NE(run.log("mapping").find("pose.x is nan"), std::string::npos);
   EXPECT_NE(run.log("mapping").find("depth values for a 96 x 96 image"), std::string::npos);
   EXPECT_NE(run.log("sim").find("unknown action 42"), std::string::npos);
   EXPECT_NE(run.log("sim").find("'nobody'"), std::string::npos);

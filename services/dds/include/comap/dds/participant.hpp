@@ -141,9 +141,20 @@ class Writer final {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
-  bool write(const Message& m) { return writer_->write(const_cast<Message*>(&m)); }
+  /// False, and nothing sent, when the sample's key cannot be computed (a
+  /// key string past fastddsgen's 255-character bound): Fast DDS would send
+  /// it without an instance, and a reader in the same process asserts on it.
+  bool write(const Message& m) {
+    if (key_.m_isGetKeyDefined) {
+      eprosima::fastrtps::rtps::InstanceHandle_t handle;
+      if (!key_.getKey(const_cast<Message*>(&m), &handle)) return false;
+    }
+    return writer_->write(const_cast<Message*>(&m));
+  }
   /// Disposes the instance with m's key (for keyed types: the thing is gone).
   bool dispose(const Message& m) {
+    eprosima::fastrtps::rtps::InstanceHandle_t handle;
+    if (!key_.getKey(const_cast<Message*>(&m), &handle)) return false;
     return writer_->dispose(const_cast<Message*>(&m), eprosima::fastrtps::rtps::InstanceHandle_t{}) ==
            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
@@ -175,6 +186,7 @@ class Writer final {
 
   Participant& participant_;
   eprosima::fastdds::dds::DataWriter* writer_{nullptr};
+  KeySafe<PubSub> key_;  // computes the key of a sample before it is written
 };
 
 /// A typed DataReader, read from the caller's own thread (no listener callbacks).
