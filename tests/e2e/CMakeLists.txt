@@ -34,6 +34,17 @@ function(comap_program_error name program pattern)
 endfunction()
 comap_program_error(robot_process_without_id comap-robot "--id is required" --domain 224)
 string(REPEAT "r" 65 long_id)
-comap_program_error(robot_process_long_id comap-robot "--id: robot id longer than 64 characters" --domain 224 --id ${long_id})
+comap_program_error(robot_process_long_id comap-robot "--id: robot id 'r+\\.\\.\\.' has 65 characters, at most 64 are allowed"
+  --domain 224 --id ${long_id})
+comap_program_error(robot_process_odd_id comap-robot "--id: robot id 'scout 1' has a character other than a letter"
+  --domain 224 --id "scout 1")
+# The same id rule in `comap robot add|remove`, before anything is sent (a 300-character id once ended the simulator).
+string(REPEAT "x" 300 huge_id)
+comap_cli_error(robot_add_huge_id "--id: robot id 'x+\\.\\.\\.' has 300 characters, at most 64 are allowed"
+  robot add --domain 222 --id ${huge_id} --timeout 1)
+comap_cli_error(robot_add_odd_near "--near: robot id 'a/b' has a character other than a letter"
+  robot add --domain 222 --near a/b --timeout 1)
+comap_cli_error(robot_remove_odd_id "robot remove: robot id 'a b' has a character other than a letter"
+  robot remove --domain 222 "a b" --timeout 1)
 comap_program_error(robot_process_as_sim comap-robot "--source 'sim' is the simulator's own robots'"
   --domain 224 --id scout --source sim)

@@ -345,6 +345,36 @@ TEST(Services, ARobotWhoseProcessIsKilledIsLostAndItsGoalGoesToTheOthers) {
   }
 }
 
+// A robot process that claims an id the simulator already owns is refused
+// with the reason and exits; the simulator's robot goes on as it was.
+TEST(Services, ARobotProcessClaimingARobotsIdIsRefusedAndThatRobotGoesOn) {
+  const std::uint64_t seed = 5;
+  ServiceRun run("robot-twin", config_with_seed(seed), true);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  dds::Reader<msg::SimTickPubSubType> ticks(run.participant(), t::kClock, t::steps());
+  run.start_all("gibson-large:1", seed, "greedy", {"--robots", "2", "--max-steps", "100000"});
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s));
+  const std::string log = run.path("twin.log");
+  cli::ChildProcess twin("twin", std::string(COMAP_BIN_DIR) + "/comap-robot",
+                         {"--domain", std::to_string(run.domain()), "--id", "robot_0"}, log);
+  ASSERT_TRUE(run.wait([&] { return !twin.running(); }, 30s)) << "the twin was not refused";
+  EXPECT_EQ(twin.exit_code(), 1);
+  std::ifstream f(log);
+  const std::string text(std::istreambuf_iterator<char>(f), {});
+  EXPECT_NE(text.find("the simulator refused robot 'robot_0': robot 'robot_0' is already in the fleet"), std::string::npos)
+      << text;
+  const int after = run.step();
+  std::optional<msg::SimTick> last;
+  ASSERT_TRUE(run.wait(
+      [&] {
+        while (auto t = ticks.take()) last = *t;
+        return last && static_cast<int>(last->step()) >= after + 20;
+      },
+      60s));
+  EXPECT_EQ(last->robots_alive(), std::vector<std::string>({"robot_0", "robot_1"}));
+  EXPECT_TRUE(run.child("sim").running());
+}
+
 TEST(Services, APlannerKilledMidRunIsRestartedAndTheRunCompletes) {
   const std::uint64_t seed = 6;
   ServiceRun run("planner-crash", config_with_seed(seed));
