@@ -7,12 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "comap/core/memory.hpp"
 #include "comap/episode/episode.hpp"
 #include "comap/episode/eval.hpp"
 
 using namespace comap;
 
 int main(int argc, char** argv) {
+  comap::keep_freed_memory();  // as the services do: the in-process episode plans as fast as theirs
   const std::string planner = argc > 1 ? argv[1] : "coscan";
   std::vector<std::string> scenes;
   for (int i = 2; i < argc; ++i) scenes.push_back(argv[i]);

@@ -20,6 +20,7 @@
 #include <random>
 #include <thread>
 
+#include "comap/core/memory.hpp"
 #include "comap/core/config.hpp"
 #include "comap/core/ids.hpp"
 #include "comap/core/log.hpp"
@@ -387,6 +388,7 @@ int run_status(const DdsOptions& o, double wait_s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  comap::keep_freed_memory();  // as the services do: the in-process episode plans as fast as theirs
   CLI::App app{"comap: multi-robot active mapping (NeuralCoMapping, CVPR 2022) on DDS"};
   app.require_subcommand(1);
 

@@ -7,9 +7,9 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
-#include <malloc.h>
 
 #include "comap/core/log.hpp"
+#include "comap/core/memory.hpp"
 #include "comap/dds/topics.hpp"
 
 namespace comap::dds {
@@ -55,11 +55,6 @@ int run_node(const std::string& name, const NodeArgs& args, const std::function<
     spdlog::error("{}", e.what());
     return 1;
   }
-}
-
-void keep_freed_memory() {
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);  // trim the heap only past 256 MB free
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);   // the most glibc takes: blocks below 32 MB come from the heap
 }
 
 void install_stop_handlers() {

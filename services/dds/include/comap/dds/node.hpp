@@ -44,11 +44,6 @@ struct NodeArgs {
 int run_node(const std::string& name, const NodeArgs& args, const std::function<int(const Config&)>& run,
              const std::function<void(Config&)>& adjust = {});
 
-/// Keeps the memory a step frees in the process for the next step. glibc
-/// gives freed memory at the top of the heap back to the kernel and the next
-/// step faults it in again, page by page: in the planner, whose distance
-/// fields are megabytes, that was a third of a step's time.
-void keep_freed_memory();
 
 /// Installs SIGINT and SIGTERM handlers (once per process) that make
 /// stop_requested() true; a service polls it in its loop and returns.
