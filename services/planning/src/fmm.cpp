@@ -186,18 +186,23 @@ GridMap<std::uint8_t> passable_cells(const OccupancyMap& map, const PassableOpti
   return out;
 }
 
+double obstacle_distance_at(const OccupancyMap& map, Cell c, double cap_cells) {
+  const auto& g = map.geometry();
+  const int reach = static_cast<int>(std::ceil(cap_cells));
+  double d2 = cap_cells * cap_cells;
+  for (int dy = -reach; dy <= reach; ++dy)
+    for (int dx = -reach; dx <= reach; ++dx) {
+      const Cell o{c.x + dx, c.y + dy};
+      if (g.contains(o) && map.occupied()[o]) d2 = std::min(d2, static_cast<double>(dx * dx + dy * dy));
+    }
+  return std::sqrt(d2);
+}
+
 GridMap<float> obstacle_distance_cells(const OccupancyMap& map, float cap_cells) {
   const auto& g = map.geometry();
-  std::vector<Cell> obstacles;
-  for (std::size_t i = 0; i < g.cell_count(); ++i)
-    if (map.occupied().data()[i]) obstacles.push_back(g.cell_of_index(i));
-  GridGeometry unit = g;
-  unit.resolution = 1.0;  // distances in cells
-  GridMap<std::uint8_t> everywhere_cells(unit, 1);
-  FastMarching fm;
-  GridMap<float> d = fm.solve(everywhere_cells, obstacles, cap_cells + 1.0f);
   GridMap<float> out(g, cap_cells);
-  for (std::size_t i = 0; i < g.cell_count(); ++i) out.data()[i] = std::min(d.data()[i], cap_cells);
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) out(x, y) = static_cast<float>(obstacle_distance_at(map, {x, y}, cap_cells));
   return out;
 }
 

@@ -112,20 +112,13 @@ class FmmLocalPlanner final : public LocalPlanner {
     fm_.solve(passable, sources, field_);
     // The waypoint: within the lookahead, the lowest value of the field with
     // eq. 7 applied. Eq. 7 only matters where a waypoint is chosen, so D_o
-    // (the distance to the nearest obstacle, capped at tau cells) is taken
-    // there only, from the occupied cells around each candidate.
+    // (capped at tau cells) is taken there only.
     const Cell rc = g.world_to_cell(r.robot.translation());
     const int reach = static_cast<int>(std::ceil(o_.lookahead_m / g.resolution));
-    const int cap = static_cast<int>(std::ceil(o_.tau));
     auto resisted = [&](Cell c) {
       if (!o_.obstacle_resistance) return field_[c];
-      double d2 = o_.tau * o_.tau;
-      for (int dy = -cap; dy <= cap; ++dy)
-        for (int dx = -cap; dx <= cap; ++dx) {
-          const Cell o{c.x + dx, c.y + dy};
-          if (g.contains(o) && crop.map.occupied()[o]) d2 = std::min(d2, static_cast<double>(dx * dx + dy * dy));
-        }
-      return static_cast<float>(obstacle_resistance(field_[c], std::sqrt(d2), o_.epsilon, o_.tau, o_.lambda_o));
+      const double d_o = obstacle_distance_at(crop.map, c, o_.tau);
+      return static_cast<float>(obstacle_resistance(field_[c], d_o, o_.epsilon, o_.tau, o_.lambda_o));
     };
     // Candidates: passable cells of the window at least two cells out, on
     // which the plain field has dropped by at least half their distance from

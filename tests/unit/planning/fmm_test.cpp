@@ -114,5 +114,21 @@ TEST(ObstacleResistance, AmplifiesDistancesNearObstaclesAsEquationSeven) {
   EXPECT_THROW(apply_obstacle_resistance(other, d_o, 0.001, 4, 0.25), Exception);
 }
 
+TEST(ObstacleDistance, IsTheEuclideanDistanceToTheNearestOccupiedCellCapped) {
+  OccupancyMap m(GridGeometry{12, 12, 0.1, {0, 0}});
+  m.set({3, 3}, CellState::kOccupied);
+  m.set({9, 4}, CellState::kOccupied);
+  EXPECT_DOUBLE_EQ(obstacle_distance_at(m, {3, 3}, 4.0), 0.0);
+  EXPECT_DOUBLE_EQ(obstacle_distance_at(m, {5, 4}, 4.0), std::sqrt(5.0));  // exact, not a fast-marching estimate
+  EXPECT_DOUBLE_EQ(obstacle_distance_at(m, {6, 3}, 4.0), 3.0);             // nearer (3, 3) than (9, 4)
+  EXPECT_DOUBLE_EQ(obstacle_distance_at(m, {3, 10}, 4.0), 4.0);            // capped
+  EXPECT_DOUBLE_EQ(obstacle_distance_at(m, {0, 0}, 2.5), 2.5);             // the window reaches off the map
+  // The whole-map field is the same definition at every cell.
+  const auto field = obstacle_distance_cells(m, 4.0f);
+  for (int y = 0; y < 12; ++y)
+    for (int x = 0; x < 12; ++x)
+      EXPECT_FLOAT_EQ(field(x, y), static_cast<float>(obstacle_distance_at(m, {x, y}, 4.0))) << x << ", " << y;
+}
+
 }  // namespace
 }  // namespace comap::planning

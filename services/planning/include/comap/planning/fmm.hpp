@@ -58,8 +58,13 @@ struct PassableOptions {
 };
 GridMap<std::uint8_t> passable_cells(const OccupancyMap& map, const PassableOptions& options = {});
 
-/// Distance in cells from every cell to the nearest occupied cell (D_o of
-/// eq. 7), capped at `cap_cells`.
+/// D_o of eq. 7 at one cell: the Euclidean distance in cells from `c` to the
+/// nearest occupied cell (centre to centre), capped at `cap_cells`; cells off
+/// the map are not obstacles. The one definition of D_o: the local planner
+/// takes it at its candidate cells, obstacle_distance_cells at every cell.
+double obstacle_distance_at(const OccupancyMap& map, Cell c, double cap_cells);
+
+/// obstacle_distance_at for every cell of the map.
 GridMap<float> obstacle_distance_cells(const OccupancyMap& map, float cap_cells);
 
 /// Eq. 7 of the paper for one value: d / (epsilon + min(tau, d_o) * lambda_o), d_o in cells.
