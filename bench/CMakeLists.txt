@@ -12,6 +12,7 @@ find_package(octomap REQUIRED)
 add_executable(bench_mapping bench_mapping.cpp)
 target_link_libraries(bench_mapping PRIVATE comap::mapping comap::sim ${OCTOMAP_LIBRARIES})
 target_include_directories(bench_mapping SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_compile_definitions(bench_mapping PRIVATE COMAP_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 comap_warnings(bench_mapping)
 
 add_executable(bench_fmm bench_fmm.cpp)

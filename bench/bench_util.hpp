@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <functional>
 #include <string>
 #include <vector>
@@ -25,6 +26,25 @@ inline double median_seconds(int repeats, const std::function<void()>& f) {
     const auto t0 = std::chrono::steady_clock::now();
     f();
     t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+/// Runs `f` `repeats` times and returns the median CPU time of the process
+/// (all its threads) in seconds. On a machine that other jobs share, wall
+/// time also counts their time slices; CPU time counts only this work.
+inline double median_cpu_seconds(int repeats, const std::function<void()>& f) {
+  auto now = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+  };
+  std::vector<double> t;
+  for (int i = 0; i < repeats; ++i) {
+    const double t0 = now();
+    f();
+    t.push_back(now() - t0);
   }
   std::sort(t.begin(), t.end());
   return t[t.size() / 2];
