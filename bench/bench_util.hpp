@@ -31,23 +31,29 @@ inline double median_seconds(int repeats, const std::function<void()>& f) {
   return t[t.size() / 2];
 }
 
-/// Runs `f` `repeats` times and returns the median CPU time of the process
-/// (all its threads) in seconds. On a machine that other jobs share, wall
-/// time also counts their time slices; CPU time counts only this work.
+/// The CPU time of the process (all its threads) in seconds. On a machine
+/// that other jobs share, wall time also counts their time slices; CPU time
+/// counts only this work.
+inline double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+inline double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+/// Runs `f` `repeats` times and returns the median CPU time (cpu_seconds) in seconds.
 inline double median_cpu_seconds(int repeats, const std::function<void()>& f) {
-  auto now = [] {
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-  };
   std::vector<double> t;
   for (int i = 0; i < repeats; ++i) {
-    const double t0 = now();
+    const double t0 = cpu_seconds();
     f();
-    t.push_back(now() - t0);
+    t.push_back(cpu_seconds() - t0);
   }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
+  return median(std::move(t));
 }
 
 inline std::string fmt(const char* format, double v) {
