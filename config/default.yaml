@@ -39,14 +39,15 @@ planning:
   fmm_epsilon: 0.001
   fmm_tau: 4
   fmm_lambda_o: 0.25
-  frontier_max_distance_m: 10     # code: farther frontiers masked
+  frontier_max_distance_m: 10     # code: farther frontiers masked; NOT READ YET: for the
+                                  # neural planner (not built); no classic planner uses it
 episode:
   robots: 3
   spawn_radius_m: 3         # lambda_r
   max_steps: 5000
   max_steps_large: 10000    # scenes larger than large_scene_m2
   large_scene_m2: 300
-  step_reward: -0.015
-  area_reward_per_m2: 0.005 # lambda_c
+  step_reward: -0.015       # NOT READ YET: the reward, for the learning
+  area_reward_per_m2: 0.005 # environment (issue 13); lambda_c
 log:
   level: info               # trace, debug, info, warn, error, off

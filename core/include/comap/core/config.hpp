@@ -140,7 +140,10 @@ struct PlanningConfig {
   double fmm_epsilon{0.001};         ///< ε of eq. 7
   double fmm_tau{4.0};               ///< τ of eq. 7
   double fmm_lambda_o{0.25};         ///< λ_o of eq. 7
-  double frontier_max_distance_m{10.0};  ///< authors' code: farther frontiers are masked
+  /// Not read yet: for the neural planner (not built), which masks frontier
+  /// nodes farther than this geodesic distance (authors' code). No classic
+  /// planner masks frontiers by distance, so setting it changes nothing today.
+  double frontier_max_distance_m{10.0};
 
   template <class V>
   void visit(V& v) {
@@ -161,8 +164,11 @@ struct EpisodeConfig {
   int max_steps{5000};              ///< horizon
   int max_steps_large{10000};       ///< horizon for scenes larger than large_scene_m2
   double large_scene_m2{300.0};
-  double step_reward{-0.015};       ///< paper: reward per step
-  double area_reward_per_m2{0.005}; ///< λ_c: reward per new explored m²
+  /// The reward (paper: per step, plus λ_c per new explored m²). Not read
+  /// yet: nothing computes a reward until the learning environment (issue
+  /// 13) does, so setting these changes nothing today.
+  double step_reward{-0.015};
+  double area_reward_per_m2{0.005};  ///< λ_c
 
   /// The horizon on a scene of this explorable area (paper 5.1).
   int horizon_steps(double explorable_area_m2) const {
