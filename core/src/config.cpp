@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -13,6 +14,27 @@
 #include "comap/core/result.hpp"
 
 namespace comap {
+
+namespace fs = std::filesystem;
+
+std::string seed_problem(const std::string& text) {
+  std::uint64_t value = 0;
+  const char* end = text.data() + text.size();
+  // from_chars takes no sign, no space and no "0x", and reports overflow
+  // instead of wrapping as strtoull does.
+  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (!text.empty() && ec == std::errc{} && ptr == end) return "";
+  return "expected a seed: a whole number in [0, 18446744073709551615], got '" + text + "'" +
+         (ec == std::errc::result_out_of_range ? " (more than 64 bits)" : "");
+}
+
+std::uint64_t parse_seed(const std::string& text, const std::string& what) {
+  if (const std::string problem = seed_problem(text); !problem.empty())
+    throw Exception(ErrorCode::kInvalidArgument, what + ": " + problem);
+  std::uint64_t value = 0;
+  std::from_chars(text.data(), text.data() + text.size(), value);
+  return value;
+}
 
 std::string format_number(double v) {
   char buf[64];
@@ -182,6 +204,13 @@ Config parse_config(const std::string& yaml_text, const std::string& source) {
 }
 
 Config load_config(const std::string& path) {
+  // A directory opens as an empty stream on Linux, which would read as an
+  // empty file and run with every default.
+  std::error_code ec;
+  if (fs::exists(path, ec) && !fs::is_regular_file(path, ec))
+    throw Exception(ErrorCode::kInvalidArgument, "config '" + path + "': not a regular file (" +
+                                                     (fs::is_directory(path, ec) ? "a directory" : "a special file") +
+                                                     "); expected a YAML file");
   std::ifstream in(path);
   if (!in) throw Exception(ErrorCode::kIoError, "config '" + path + "': cannot open the file");
   std::stringstream text;

@@ -127,6 +127,56 @@ TEST(ConfigErrors, MissingFileIsNamed) {
   }
 }
 
+TEST(ConfigErrors, ADirectoryIsRefusedNotReadAsAnEmptyFile) {
+  const std::string dir = (std::filesystem::temp_directory_path() / "comap_config_dir_test").string();
+  std::filesystem::create_directories(dir);
+  try {
+    load_config(dir);
+    FAIL() << "a directory was read as a config";
+  } catch (const Exception& e) {
+    EXPECT_THAT(e.what(), AllOf(HasSubstr("config '" + dir + "'"), HasSubstr("not a regular file (a directory)")));
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Seeds, DecimalWholeNumbersUpTo64BitsAreSeeds) {
+  EXPECT_EQ(parse_seed("0", "--seed"), 0u);
+  EXPECT_EQ(parse_seed("42", "--seed"), 42u);
+  EXPECT_EQ(parse_seed("18446744073709551615", "--seed"), 18446744073709551615ull);
+  EXPECT_EQ(seed_problem("7"), "");
+}
+
+TEST(Seeds, SignsOverflowAndOtherTextAreRefusedNamingInputAndValue) {
+  auto error_of_seed = [](const std::string& text) {
+    try {
+      parse_seed(text, "--seed");
+    } catch (const Exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // strtoull, which CLI11 uses, wraps "-5" to 18446744073709551611.
+  EXPECT_EQ(error_of_seed("-5"), "--seed: expected a seed: a whole number in [0, 18446744073709551615], got '-5'");
+  EXPECT_THAT(error_of_seed("18446744073709551616"),
+              AllOf(HasSubstr("--seed: "), HasSubstr("got '18446744073709551616' (more than 64 bits)")));
+  for (const char* bad : {"", "+5", " 5", "5 ", "0x10", "1.5", "1e3", "five"})
+    EXPECT_THAT(error_of_seed(bad), HasSubstr("got '" + std::string(bad) + "'")) << bad;
+}
+
+TEST(Seeds, OverridesRefuseNegativeAndOversizedSeeds) {
+  Config c;
+  for (const char* bad : {"seed=-5", "seed=99999999999999999999"}) {
+    try {
+      apply_override(c, bad);
+      ADD_FAILURE() << bad << " was taken";
+    } catch (const Exception& e) {
+      EXPECT_THAT(e.what(), AllOf(HasSubstr("override '" + std::string(bad) + "'"), HasSubstr("key 'seed'"),
+                                  HasSubstr("expected a non-negative integer")));
+    }
+  }
+  EXPECT_EQ(c.seed, 1u);
+}
+
 TEST(ConfigErrors, FailedLoadLeavesTheConfigUntouched) {
   Config c;
   c.mapping.range_m = 2.0;

@@ -232,6 +232,16 @@ void merge_config(Config& config, const std::string& yaml_text, const std::strin
 /// same checks and messages as a file.
 void apply_override(Config& config, const std::string& assignment);
 
+/// Why `text` is not a seed, or "" when it is one. A seed is written in
+/// decimal digits only: a whole number in [0, 2^64 - 1]; a sign, a fraction,
+/// hex or a value beyond 64 bits is refused (strtoull would wrap "-5").
+std::string seed_problem(const std::string& text);
+
+/// The seed `text` stands for. Throws comap::Exception "<what>: expected a
+/// seed ..., got '<text>'" where seed_problem() finds one; `what` names the
+/// input, e.g. "--seed" or "scene 'gibson-small:x'".
+std::uint64_t parse_seed(const std::string& text, const std::string& what);
+
 /// The effective config as YAML (round-trips through parse_config).
 std::string to_yaml(const Config& config);
 
