@@ -3,10 +3,16 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "comap/core/result.hpp"
@@ -35,7 +41,100 @@ double number_field(const YAML::Node& root, const std::string& file, const char*
 
 enum class PixelClass : std::uint8_t { kFree, kOccupied, kUnknown };
 
+// Far beyond any building at 5 cm (a 500 x 500 m site), and about 200 MB with
+// the pixel classes: a corrupt or hostile header cannot make the loader
+// allocate gigabytes.
+constexpr std::uint64_t kMaxImagePixels = 100'000'000;
+
+struct ImageHeader {
+  std::uint64_t width{0}, height{0};
+  std::uint64_t data_bytes{0};  ///< pixel bytes a binary PNM must hold; 0 where unknown
+};
+
+/// Width and height from a PNM (P1..P6) or PNG header, read without decoding,
+/// or nothing for another format or a header that does not parse.
+std::optional<ImageHeader> read_image_header(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, sizeof magic);
+  if (in.gcount() == 8 && std::memcmp(magic, "\x89PNG\r\n\x1a\n", 8) == 0) {
+    unsigned char ihdr[16];  // chunk length, "IHDR", width and height, big-endian
+    if (!in.read(reinterpret_cast<char*>(ihdr), sizeof ihdr) || std::memcmp(ihdr + 4, "IHDR", 4) != 0) return {};
+    auto be32 = [&](int at) {
+      return std::uint64_t{ihdr[at]} << 24 | std::uint64_t{ihdr[at + 1]} << 16 | std::uint64_t{ihdr[at + 2]} << 8 |
+             ihdr[at + 3];
+    };
+    return ImageHeader{be32(8), be32(12), 0};
+  }
+  if (in.gcount() < 2 || magic[0] != 'P' || magic[1] < '1' || magic[1] > '6') return {};
+  const char kind = magic[1];
+  in.clear();
+  in.seekg(2);
+  // Whitespace-separated decimal fields, '#' comments to the end of a line.
+  auto next_number = [&]() -> std::optional<std::uint64_t> {
+    for (int c; (c = in.peek()) != EOF;) {
+      if (c == '#') in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+      else if (std::isspace(c)) in.get();
+      else break;
+    }
+    std::string digits;
+    while (std::isdigit(in.peek()) && digits.size() < 64) digits.push_back(static_cast<char>(in.get()));
+    if (digits.empty()) return {};
+    std::uint64_t v = 0;
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+    return ec == std::errc{} ? v : std::numeric_limits<std::uint64_t>::max();  // beyond 64 bits: as large as can be
+  };
+  const auto w = next_number(), h = next_number();
+  if (!w || !h) return {};
+  ImageHeader header{*w, *h, 0};
+  if (*w == 0 || *h == 0 || *w > kMaxImagePixels / *h) return header;  // refused by size, before any product
+  if (kind == '4') header.data_bytes = (*w + 7) / 8 * *h;
+  if (kind == '5' || kind == '6')
+    if (const auto maxval = next_number())
+      header.data_bytes = *w * *h * (kind == '6' ? 3 : 1) * (*maxval > 255 ? 2 : 1);
+  return header;
+}
+
+std::string pixels_text(std::uint64_t w, std::uint64_t h) { return std::to_string(w) + " x " + std::to_string(h); }
+
+/// The map's image, refused with its file and size where it is too large,
+/// shorter than its header says, or not decodable as an 8-bit image.
+cv::Mat read_image(const std::string& yaml_path, const std::string& image) {
+  std::error_code ec;
+  const auto file_bytes = static_cast<std::uint64_t>(fs::file_size(image, ec));
+  const std::string bytes_text = std::to_string(file_bytes) + " bytes";
+  const auto header = read_image_header(image);
+  if (header) {
+    const std::string size = pixels_text(header->width, header->height) + " pixels, " + bytes_text;
+    if (header->width == 0 || header->height == 0)
+      fail(yaml_path, "image '" + image + "' (" + size + ") has no pixels");
+    if (header->width > kMaxImagePixels / header->height)
+      fail(yaml_path, "image '" + image + "' (" + size + ") has more than the " + std::to_string(kMaxImagePixels) +
+                          " pixels the loader reads (10000 x 10000)");
+    if (header->data_bytes > file_bytes)
+      fail(yaml_path, "image '" + image + "' (" + size + ") is truncated: its header promises " +
+                          std::to_string(header->data_bytes) + " bytes of pixels");
+  }
+  const std::string size = header ? pixels_text(header->width, header->height) + " pixels, " + bytes_text : bytes_text;
+  cv::Mat img;
+  try {
+    img = cv::imread(image, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    fail(yaml_path, "image '" + image + "' (" + size + ") cannot be decoded: " + e.err);
+  }
+  if (img.empty() || img.depth() != CV_8U)
+    fail(yaml_path, "image '" + image + "' (" + size + ") is not a readable 8-bit PGM or PNG");
+  return img;
+}
+
 }  // namespace
+
+std::string scene_name_of_map(const std::string& yaml_path) {
+  const fs::path p = fs::absolute(yaml_path).lexically_normal();
+  const std::string stem = p.stem().string();
+  const std::string folder = p.parent_path().filename().string();
+  return stem == "map" && !folder.empty() ? folder : stem;
+}
 
 std::vector<Box> boxes_from_solid_cells(const GridMap<std::uint8_t>& solid, double height) {
   const auto& g = solid.geometry();
@@ -92,7 +191,10 @@ Scene load_ros_map(const std::string& yaml_path, const RobotConfig& robot, const
     fail(yaml_path, "field 'origin' must be [x, y, yaw] in numbers");
   if (o.size() > 2 && std::abs(o[2]) > 1e-9)
     fail(yaml_path, "field 'origin' has yaw " + format_number(o[2]) + ": rotated maps are not supported");
-  const bool negate = number_field(root, yaml_path, "negate", 0.0) != 0.0;
+  const double negate_value = number_field(root, yaml_path, "negate", 0.0);
+  if (negate_value != 0.0 && negate_value != 1.0)
+    fail(yaml_path, "field 'negate' must be 0 or 1, got " + format_number(negate_value));
+  const bool negate = negate_value == 1.0;
   const double occ_th = number_field(root, yaml_path, "occupied_thresh", 0.65);
   const double free_th = number_field(root, yaml_path, "free_thresh", 0.196);
   if (occ_th < 0 || occ_th > 1 || free_th < 0 || free_th > 1 || free_th >= occ_th)
@@ -104,9 +206,7 @@ Scene load_ros_map(const std::string& yaml_path, const RobotConfig& robot, const
     fail(yaml_path, "field 'mode' must be trinary, scale or raw, got '" + mode + "'");
 
   if (!fs::is_regular_file(image_path)) fail(yaml_path, "image '" + image_path.string() + "' does not exist");
-  const cv::Mat img = cv::imread(image_path.string(), cv::IMREAD_UNCHANGED);
-  if (img.empty() || img.depth() != CV_8U)
-    fail(yaml_path, "image '" + image_path.string() + "' is not a readable 8-bit PGM or PNG");
+  const cv::Mat img = read_image(yaml_path, image_path.string());
 
   // Classify every pixel as map_server does.
   const int iw = img.cols, ih = img.rows, ch = img.channels();
@@ -160,8 +260,7 @@ Scene load_ros_map(const std::string& yaml_path, const RobotConfig& robot, const
   const int gx0 = static_cast<int>(std::floor((wx0 - o[0]) / cell)), gx1 = static_cast<int>(std::ceil((wx1 - o[0]) / cell));
   const int gy0 = static_cast<int>(std::floor((wy0 - o[1]) / cell)), gy1 = static_cast<int>(std::ceil((wy1 - o[1]) / cell));
   Scene scene;
-  scene.name = fs::path(yaml_path).parent_path().filename().string();
-  if (scene.name.empty()) scene.name = fs::path(yaml_path).stem().string();
+  scene.name = scene_name_of_map(yaml_path);
   scene.grid = GridGeometry{gx1 - gx0 + 2 * kMargin, gy1 - gy0 + 2 * kMargin, cell,
                             {o[0] + (gx0 - kMargin) * cell, o[1] + (gy0 - kMargin) * cell}};
 

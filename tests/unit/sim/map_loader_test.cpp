@@ -139,6 +139,56 @@ TEST(MapLoader, BadInputNamesTheFileAndTheField) {
   EXPECT_THAT(error_of(tmp.write("i.yaml", "image: [unclosed\n")), HasSubstr("invalid YAML"));
 }
 
+TEST(MapLoader, NegateOtherThanZeroOrOneIsRefused) {
+  TempDir tmp;
+  tmp.pgm("ok.pgm", 20, 20, [](int, int) { return 254; });
+  EXPECT_THAT(error_of(tmp.write("n.yaml", "image: ok.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 2\n")),
+              AllOf(HasSubstr("n.yaml"), HasSubstr("field 'negate' must be 0 or 1, got 2")));
+  EXPECT_THAT(error_of(tmp.write("m.yaml", "image: ok.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0.5\n")),
+              HasSubstr("field 'negate' must be 0 or 1, got 0.5"));
+}
+
+TEST(MapLoader, AHugeImageHeaderIsRefusedWithTheFileAndItsSizeBeforeDecoding) {
+  TempDir tmp;
+  // A header for 10^10 pixels and no pixels: OpenCV would assert without naming the file.
+  const std::string pgm = tmp.write("huge.pgm", "P5\n100000 100000\n255\n");
+  const std::string yaml = tmp.write("huge.yaml", "image: huge.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n");
+  EXPECT_THAT(error_of(yaml), AllOf(HasSubstr("map '" + yaml + "'"), HasSubstr("image '" + pgm + "'"),
+                                    HasSubstr("(100000 x 100000 pixels, 21 bytes)"),
+                                    HasSubstr("more than the 100000000 pixels the loader reads")));
+  // A PNG says its size in its IHDR chunk.
+  std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\x01\x86\xa0\0\x01\x86\xa0\x08\0\0\0\0", 29);
+  tmp.write("huge.png", png);
+  EXPECT_THAT(error_of(tmp.write("png.yaml", "image: huge.png\nresolution: 0.05\norigin: [0, 0, 0]\n")),
+              AllOf(HasSubstr("huge.png"), HasSubstr("(100000 x 100000 pixels, 29 bytes)")));
+}
+
+TEST(MapLoader, ATruncatedImageIsRefusedWithItsSize) {
+  TempDir tmp;
+  std::string pgm = "P5\n# a comment\n40 30\n255\n";
+  pgm += std::string(100, '\xfe');  // 100 of 1200 pixels
+  tmp.write("short.pgm", pgm);
+  EXPECT_THAT(error_of(tmp.write("s.yaml", "image: short.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")),
+              AllOf(HasSubstr("short.pgm"), HasSubstr("(40 x 30 pixels, 125 bytes) is truncated"),
+                    HasSubstr("promises 1200 bytes")));
+}
+
+TEST(MapLoader, AMapIsNamedAfterItsFileAndMapYamlAfterItsFolder) {
+  TempDir tmp;
+  tmp.pgm("room.pgm", 40, 40, [](int c, int r) -> unsigned char {
+    return c == 0 || r == 0 || c == 39 || r == 39 ? 0 : 254;
+  });
+  const std::string yaml = "image: room.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n";
+  // Two files in one folder used to take the folder's name, both of them.
+  EXPECT_EQ(load_ros_map(tmp.write("first.yaml", yaml)).name, "first");
+  EXPECT_EQ(load_ros_map(tmp.write("second.yaml", yaml)).name, "second");
+  const std::string map_yaml = tmp.write("map.yaml", yaml);
+  EXPECT_EQ(load_ros_map(map_yaml).name, fs::path(map_yaml).parent_path().filename().string());
+  EXPECT_EQ(scene_name_of_map("/maps/willow/map.yaml"), "willow");
+  EXPECT_EQ(scene_name_of_map("/maps/willow/./map.yaml"), "willow");
+  EXPECT_EQ(scene_name_of_map("/maps/willow/floor2.yml"), "floor2");
+}
+
 TEST(MapLoader, RefusesMapsLargerThanTheGridUnlessCropped) {
   TempDir tmp;
   // 1100 x 1100 pixels of 5 cm: 55 m of free floor, more than the 48 m map.

@@ -25,8 +25,16 @@ struct MapLoadOptions {
 
 /// Throws comap::Exception naming the file and the field for a missing or
 /// corrupt image, a missing or bad field, or a map larger than the map grid.
+/// The image's header is checked before decoding: an image of more than 10^8
+/// pixels, or shorter than its header says, is refused with its file and size.
+/// The scene is named by scene_name_of_map().
 Scene load_ros_map(const std::string& yaml_path, const RobotConfig& robot = {}, const MappingConfig& mapping = {},
                    const MapLoadOptions& options = {});
+
+/// A map's scene name: its file's stem ("office.yaml" is "office"), except
+/// that ROS's conventional "map.yaml" takes its folder's name
+/// ("real/bookstore/map.yaml" is "bookstore").
+std::string scene_name_of_map(const std::string& yaml_path);
 
 /// Solid (1) / free (0) cells of a scene built from a map, as boxes: each row
 /// run of solid cells, merged with identical runs in the rows above.
