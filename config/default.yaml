@@ -3,9 +3,11 @@
 # Any key may be left out (it keeps this default); unknown keys are errors.
 # Override single keys on a command line with section.key=value.
 seed: 1
-map:                        # 480 x 480 cells of 10 cm (48 x 48 m)
-  size_cells: 480
+map:                        # 10 cm cells
+  size_cells: 0             # 0: fit the scene (the paper's 480 x 480 = 48 x 48 m when it fits, else the
+                            # scene's width x height, at most 2048 a side); N: an N x N map
   resolution_m: 0.1
+  crop: false               # a floor plan larger than the map keeps its centre (480 x 480 when size_cells is 0)
 robot:                      # TurtleBot-like disc
   radius_m: 0.18
   height_m: 0.5

@@ -65,6 +65,13 @@ std::vector<Box> boxes_from_solid_cells(const GridMap<std::uint8_t>& solid, doub
   return boxes;
 }
 
+MapLoadOptions map_load_options(const MapConfig& map) {
+  MapLoadOptions options;
+  options.size_cells = map.size_cells;
+  options.crop = map.crop;
+  return options;
+}
+
 Scene load_ros_map(const std::string& yaml_path, const RobotConfig& robot, const MappingConfig& mapping,
                    const MapLoadOptions& options) {
   if (!fs::is_regular_file(yaml_path)) fail(yaml_path, "no such file");
@@ -141,24 +148,35 @@ Scene load_ros_map(const std::string& yaml_path, const RobotConfig& robot, const
 
   const double cell = options.cell_size_m;
   constexpr int kMargin = 5;
-  const int max_inner = options.max_cells - 2 * kMargin;
+  // The largest map this load may make: map.size_cells, else the paper's
+  // when cropping (what --crop has always meant), else the largest there is.
+  const int side = options.size_cells > 0 ? options.size_cells : options.crop ? kPaperMapCells : kMaxMapCells;
   // World extent of the free space, padded by one cell on each side for its walls.
   double wx0 = o[0] + c0 * res - cell, wx1 = o[0] + (c1 + 1) * res + cell;
   double wy0 = o[1] + (ih - 1 - r1) * res - cell, wy1 = o[1] + (ih - r0) * res + cell;
-  const double max_m = max_inner * cell;
+  const double max_m = (side - 2 * kMargin) * cell;
   if (wx1 - wx0 > max_m || wy1 - wy0 > max_m) {
     if (!options.crop)
       fail(yaml_path, "free space spans " + format_number(std::round((wx1 - wx0) * 10) / 10) + " x " +
                           format_number(std::round((wy1 - wy0) * 10) / 10) + " m, more than the " +
-                          format_number(max_m) + " m the map holds; ask for cropping to take its centre");
+                          format_number(max_m) + " m " +
+                          (options.size_cells > 0
+                               ? "a map of map.size_cells = " + std::to_string(side) +
+                                     " holds; set map.size_cells to 0 to fit it, or keep its centre (--crop)"
+                               : "the largest map (" + std::to_string(side) +
+                                     " cells a side) holds; keep its centre with --crop (48 m, or map.size_cells)"));
     const double cx = 0.5 * (wx0 + wx1), cy = 0.5 * (wy0 + wy1);
     wx0 = std::max(wx0, cx - max_m / 2), wx1 = std::min(wx1, cx + max_m / 2);
     wy0 = std::max(wy0, cy - max_m / 2), wy1 = std::min(wy1, cy + max_m / 2);
   }
 
   // Cells aligned with the image's origin, so that pixel and cell borders coincide.
-  const int gx0 = static_cast<int>(std::floor((wx0 - o[0]) / cell)), gx1 = static_cast<int>(std::ceil((wx1 - o[0]) / cell));
-  const int gy0 = static_cast<int>(std::floor((wy0 - o[1]) / cell)), gy1 = static_cast<int>(std::ceil((wy1 - o[1]) / cell));
+  // Rounding out to whole cells may add one beyond the map's side: drop it
+  // (it is the padding's, not the free space's).
+  const int gx0 = static_cast<int>(std::floor((wx0 - o[0]) / cell));
+  const int gx1 = std::min(static_cast<int>(std::ceil((wx1 - o[0]) / cell)), gx0 + side - 2 * kMargin);
+  const int gy0 = static_cast<int>(std::floor((wy0 - o[1]) / cell));
+  const int gy1 = std::min(static_cast<int>(std::ceil((wy1 - o[1]) / cell)), gy0 + side - 2 * kMargin);
   Scene scene;
   scene.name = fs::path(yaml_path).parent_path().filename().string();
   if (scene.name.empty()) scene.name = fs::path(yaml_path).stem().string();

@@ -14,7 +14,7 @@ SceneSource resolve_scene(const std::string& spec, const Config& config) {
   if (spec.size() > 5 && (spec.ends_with(".yaml") || spec.ends_with(".yml"))) {
     if (!fs::is_regular_file(spec)) throw Exception(ErrorCode::kNotFound, "scene file '" + spec + "': no such file");
     // Load once now, so that a broken file fails before any episode runs.
-    const Scene scene = load_ros_map(spec, config.robot, config.mapping);
+    const Scene scene = load_ros_map(spec, config.robot, config.mapping, map_load_options(config.map));
     return {scene.name, [scene] { return scene; }};
   }
   const auto colon = spec.find(':');

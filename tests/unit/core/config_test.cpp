@@ -27,7 +27,8 @@ std::string error_of(const std::string& yaml) {
 
 TEST(Config, DefaultsAreThePapersValues) {
   const Config c;
-  EXPECT_EQ(c.map.size_cells, 480);
+  EXPECT_EQ(c.map.size_cells, 0);  // fit the scene: the paper's 480 x 480 for every scene that fits in it
+  EXPECT_FALSE(c.map.crop);
   EXPECT_DOUBLE_EQ(c.map.resolution_m, 0.1);
   EXPECT_DOUBLE_EQ(c.robot.forward_step_m, 0.065);
   EXPECT_DOUBLE_EQ(c.robot.turn_step_deg, 12.5);
@@ -89,6 +90,10 @@ TEST(ConfigErrors, WrongTypeNamesKeyValueAndExpectedType) {
   EXPECT_THAT(error_of("map:\n  size_cells: big\n"),
               AllOf(HasSubstr("line 2"), HasSubstr("key 'map.size_cells' = 'big'"), HasSubstr("expected an integer")));
   EXPECT_THAT(error_of("map:\n  size_cells: 3.5\n"), HasSubstr("expected an integer"));
+  for (const char* n : {"8", "-1", "2049"})
+    EXPECT_THAT(error_of(std::string("map:\n  size_cells: ") + n + "\n"),
+                AllOf(HasSubstr("key 'map.size_cells' = '" + std::string(n) + "'"),
+                      HasSubstr("expected an integer that is 0 (fit the scene) or in [16, 2048]")));
   EXPECT_THAT(error_of("robot:\n  actuation_noise: maybe\n"), HasSubstr("expected true or false"));
   EXPECT_THAT(error_of("mapping:\n  range_m: [1, 2]\n"), HasSubstr("key 'mapping.range_m' = a list"));
   EXPECT_THAT(error_of("seed: -3\n"), HasSubstr("expected a non-negative integer"));

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "comap/sim/scene_analysis.hpp"
+#include "comap/sim/scene_source.hpp"
 
 namespace comap::sim {
 namespace {
@@ -139,19 +140,100 @@ TEST(MapLoader, BadInputNamesTheFileAndTheField) {
   EXPECT_THAT(error_of(tmp.write("i.yaml", "image: [unclosed\n")), HasSubstr("invalid YAML"));
 }
 
-TEST(MapLoader, RefusesMapsLargerThanTheGridUnlessCropped) {
-  TempDir tmp;
-  // 1100 x 1100 pixels of 5 cm: 55 m of free floor, more than the 48 m map.
-  tmp.pgm("big.pgm", 1100, 1100, [](int c, int r) -> unsigned char {
-    return (c == 0 || r == 0 || c == 1099 || r == 1099) ? 0 : 254;
+/// A free floor of w x h pixels inside a one-pixel wall.
+std::string walled_floor(const TempDir& tmp, const std::string& stem, int w, int h, double resolution) {
+  tmp.pgm(stem + ".pgm", w, h, [w, h](int c, int r) -> unsigned char {
+    return (c == 0 || r == 0 || c == w - 1 || r == h - 1) ? 0 : 254;
   });
-  const std::string yaml = tmp.write("big.yaml", "image: big.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n");
-  EXPECT_THAT(error_of(yaml), AllOf(HasSubstr("big.yaml"), HasSubstr("more than the 47 m the map holds")));
+  return tmp.write(stem + ".yaml", "image: " + stem + ".pgm\nresolution: " + format_number(resolution) +
+                                       "\norigin: [0, 0, 0]\n");
+}
+
+TEST(MapLoader, ALargeMapGetsAMapOfItsOwnExtent) {
+  TempDir tmp;
+  // 1100 x 1200 pixels of 5 cm: 55 x 60 m of free floor, more than the paper's 48 m map.
+  const Scene s = load_ros_map(walled_floor(tmp, "big", 1100, 1200, 0.05));
+  EXPECT_GT(s.grid.width, 550);
+  EXPECT_LE(s.grid.width, 565);
+  EXPECT_GT(s.grid.height, 600);
+  EXPECT_LE(s.grid.height, 615);
+  const GridGeometry map = s.map_geometry(0);
+  EXPECT_EQ(map.width, s.grid.width);  // not square: the map follows the scene
+  EXPECT_EQ(map.height, s.grid.height);
+  EXPECT_EQ(map.origin, s.grid.origin);
+  EXPECT_NEAR(s.explorable_area_m2, 55.0 * 60.0, 0.03 * 55.0 * 60.0);
+}
+
+TEST(MapLoader, AMapSizeThatIsSetRefusesLargerMapsUnlessCropped) {
+  TempDir tmp;
+  const std::string yaml = walled_floor(tmp, "big", 1100, 1200, 0.05);
+  MapLoadOptions options;
+  options.size_cells = 480;
+  EXPECT_THAT(error_of(yaml, options),
+              AllOf(HasSubstr("big.yaml"), HasSubstr("spans 55.1 x 60.1 m"),
+                    HasSubstr("more than the 47 m a map of map.size_cells = 480 holds"), HasSubstr("--crop")));
+  options.crop = true;
+  const Scene cropped = load_ros_map(yaml, {}, {}, options);
+  EXPECT_EQ(cropped.grid.width, 480);
+  EXPECT_EQ(cropped.grid.height, 480);
+  options.size_cells = 580;  // holds the width, not the height
+  const Scene taller = load_ros_map(yaml, {}, {}, options);
+  EXPECT_EQ(taller.grid.width, load_ros_map(yaml).grid.width);
+  EXPECT_EQ(taller.grid.height, 580);
+  EXPECT_EQ(taller.map_geometry(580).width, 580);
+}
+
+TEST(MapLoader, CropWithoutAMapSizeKeepsThePapersMap) {
+  // What comap-scene --crop has always done, and eval, demo and up --crop do.
+  TempDir tmp;
+  const std::string yaml = walled_floor(tmp, "big", 1100, 1200, 0.05);
   MapLoadOptions crop;
   crop.crop = true;
   const Scene s = load_ros_map(yaml, {}, {}, crop);
-  EXPECT_LE(s.grid.width, 480);
-  EXPECT_LE(s.grid.height, 480);
+  EXPECT_EQ(s.grid.width, 480);
+  EXPECT_EQ(s.grid.height, 480);
+  EXPECT_EQ(s.map_geometry(0).width, 480);
+  Config config;
+  config.map.crop = true;
+  EXPECT_EQ(resolve_scene(yaml, config).build().grid, s.grid);
+}
+
+TEST(MapLoader, MapsBeyondTheLargestAreRefusedWithTheLimit) {
+  TempDir tmp;
+  // 2100 x 40 pixels of 10 cm: 210 m long.
+  const std::string yaml = walled_floor(tmp, "long", 2100, 40, 0.1);
+  EXPECT_THAT(error_of(yaml), AllOf(HasSubstr("long.yaml"), HasSubstr("spans 210 x 4 m"),
+                                    HasSubstr("more than the 203.8 m the largest map (2048 cells a side) holds"),
+                                    HasSubstr("--crop")));
+  MapLoadOptions crop;
+  crop.crop = true;
+  EXPECT_EQ(load_ros_map(yaml, {}, {}, crop).grid.width, 480);
+}
+
+TEST(SceneMap, FitsTheSceneOrRefusesWithBothSizes) {
+  Scene s;
+  s.name = "wide";
+  s.grid = GridGeometry{600, 300, 0.1, {-3.0, 1.0}};
+  const GridGeometry fit = s.map_geometry(0);
+  EXPECT_EQ(fit.width, 600);
+  EXPECT_EQ(fit.height, 480);  // never smaller than the paper's map
+  EXPECT_DOUBLE_EQ(fit.origin.x, -3.0);
+  EXPECT_NEAR(fit.origin.y, 1.0 - 90 * 0.1, 1e-12);  // centred, whole cells
+  EXPECT_EQ(s.map_geometry(700).width, 700);
+  EXPECT_EQ(s.map_geometry(700).height, 700);
+  auto error_of_size = [&](int size_cells) -> std::string {
+    try {
+      s.map_geometry(size_cells);
+    } catch (const Exception& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_THAT(error_of_size(480), AllOf(HasSubstr("scene 'wide' spans 600 x 300 cells (60 x 30 m)"),
+                                        HasSubstr("more than the 480 x 480 map of map.size_cells = 480"),
+                                        HasSubstr("map.size_cells to 0")));
+  s.grid.width = 2100;
+  EXPECT_THAT(error_of_size(0), HasSubstr("more than the largest map (2048 cells a side)"));
 }
 
 }  // namespace

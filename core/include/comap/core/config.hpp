@@ -42,15 +42,36 @@ Check<T> in_range(T lo, T hi) {
 }
 Check<std::string> one_of(std::vector<std::string> choices);
 
+/// The paper's map side: 480 x 480 cells of 10 cm (48 x 48 m).
+inline constexpr int kPaperMapCells = 480;
+/// The largest map side. Every grid of an episode (the fused map, its copies
+/// in the planning input, one float field per robot, the fast march's
+/// buffers) grows with the cell count, and 2048 x 2048 (4.2 M cells, 205 m at
+/// 10 cm) holds 18 times the paper's cells (what that costs: docs/planning.md).
+/// The wire's limits lie far beyond: GridFrame's uint16 width and height,
+/// the patch tiles' uint16 indices.
+inline constexpr int kMaxMapCells = 2048;
+
 /// The occupancy map (paper: 480 x 480 cells of 10 cm, 0.01 m² each).
 struct MapConfig {
-  int size_cells{480};
+  /// 0: fit the scene: the paper's 480 x 480 cells when the scene fits in
+  /// them (every procedural scene does), else the scene's own width and height
+  /// (a 54 x 59 m floor plan gets a map of about 550 x 600 cells), up to
+  /// kMaxMapCells a side. N > 0: a square of N x N cells; a larger scene is
+  /// refused, or cropped when `crop` is set.
+  int size_cells{0};
   double resolution_m{0.1};
+  /// A floor plan larger than the map (N x N, or the paper's 480 x 480 when
+  /// size_cells is 0) keeps its central part instead of being refused.
+  bool crop{false};
 
   template <class V>
   void visit(V& v) {
-    v.field("size_cells", size_cells, in_range(16, 4096));
+    v.field("size_cells", size_cells,
+            Check<int>{[](const int& n) { return n == 0 || (n >= 16 && n <= kMaxMapCells); },
+                       "that is 0 (fit the scene) or in [16, " + std::to_string(kMaxMapCells) + "]"});
     v.field("resolution_m", resolution_m, in_range(0.01, 1.0));
+    v.field("crop", crop);
   }
 };
 

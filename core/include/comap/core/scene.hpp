@@ -33,8 +33,11 @@ struct Scene {
   GridMap<std::uint8_t> explorable;
   double explorable_area_m2{0.0};
 
-  /// The map grid of `size_cells` x `size_cells` cells centred on this scene,
-  /// aligned with `grid` so that scene cells and map cells coincide.
+  /// The map grid centred on this scene, aligned with `grid` so that scene
+  /// cells and map cells coincide. `size_cells` is map.size_cells: 0 fits the
+  /// scene (max(480, grid.width) x max(480, grid.height) cells), N > 0 gives
+  /// N x N. Throws comap::Exception naming the scene and both sizes when the
+  /// scene is larger than an N x N map or than kMaxMapCells a side.
   GridGeometry map_geometry(int size_cells) const;
 };
 

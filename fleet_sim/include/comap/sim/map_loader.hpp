@@ -19,12 +19,20 @@ namespace comap::sim {
 struct MapLoadOptions {
   double cell_size_m{0.1};
   double wall_height_m{2.5};
-  int max_cells{480};  ///< the map's side: larger known areas are refused ...
-  bool crop{false};    ///< ... unless cropping to the central max_cells is asked for
+  /// As map.size_cells: 0 takes a floor plan of any size up to kMaxMapCells
+  /// a side (its map follows its extent); N > 0 refuses one whose free space
+  /// needs more than N x N cells (a margin of 5 cells included) ...
+  int size_cells{0};
+  /// ... unless cropping is asked for: then the floor plan keeps its central
+  /// N x N cells (the paper's 480 x 480 when size_cells is 0).
+  bool crop{false};
 };
 
+/// map.size_cells and map.crop of a run's config, as load options.
+MapLoadOptions map_load_options(const MapConfig& map);
+
 /// Throws comap::Exception naming the file and the field for a missing or
-/// corrupt image, a missing or bad field, or a map larger than the map grid.
+/// corrupt image, a missing or bad field, or a map larger than the options allow.
 Scene load_ros_map(const std::string& yaml_path, const RobotConfig& robot = {}, const MappingConfig& mapping = {},
                    const MapLoadOptions& options = {});
 
