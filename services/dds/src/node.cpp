@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <malloc.h>
 
 #include "comap/core/log.hpp"
@@ -18,6 +19,20 @@ namespace {
 std::atomic<bool> g_stop{false};
 
 extern "C" void on_stop_signal(int) { g_stop.store(true); }
+
+/// $COMAP_RESTARTS as set by a launcher that restarts services (`comap up`);
+/// 0 when unset. A value that is not a count is a launcher's bug: said, and 0.
+std::uint32_t restarts_from_env() {
+  const char* v = std::getenv("COMAP_RESTARTS");
+  if (!v || !*v) return 0;
+  char* end = nullptr;
+  const unsigned long n = std::strtoul(v, &end, 10);
+  if (*end != '\0' || v[0] == '-' || n > 1000000) {
+    spdlog::warn("COMAP_RESTARTS='{}' is not a restart count; reporting 0 restarts", v);
+    return 0;
+  }
+  return static_cast<std::uint32_t>(n);
+}
 
 std::int64_t now_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
@@ -81,6 +96,10 @@ Health::Health(Participant& participant, std::string service, std::string kind, 
   last_.kind(std::move(kind));
   last_.pid(static_cast<std::int32_t>(getpid()));
   last_.state("starting");
+  last_.restarts(restarts_from_env());
+  last_.started_ms(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                  std::chrono::system_clock::now().time_since_epoch())
+                                                  .count()));
   writer_->write(last_);
   written_ = last_;
 }

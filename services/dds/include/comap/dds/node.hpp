@@ -56,7 +56,9 @@ bool stop_requested();
 /// Makes stop_requested() true, as a signal would (for tests and in-process use).
 void request_stop();
 
-/// The service's health on services/health plus a periodic log line.
+/// The service's health on services/health plus a periodic log line. The
+/// sample carries the process's start time (wall clock) and its restart
+/// count, which a supervising launcher passes in $COMAP_RESTARTS.
 class Health final {
  public:
   Health(Participant& participant, std::string service, std::string kind, int log_every_steps);
