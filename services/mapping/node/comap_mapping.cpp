@@ -12,7 +12,8 @@
 // Restart: with --state FILE the service saves its map with every snapshot;
 // started again with the same file it picks up from there, and integrates
 // the later steps from the frames the simulator keeps (transient local, the
-// last 32 steps in lockstep), so the map is the one that was lost.
+// last 32 steps in lockstep), so the map is the one that was lost. In real
+// time frames are not kept: --state-every 1 saves it at every step.
 //
 // Hot standby: run a second instance with --strength lower than the
 // primary's. Both integrate every frame; readers follow the strongest live
@@ -48,6 +49,7 @@ struct MappingArgs {
   bool best_effort{false};
   std::string name{"mapping"};
   std::string state_file;  // empty: none
+  int state_every{0};      // steps between state writes; 0: with every snapshot
 };
 
 class MappingService {
@@ -241,11 +243,12 @@ class MappingService {
     MapPatch patch = encode_patch(mapper_->map(), mapper_->take_changed_tiles(), mapper_->tile_size());
     patch.step = last_step_;
     patch.version = ++version_;
+    const bool snapshot = last_step_ % args_.snapshot_every == 0 || tick.last();
+    // Saved before the patch goes out: a service killed in between then
+    // restores at least what its readers hold, and their map never shrinks.
+    if (snapshot || (args_.state_every > 0 && last_step_ % args_.state_every == 0)) save_state();
     patch_w_->write(dds::to_msg(patch, episode_));
-    if (last_step_ % args_.snapshot_every == 0 || tick.last()) {
-      publish_snapshot();
-      save_state();
-    }
+    if (snapshot) publish_snapshot();
     char detail[120];
     std::snprintf(detail, sizeof detail, "%d of %zu frames integrated, map version %u", integrated,
                   tick.robots_alive().size(), version_);
@@ -291,6 +294,10 @@ int main(int argc, char** argv) {
   app.add_option("--name", args.name, "instance name on services/health (e.g. mapping-standby)");
   app.add_option("--state", args.state_file,
                  "state file, written with every snapshot; a restarted service picks up from it");
+  app.add_option("--state-every", args.state_every,
+                 "steps between writes of the state file (0: with every snapshot); in real time the frames of "
+                 "the steps since are not kept, so 1 loses nothing")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   return comap::dds::run_node("comap-" + args.name, args.node, [&](const comap::Config& config) {
     comap::MappingService service(args, config);
