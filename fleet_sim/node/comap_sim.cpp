@@ -92,7 +92,8 @@ class SimService {
 
  private:
   /// Episode k: the scene again, spawns and noise from seed + k, the initial
-  /// robots; robots announced by processes of their own stay in the fleet.
+  /// robots; robots that joined (through fleet/spawn, or announced by
+  /// processes of their own) stay in the fleet.
   void begin_episode(int k) {
     config_.seed = base_seed_ + static_cast<std::uint64_t>(k);
     episode_ = args_.episode + static_cast<std::uint32_t>(k);
@@ -128,7 +129,17 @@ class SimService {
       if (auto ok = sim_->add_robot(req); !ok) rejected_.reject("robot '" + id.str() + "': " + ok.error().message);
       before.erase(id);
     }
-    for (const RobotId& id : before) {  // joined the last episode through fleet/spawn: not in this one
+    // Joined the last episode through fleet/spawn: a fleet that stays up
+    // keeps them, placed anew like the others.
+    for (const RobotId& id : before) {
+      sim::SpawnRequest req;
+      req.id = id;
+      if (auto ok = sim_->add_robot(req); ok) {
+        announce(id);
+        continue;
+      }
+      spdlog::warn("robot '{}' joined episode {} but finds no place in episode {}; it leaves", id.str(), episode_ - 1,
+                   episode_);
       msg::RobotInfo info;
       info.robot_id(id.str());
       robots_w_->dispose(info);
