@@ -2,7 +2,8 @@
 //   comap demo [--seed S] [--out DIR] [--inproc]     one episode (over DDS, or in this process)
 //   comap eval (--scene NAME|PATH.yaml ... | --suite gibson-like|mp3d-like|real) --planner p1,p2,...
 //              --robots N --episodes E --seed S [--max-steps M] [--jobs J] [--out DIR]
-//   comap up [--scene S] [--planner P] ...           every service as its own process, until Ctrl-C
+//   comap up [--scene S] [--planner P] ...           every service as its own process, restarted when it
+//                                                    exits, until Ctrl-C
 //   comap robot add [--id ID] [--near ID | --pose x,y,theta]
 //   comap robot remove ID
 //   comap status                                     services, episode, robots on the domain
@@ -11,6 +12,8 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +21,8 @@
 #include <iostream>
 #include <map>
 #include <random>
+#include <set>
+#include <sstream>
 #include <thread>
 
 #include "comap/core/config.hpp"
@@ -31,6 +36,7 @@
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"
+#include "fleet_keeper.hpp"
 #include "recorder.hpp"
 #include "services.hpp"
 
@@ -242,7 +248,21 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
   return 0;
 }
 
-int run_up(const Common& common, cli::ServiceSpec r, const std::string& out) {
+/// The extra arguments $COMAP_UP_EXTRA_ARGS_<NAME> gives service `name`
+/// (split at spaces): a way to pass a service an option of its own, and for
+/// tests, a bad one that makes it exit at every start.
+std::vector<std::string> extra_args(const std::string& name) {
+  std::string var = "COMAP_UP_EXTRA_ARGS_" + name;
+  std::transform(var.begin(), var.end(), var.begin(), [](unsigned char c) { return std::toupper(c); });
+  std::vector<std::string> out;
+  if (const char* v = std::getenv(var.c_str())) {
+    std::istringstream words(v);
+    for (std::string w; words >> w;) out.push_back(w);
+  }
+  return out;
+}
+
+int run_up(const Common& common, cli::ServiceSpec r, const cli::RestartPolicy& policy, const std::string& out) {
   init_logging("comap", common.log_level);
   Config config = common.load();
   config.seed = r.seed;
@@ -254,25 +274,86 @@ int run_up(const Common& common, cli::ServiceSpec r, const std::string& out) {
   write_text(r.config_file, to_yaml(config));
   r.log_dir = (fs::path(out) / "logs").string();
   r.log_level = common.log_level;
+  // A state file of an earlier run is not this run's map, even for an
+  // episode of the same number.
+  r.mapping_state = (fs::path(out) / "mapping.state").string();
+  fs::remove(r.mapping_state);
   comap::dds::install_stop_handlers();
-  auto services = cli::start_services(r);
+
+  // The simulator's world lives only in its process: a restarted simulator
+  // cannot go on with the episode it was in, so it starts the next one
+  // (seeded as that episode would have been), which the episode it was in
+  // tells, seen here on sim/episode.
+  comap::dds::Participant participant(r.domain, "comap-up", r.profile);
+  comap::dds::Reader<msg::EpisodeStatusPubSubType> episodes(participant, comap::dds::topics::kEpisode,
+                                                           comap::dds::topics::state_stream());
+  std::optional<std::uint32_t> episode_seen;
+  auto take_episodes = [&] {
+    while (auto e = episodes.take()) episode_seen = std::max(episode_seen.value_or(0), e->episode());
+  };
+  auto say = [](const std::string& line) {
+    std::fprintf(stderr, "comap up: %s\n", line.c_str());
+    std::fflush(stderr);
+  };
+  std::set<RobotId> initial_robots;
+  for (int i = 0; i < r.robots; ++i) initial_robots.insert(RobotId("robot_" + std::to_string(i)));
+  cli::FleetKeeper fleet(participant, initial_robots, say);
+  bool sim_started = false;
+  auto launches = cli::service_launches(r);
+  for (auto& l : launches) {
+    auto args = l.name == "sim" ? std::function<std::vector<std::string>()>([&] {
+      take_episodes();
+      if (sim_started) fleet.simulator_restarted();
+      sim_started = true;
+      cli::ServiceSpec s = r;
+      if (episode_seen) {
+        s.first_episode = *episode_seen + 1;
+        const auto skipped = s.first_episode - r.first_episode;
+        s.seed = r.seed + skipped;
+        if (r.episodes > 0) s.episodes = std::max(1, r.episodes - static_cast<int>(skipped));
+        std::fprintf(stderr, "comap up: episode %u was lost with the simulator (its world lives only in its process); "
+                     "the restarted simulator starts episode %u\n", *episode_seen, s.first_episode);
+      }
+      return cli::service_args(s, "sim");
+    })
+                                : l.args;
+    l.args = [args, extra = extra_args(l.name)] {
+      auto a = args();
+      a.insert(a.end(), extra.begin(), extra.end());
+      return a;
+    };
+  }
+  cli::Supervisor supervisor(std::move(launches), policy, say);
+  supervisor.start();
+  const bool realtime = r.mode == "realtime";
+  char how[160];
+  std::snprintf(how, sizeof how, "%s, %s", realtime ? ("real time at " + CLI::detail::to_string(r.rate_hz) + " Hz").c_str()
+                                                    : "lockstep",
+                r.episodes == 0 ? "episode after episode until stopped"
+                                : (std::to_string(r.episodes) + (r.episodes == 1 ? " episode" : " episodes")).c_str());
   std::printf("comap up: %s with %d robots, the %s planner, %s, on DDS domain %u\n", r.scene.c_str(), r.robots,
-              r.planner.c_str(), r.mode.c_str(), r.domain);
-  for (auto& s : services) std::printf("  %-8s pid %d  log %s\n", s.name().c_str(), s.pid(), s.log_path().c_str());
-  std::printf("comap status / comap robot add|remove --domain %u talk to them; Ctrl-C stops them\n", r.domain);
+              r.planner.c_str(), how, r.domain);
+  for (const auto& s : supervisor.services())
+    std::printf("  %-8s pid %d  log %s\n", s.launch.name.c_str(), s.process->pid(), s.launch.log_path.c_str());
+  if (policy.enabled)
+    std::printf("a service that exits is restarted (at most %d times in %.0f s; the map is kept in %s)\n",
+                policy.max_restarts, std::chrono::duration<double>(policy.window).count(), r.mapping_state.c_str());
+  std::printf("add a robot:  comap robot add --domain %u\n", r.domain);
+  std::printf("see the fleet: comap status --domain %u\n", r.domain);
+  std::printf("Ctrl-C stops them\n");
   std::fflush(stdout);
   int code = 0;
   while (!comap::dds::stop_requested()) {
-    for (auto& s : services)
-      if (!s.running() && code == 0) {
-        std::fprintf(stderr, "comap up: %s exited with code %d (see %s); stopping the others\n", s.name().c_str(),
-                     s.exit_code(), s.log_path().c_str());
-        code = 1;
-      }
-    if (code) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    take_episodes();
+    fleet.poll();
+    if (auto why = supervisor.poll()) {
+      std::fprintf(stderr, "comap up: %s; stopping the others\n", why->c_str());
+      code = 1;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  for (auto& s : services) s.stop();
+  supervisor.stop();
   std::printf("comap up: stopped\n");
   return code;
 }
@@ -334,6 +415,18 @@ int run_robot_remove(const DdsOptions& o, const std::string& id, double timeout_
   return fleet_request<msg::RemoveRequestPubSubType>(o, comap::dds::topics::kRemove, r, "remove", timeout_s);
 }
 
+/// "42s", "3m05s", "2h07m": how long since `started_ms` (ms since the Unix
+/// epoch); "?" from a service too old to say.
+std::string uptime(std::uint64_t started_ms, std::int64_t now_ms) {
+  if (started_ms == 0) return "?";
+  const std::int64_t s = std::max<std::int64_t>(0, (now_ms - static_cast<std::int64_t>(started_ms)) / 1000);
+  char buf[32];
+  if (s < 60) std::snprintf(buf, sizeof buf, "%llds", static_cast<long long>(s));
+  else if (s < 3600) std::snprintf(buf, sizeof buf, "%lldm%02llds", static_cast<long long>(s / 60), static_cast<long long>(s % 60));
+  else std::snprintf(buf, sizeof buf, "%lldh%02lldm", static_cast<long long>(s / 3600), static_cast<long long>(s / 60 % 60));
+  return buf;
+}
+
 int run_status(const DdsOptions& o, double wait_s) {
   namespace t = comap::dds::topics;
   comap::dds::Participant participant(o.domain, "comap-status", o.profile);
@@ -357,9 +450,12 @@ int run_status(const DdsOptions& o, double wait_s) {
   }
   std::printf("DDS domain %u\n", o.domain);
   std::printf("services seen: %zu\n", services.size());
+  const auto now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          std::chrono::system_clock::now().time_since_epoch())
+                          .count();
   for (const auto& [name, h] : services)
-    std::printf("  %-16s pid %-7d %-8s step %-6u %s%s\n", name.c_str(), h.pid(), h.state().c_str(), h.step(),
-                h.detail().c_str(),
+    std::printf("  %-16s pid %-7d %-8s up %-8s restarts %-3u step %-6u %s%s\n", name.c_str(), h.pid(),
+                h.state().c_str(), uptime(h.started_ms(), now_ms).c_str(), h.restarts(), h.step(), h.detail().c_str(),
                 h.rejected() ? (", " + std::to_string(h.rejected()) + " rejected").c_str() : "");
   if (episode)
     std::printf("episode %u on %s: step %u of %u, coverage %.1f %% (%.1f of %.1f m²)%s%s\n", episode->episode(),
@@ -401,8 +497,16 @@ int main(int argc, char** argv) {
   cli::ServiceSpec up;
   up.scene = "gibson-large:1";
   up.planner = "coscan";
+  // A fleet that stays up: real time, episode after episode. Lockstep is
+  // for tests and benchmarks, and one lockstep episode is over in seconds.
+  up.mode = "realtime";
+  up.episodes = 0;
   std::string up_out = "out/up";
-  auto* up_cmd = app.add_subcommand("up", "start every service as its own process; Ctrl-C stops them");
+  cli::RestartPolicy up_restart;
+  bool up_no_restart = false;
+  double up_restart_window_s = 60;
+  auto* up_cmd = app.add_subcommand("up", "start every service as its own process, restart one that exits; Ctrl-C "
+                                          "stops them");
   DdsOptions up_dds;
   up_dds.add(up_cmd);
   up_cmd->add_option("--scene", up.scene, "NAME[:SEED] preset or PATH.yaml");
@@ -411,11 +515,19 @@ int main(int argc, char** argv) {
   up_cmd->add_option("--seed", up.seed, "seed for spawns, noise and planners");
   up_cmd->add_option("--robots", up.robots, "robots at the start")->check(CLI::Range(0, 256));
   up_cmd->add_option("--max-steps", up.max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
-  up_cmd->add_option("--episodes", up.episodes, "episodes one after another, the k-th with seed + k (0: until Ctrl-C)")
+  up_cmd->add_option("--episodes", up.episodes,
+                     "episodes one after another, the k-th with seed + k (0, the default: until Ctrl-C)")
       ->check(CLI::NonNegativeNumber);
-  up_cmd->add_option("--mode", up.mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
+  up_cmd->add_option("--mode", up.mode, "realtime (the default) or lockstep (for tests and benchmarks)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}));
   up_cmd->add_option("--rate-hz", up.rate_hz, "steps per second in real time")->check(CLI::Range(0.1, 1000.0));
-  up_cmd->add_option("--out", up_out, "folder for the effective config and the services' logs");
+  up_cmd->add_option("--out", up_out, "folder for the effective config, the services' logs and the map's state");
+  up_cmd->add_flag("--no-restart", up_no_restart, "stop everything when a service exits, instead of restarting it");
+  up_cmd->add_option("--max-restarts", up_restart.max_restarts,
+                     "restarts of one service within --restart-window before giving up")
+      ->check(CLI::Range(0, 1000));
+  up_cmd->add_option("--restart-window", up_restart_window_s, "seconds in which --max-restarts count")
+      ->check(CLI::Range(1.0, 86400.0));
   up_common.add(up_cmd);
 
   auto* robot = app.add_subcommand("robot", "add or remove a robot while a run goes on");
@@ -468,7 +580,9 @@ int main(int argc, char** argv) {
     if (*up_cmd) {
       up.domain = up_dds.domain;
       up.profile = up_dds.profile;
-      return run_up(up_common, up, up_out);
+      up_restart.enabled = !up_no_restart;
+      up_restart.window = std::chrono::milliseconds(static_cast<std::int64_t>(up_restart_window_s * 1000));
+      return run_up(up_common, up, up_restart, up_out);
     }
     if (*add) return run_robot_add(robot_dds, add_id, add_near, add_pose, robot_timeout);
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
