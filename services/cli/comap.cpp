@@ -303,7 +303,7 @@ int run_up(const Common& common, cli::ServiceSpec r, const cli::RestartPolicy& p
   for (auto& l : launches) {
     auto args = l.name == "sim" ? std::function<std::vector<std::string>()>([&] {
       take_episodes();
-      if (sim_started) fleet.simulator_restarted();
+      const bool restart = sim_started;
       sim_started = true;
       cli::ServiceSpec s = r;
       if (episode_seen) {
@@ -314,6 +314,7 @@ int run_up(const Common& common, cli::ServiceSpec r, const cli::RestartPolicy& p
         std::fprintf(stderr, "comap up: episode %u was lost with the simulator (its world lives only in its process); "
                      "the restarted simulator starts episode %u\n", *episode_seen, s.first_episode);
       }
+      if (restart) fleet.simulator_restarted(s.first_episode);
       return cli::service_args(s, "sim");
     })
                                 : l.args;

@@ -14,6 +14,7 @@ FleetKeeper::FleetKeeper(dds::Participant& participant, std::set<RobotId> initia
     : roster_(participant),
       spawn_(participant, t::kSpawn, t::stream()),
       replies_(participant, t::kFleetReply, t::stream()),
+      episodes_(participant, t::kEpisode, t::state_stream()),
       initial_(std::move(initial)),
       log_(std::move(log)) {}
 
@@ -35,6 +36,8 @@ void FleetKeeper::poll() {
       break;
     }
   }
+  while (auto e = episodes_.take())
+    if (e->episode() >= restarted_episode_ && e->step() >= 1) stepping_ = true;
   if (pending_.empty()) return;
   const auto now = std::chrono::steady_clock::now();
   if (now - pending_since_ > 60s) {
@@ -42,7 +45,7 @@ void FleetKeeper::poll() {
     pending_.clear();
     return;
   }
-  if (now - last_sent_ < 1s) return;
+  if (!stepping_ || now - last_sent_ < 2s) return;
   last_sent_ = now;
   ++round_;
   for (const auto& [id, request] : pending_) {
@@ -53,8 +56,10 @@ void FleetKeeper::poll() {
   }
 }
 
-void FleetKeeper::simulator_restarted() {
+void FleetKeeper::simulator_restarted(std::uint32_t episode) {
   poll();
+  restarted_episode_ = episode;
+  stepping_ = false;
   for (const RobotId& id : known_)
     pending_.emplace(id, "comap-up-" + std::to_string(getpid()) + ":" + id.str());
   pending_since_ = std::chrono::steady_clock::now();

@@ -5,6 +5,7 @@
 // the simulator's robots and asks a restarted simulator to spawn them again.
 
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <set>
@@ -14,6 +15,7 @@
 #include "comap/dds/participant.hpp"
 #include "comap/dds/roster.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
+#include "comap/msg/simPubSubTypes.h"
 
 namespace comap::cli {
 
@@ -26,15 +28,20 @@ class FleetKeeper final {
   /// Takes what came in (remembers the simulator's robots, takes its
   /// answers) and sends what is due. Call it often.
   void poll();
-  /// The simulator is being restarted: the robots it had are asked for from
-  /// the new one, again every second until it answers (a request sent
-  /// before the new simulator's reader matched is lost), for at most a minute.
-  void simulator_restarted();
+  /// The simulator is being restarted into `episode`: the robots it had are
+  /// asked for from the new one once it steps in that episode (it takes
+  /// requests only then: sent earlier they would pile up), again every two
+  /// seconds until it answers (a request sent before the new simulator's
+  /// reader matched is lost), for at most a minute.
+  void simulator_restarted(std::uint32_t episode);
 
  private:
   dds::FleetRoster roster_;
   dds::Writer<msg::SpawnRequestPubSubType> spawn_;
   dds::Reader<msg::FleetReplyPubSubType> replies_;
+  dds::Reader<msg::EpisodeStatusPubSubType> episodes_;
+  std::uint32_t restarted_episode_{0};
+  bool stepping_{false};  // the restarted simulator has stepped in restarted_episode_
   std::set<RobotId> initial_, known_;  // known_: joined on request, not removed since
   std::map<RobotId, std::string> pending_;  // robot -> request id
   std::chrono::steady_clock::time_point last_sent_, pending_since_;
