@@ -25,3 +25,12 @@ comap_add_test(roster_test
   SOURCES roster_test.cpp
   DEPS comap::dds
   LABELS integration)
+
+# `comap up` supervising the services: kill -9 of each in turn, a crash loop.
+comap_add_test(supervision_test
+  SOURCES supervision_test.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp
+  DEPS comap::dds
+  LABELS integration)
+target_include_directories(supervision_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
+target_compile_definitions(supervision_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(supervision_test comap comap-sim comap-mapping comap-planner comap-robot)
