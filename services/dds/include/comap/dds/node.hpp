@@ -52,7 +52,9 @@ bool stop_requested();
 /// Makes stop_requested() true, as a signal would (for tests and in-process use).
 void request_stop();
 
-/// The service's health on services/health plus a periodic log line.
+/// The service's health on services/health plus a periodic log line. The
+/// sample carries the process's start time (wall clock) and its restart
+/// count, which a supervising launcher passes in $COMAP_RESTARTS.
 class Health final {
  public:
   /// `rejections` (optional, outliving this) are published by reason with every sample.
