@@ -65,11 +65,12 @@ endfunction()
 
 # comap_add_program(<name> SOURCES ... DEPS ...)
 # An executable of the project: every program lands in build/bin, so that
-# `comap up` finds the services next to itself.
+# `comap up` finds the services next to itself, and links comap::version for
+# its --version.
 function(comap_add_program name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} comap::version)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
   comap_warnings(${name})
 endfunction()

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "comap/dds/convert.hpp"
+#include "comap/core/version.hpp"
 #include "comap/dds/node.hpp"
 #include "comap/dds/roster.hpp"
 #include "comap/dds/topics.hpp"
@@ -162,6 +163,9 @@ class RobotProcess {
 int main(int argc, char** argv) {
   comap::RobotArgs args;
   CLI::App app{"comap-robot: a robot's own process; the fleet counts the robot while it runs"};
+  // Every option's default in --help; set before the options are added.
+  app.option_defaults()->always_capture_default();
+  app.set_version_flag("--version", comap::version_line("comap-robot"));
   args.node.add_to(app);
   app.add_option("--id", args.id, "the robot's id")->required();
   app.add_option("--source", args.source, "what announces it (fleet/robots source; not 'sim')");

@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "comap/dds/convert.hpp"
+#include "comap/core/version.hpp"
 #include "comap/dds/map_replica.hpp"
 #include "comap/dds/node.hpp"
 #include "comap/dds/roster.hpp"
@@ -33,6 +34,7 @@
 #include "comap/msg/sensorPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
 #include "comap/sim/fleet_sim.hpp"
+#include "comap/sim/scene_generator.hpp"
 #include "comap/sim/scene_source.hpp"
 
 using namespace std::chrono_literals;
@@ -491,10 +493,13 @@ class SimService {
 int main(int argc, char** argv) {
   comap::SimArgs args;
   CLI::App app{"comap-sim: the fleet simulator as a DDS service"};
+  // Every option's default in --help; set before the options are added.
+  app.option_defaults()->always_capture_default();
+  app.set_version_flag("--version", comap::version_line("comap-sim"));
   args.node.add_to(app);
-  app.add_option("--scene", args.scene, "NAME[:SEED] preset or PATH.yaml");
+  app.add_option("--scene", args.scene, "NAME[:SEED] (NAME: " + CLI::detail::join(comap::sim::scene_preset_names(), ", ") + ") or PATH.yaml");
   app.add_option("--seed", args.seed, "seed for spawns and noise (the config's seed)");
-  app.add_option("--robots", args.robots, "robots at the start (default: the config's episode.robots)")
+  app.add_option("--robots", args.robots, "robots at the start (-1: the config's episode.robots)")
       ->check(CLI::Range(0, 256));
   app.add_option("--max-steps", args.max_steps, "horizon (0: the paper's, 5000 or 10000 steps)")
       ->check(CLI::NonNegativeNumber);

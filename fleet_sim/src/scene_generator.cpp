@@ -18,6 +18,12 @@ const std::vector<ScenePreset>& scene_presets() {
   return presets;
 }
 
+std::vector<std::string> scene_preset_names() {
+  std::vector<std::string> names;
+  for (const auto& p : scene_presets()) names.push_back(p.name);
+  return names;
+}
+
 const ScenePreset& find_scene_preset(const std::string& name) {
   std::string names;
   for (const auto& p : scene_presets()) {

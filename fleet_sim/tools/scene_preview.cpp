@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "comap/core/version.hpp"
 #include "comap/sim/fleet_sim.hpp"
 #include "comap/sim/map_loader.hpp"
 #include "comap/sim/scene_generator.hpp"
@@ -16,12 +17,15 @@
 using namespace comap;
 
 int main(int argc, char** argv) {
-  CLI::App app{"Build a comap scene, print its numbers and draw it"};
+  CLI::App app{"comap-scene: build a comap scene, print its numbers and draw it"};
+  // Every option's default in --help; set before the options are added.
+  app.option_defaults()->always_capture_default();
+  app.set_version_flag("--version", comap::version_line("comap-scene"));
   std::string spec, out = "scene.png", depth_out;
   int robots = 3, scale = 3;
   std::uint64_t seed = 1;
   bool crop = false;
-  app.add_option("scene", spec, "PRESET:SEED (presets: gibson-small ... mp3d-large) or PATH.yaml")->required();
+  app.add_option("scene", spec, "NAME[:SEED] (NAME: " + CLI::detail::join(sim::scene_preset_names(), ", ") + ") or PATH.yaml")->required();
   app.add_option("--out", out, "PNG to write");
   app.add_option("--robots", robots, "robots to spawn in the picture")->check(CLI::Range(0, 64));
   app.add_option("--seed", seed, "seed for the spawns");

@@ -22,6 +22,7 @@
 
 #include "comap/core/config.hpp"
 #include "comap/core/log.hpp"
+#include "comap/core/version.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/domain_lease.hpp"
 #include "comap/dds/node.hpp"
@@ -31,6 +32,8 @@
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"
+#include "comap/planning/local_planner.hpp"
+#include "comap/sim/scene_generator.hpp"
 #include "recorder.hpp"
 #include "services.hpp"
 
@@ -110,7 +113,8 @@ int run_eval(const Common& common, const std::vector<std::string>& scenes, const
     for (const auto& s : scenes) spec.scenes.push_back(episode::resolve_scene(s, spec.config));
   }
   spec.figures_dir = (fs::path(out) / "figures").string();
-  spdlog::info("effective config:\n{}", to_yaml(spec.config));
+  // At debug: the terminal leads with what matters; results.json keeps the config.
+  spdlog::debug("effective config:\n{}", to_yaml(spec.config));
   const int total = static_cast<int>(spec.scenes.size() * spec.planners.size()) * episodes;
   std::fprintf(stderr, "comap eval: %zu scene(s) x %zu planner(s) x %d episode(s) = %d episodes, %d robots, %d job(s)\n",
                spec.scenes.size(), spec.planners.size(), episodes, total, robots, jobs);
@@ -162,7 +166,8 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
   spec.max_steps = max_steps;
   spec.scenes = {episode::resolve_scene(scene_spec, spec.config)};
   fs::create_directories(out);
-  spdlog::info("effective config:\n{}", to_yaml(spec.config));
+  // At debug: the terminal leads with what matters; results.json keeps the config.
+  spdlog::debug("effective config:\n{}", to_yaml(spec.config));
 
   episode::EpisodeOptions o;
   o.config = spec.config;
@@ -211,7 +216,9 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
         std::printf("scene: %.1f m² of explorable floor; horizon %u steps\n", st->scene_area_m2(), st->max_steps());
         header = true;
       }
-      if (st && static_cast<int>(st->step()) / 100 > printed / 100 && st->step() % 100 == 0) {
+      // On crossing each hundred, not at it: the recorder keeps the latest
+      // status only, so the sample of step 100 itself may never be seen.
+      if (st && static_cast<int>(st->step()) / 100 > printed / 100) {
         printed = static_cast<int>(st->step());
         std::printf("  step %5u  coverage %5.1f %%\n", st->step(), st->coverage_pct());
         std::fflush(stdout);
@@ -230,15 +237,16 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
     if (recorder.map()) final_map = *recorder.map();
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("done: %.1f %% coverage in %d steps (%s), %d global plans of %.1f ms on average, %d bumps; %.0f steps/s\n",
-              row.result.coverage_pct, row.result.steps, row.result.terminated_by.c_str(), row.result.global_plans,
-              row.result.global_plan_ms_mean, row.result.bumps, row.result.steps / s);
   episode::EvalResult result{{row}};
   episode::write_results(spec, result, out);
   if (final_map) episode::write_trajectory_figure(*final_map, row.result, (fs::path(out) / "map.png").string());
   episode::write_coverage_figure("coverage on " + row.result.scene, {planner}, {{row.result.coverage_curve}},
                                  (fs::path(out) / "coverage.png").string());
   std::printf("wrote %s/map.png, coverage.png, results.json, results.csv, table.md\n", out.c_str());
+  // The result last, where the eye lands when the run ends.
+  std::printf("done: %.1f %% coverage in %d steps (%s), %d global plans of %.1f ms on average, %d bumps; %.0f steps/s\n",
+              row.result.coverage_pct, row.result.steps, row.result.terminated_by.c_str(), row.result.global_plans,
+              row.result.global_plan_ms_mean, row.result.bumps, row.result.steps / s);
   return 0;
 }
 
@@ -380,6 +388,13 @@ int run_status(const DdsOptions& o, double wait_s) {
 int main(int argc, char** argv) {
   CLI::App app{"comap: multi-robot active mapping (NeuralCoMapping, CVPR 2022) on DDS"};
   app.require_subcommand(1);
+  // Every option's default in --help (subcommands inherit it); set before the options are added.
+  app.option_defaults()->always_capture_default();
+  app.set_version_flag("--version", version_line("comap"));
+  const auto names = [](const std::vector<std::string>& v) { return CLI::detail::join(v, ", "); };
+  const std::string scene_help = "NAME[:SEED] (NAME: " + names(sim::scene_preset_names()) + ") or PATH.yaml";
+  const std::string planner_help = "global planner: " + names(planning::global_planner_names());
+  const std::string local_planner_help = "local planner: " + names(planning::local_planner_names());
 
   Common demo_common, eval_common;
   std::uint64_t demo_seed = 1;
@@ -387,14 +402,15 @@ int main(int argc, char** argv) {
   auto* demo = app.add_subcommand("demo", "one episode, 3 robots, a procedural scene; writes maps and results.json");
   demo->add_option("--seed", demo_seed, "seed for spawns and noise");
   demo->add_option("--out", demo_out, "output folder");
-  demo->add_option("--scene", demo_scene, "NAME[:SEED] preset or PATH.yaml");
-  demo->add_option("--planner", demo_planner, "global planner");
+  demo->add_option("--scene", demo_scene, scene_help);
+  demo->add_option("--planner", demo_planner, planner_help);
   int demo_max_steps = 0;
   bool demo_inproc = false;
   DdsOptions demo_dds;
   demo->add_option("--max-steps", demo_max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
   demo->add_flag("--inproc", demo_inproc, "run the episode in this process instead of as DDS services");
-  demo_dds.add(demo, "DDS domain id (default: a random one in 201..219, private to this demo)");
+  demo_dds.add(demo, "DDS domain id (private to this demo unless given)");
+  demo->get_option("--domain")->default_str("a free one in 201..219");
   demo_common.add(demo);
 
   Common up_common;
@@ -405,9 +421,9 @@ int main(int argc, char** argv) {
   auto* up_cmd = app.add_subcommand("up", "start every service as its own process; Ctrl-C stops them");
   DdsOptions up_dds;
   up_dds.add(up_cmd);
-  up_cmd->add_option("--scene", up.scene, "NAME[:SEED] preset or PATH.yaml");
-  up_cmd->add_option("--planner", up.planner, "global planner");
-  up_cmd->add_option("--local-planner", up.local_planner, "fmm or ompl");
+  up_cmd->add_option("--scene", up.scene, scene_help);
+  up_cmd->add_option("--planner", up.planner, planner_help);
+  up_cmd->add_option("--local-planner", up.local_planner, local_planner_help);
   up_cmd->add_option("--seed", up.seed, "seed for spawns, noise and planners");
   up_cmd->add_option("--robots", up.robots, "robots at the start")->check(CLI::Range(0, 256));
   up_cmd->add_option("--max-steps", up.max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
@@ -446,17 +462,17 @@ int main(int argc, char** argv) {
   int robots = 3, episodes = 1, max_steps = 0, jobs = 1, per_bin = 3;
   std::uint64_t seed = 1;
   auto* eval = app.add_subcommand("eval", "every planner on every scene, the paper's way; writes results and figures");
-  auto* scene_opt = eval->add_option("--scene", scenes, "NAME[:SEED] preset (gibson-small ... mp3d-large) or PATH.yaml");
-  auto* suite_opt = eval->add_option("--suite", suite, "gibson-like, mp3d-like or real");
+  auto* scene_opt = eval->add_option("--scene", scenes, scene_help);
+  auto* suite_opt = eval->add_option("--suite", suite, "gibson-like, mp3d-like or real (the floor plans in ../shared/scenes/real)");
   scene_opt->excludes(suite_opt);
-  eval->add_option("--planner", planners, "comma-separated global planners")->delimiter(',')->required();
+  eval->add_option("--planner", planners, "comma-separated global planners: " + names(planning::global_planner_names()))->delimiter(',')->required();
   eval->add_option("--robots", robots, "robots per episode")->check(CLI::Range(1, 256));
   eval->add_option("--episodes", episodes, "episodes per scene and planner")->check(CLI::Range(1, 100000));
   eval->add_option("--seed", seed, "seed of the run");
   eval->add_option("--max-steps", max_steps, "horizon (0: the paper's, 5000 or 10000 steps)")->check(CLI::NonNegativeNumber);
   eval->add_option("--jobs", jobs, "episodes run in parallel")->check(CLI::Range(1, 256));
   eval->add_option("--scenes-per-bin", per_bin, "scenes per size bin in a procedural suite")->check(CLI::Range(1, 1000));
-  eval->add_option("--local-planner", local_planner, "fmm or ompl");
+  eval->add_option("--local-planner", local_planner, local_planner_help);
   eval->add_option("--out", out, "output folder");
   eval_common.add(eval);
 

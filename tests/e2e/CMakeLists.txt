@@ -4,6 +4,22 @@ set(comap_cli $<TARGET_FILE:comap>)
 add_test(NAME cli.demo_writes_results
   COMMAND ${CMAKE_COMMAND} -DCOMAP=${comap_cli} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/demo
           -P ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.cmake)
+add_test(NAME cli.demo_output_leads_with_what_matters
+  COMMAND ${CMAKE_COMMAND} -DCOMAP=${comap_cli} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/demo_output
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/demo_output_test.cmake)
+
+# A newcomer's first questions: what are the defaults, which names are valid, which build is this.
+set(comap_bin $<TARGET_FILE_DIR:comap>)
+add_test(NAME cli.help_shows_defaults_and_names
+  COMMAND ${CMAKE_COMMAND} -DBIN=${comap_bin} -P ${CMAKE_CURRENT_SOURCE_DIR}/help_test.cmake)
+add_test(NAME cli.version_of_every_program
+  COMMAND ${CMAKE_COMMAND} -DBIN=${comap_bin} -DVERSION=${PROJECT_VERSION}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/version_test.cmake)
+add_test(NAME cli.build_info_outside_git_is_unknown
+  COMMAND ${CMAKE_COMMAND} -DSCRIPT=${PROJECT_SOURCE_DIR}/cmake/ComapBuildInfo.cmake -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/build_info -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info_test.cmake)
+set_tests_properties(cli.demo_output_leads_with_what_matters cli.help_shows_defaults_and_names
+  cli.version_of_every_program cli.build_info_outside_git_is_unknown PROPERTIES LABELS e2e)
 
 function(comap_cli_error name pattern)
   add_test(NAME cli.${name} COMMAND ${comap_cli} ${ARGN})

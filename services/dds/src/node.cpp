@@ -49,7 +49,9 @@ int run_node(const std::string& name, const NodeArgs& args, const std::function<
     keep_freed_memory();
     Config config = args.load_config();
     if (adjust) adjust(config);
-    spdlog::info("effective config:\n{}", to_yaml(config));
+    // At debug: fifty lines at info would bury the line that matters (the
+    // error, the start); `comap up` and `comap demo` write it beside the logs.
+    spdlog::debug("effective config:\n{}", to_yaml(config));
     return run(config);
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

@@ -27,6 +27,7 @@
 #include <set>
 
 #include "comap/core/map_codec.hpp"
+#include "comap/core/version.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/node.hpp"
 #include "comap/dds/topics.hpp"
@@ -283,6 +284,9 @@ class MappingService {
 int main(int argc, char** argv) {
   comap::MappingArgs args;
   CLI::App app{"comap-mapping: the mapping service (depth frames in, map updates and snapshots out)"};
+  // Every option's default in --help; set before the options are added.
+  app.option_defaults()->always_capture_default();
+  app.set_version_flag("--version", comap::version_line("comap-mapping"));
   args.node.add_to(app);
   app.add_option("--snapshot-every", args.snapshot_every, "steps between map snapshots")->check(CLI::PositiveNumber);
   app.add_option("--strength", args.strength, "ownership strength: the strongest live mapping service is followed")

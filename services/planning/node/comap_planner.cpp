@@ -13,6 +13,7 @@
 #include <map>
 #include <optional>
 
+#include "comap/core/version.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/map_replica.hpp"
 #include "comap/dds/node.hpp"
@@ -22,6 +23,8 @@
 #include "comap/msg/sensorPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
 #include "comap/planning/fleet_planner.hpp"
+#include "comap/planning/global_planner.hpp"
+#include "comap/planning/local_planner.hpp"
 
 using namespace std::chrono_literals;
 
@@ -252,9 +255,13 @@ class PlannerService {
 int main(int argc, char** argv) {
   comap::PlannerArgs args;
   CLI::App app{"comap-planner: the planning service (map and poses in, goals and actions out)"};
+  // Every option's default in --help; set before the options are added.
+  app.option_defaults()->always_capture_default();
+  app.set_version_flag("--version", comap::version_line("comap-planner"));
   args.node.add_to(app);
-  app.add_option("--planner", args.planner, "global planner: nearest, greedy, vorseg, mtsp, coscan");
-  app.add_option("--local-planner", args.local_planner, "fmm or ompl");
+  app.add_option("--planner", args.planner, "global planner: " + CLI::detail::join(comap::planning::global_planner_names(), ", "));
+  app.add_option("--local-planner", args.local_planner,
+                 "local planner: " + CLI::detail::join(comap::planning::local_planner_names(), ", "));
   app.add_option("--seed", args.seed, "seed of the planners (the config's seed)");
   app.add_flag("--realtime", args.realtime,
                "the simulator runs in real time: poses best effort, and only the latest tick is decided");

@@ -28,6 +28,8 @@ struct ScenePreset {
 
 /// Every preset, in the paper's order.
 const std::vector<ScenePreset>& scene_presets();
+/// Their names, in the same order.
+std::vector<std::string> scene_preset_names();
 
 /// The preset called `name`; throws comap::Exception listing the valid names otherwise.
 const ScenePreset& find_scene_preset(const std::string& name);

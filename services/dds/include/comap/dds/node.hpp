@@ -1,7 +1,7 @@
 #pragma once
 // What every comap service process shares: its command-line options
 // (--domain, --config, --set, --profile, --health-every, --log-level), the
-// effective config logged at start, a clean stop on SIGINT and SIGTERM, and
+// effective config logged at start (at debug), a clean stop on SIGINT and SIGTERM, and
 // its health: a keyed ServiceHealth instance on services/health (alive while
 // the process is, with a short liveliness lease) and a log line every N steps.
 
@@ -38,7 +38,7 @@ struct NodeArgs {
 /// A service's main once its options are parsed: logs as `name` at
 /// args.log_level, installs the stop handlers, keeps freed memory, loads the
 /// config, lets `adjust` apply the service's own options to it (and check
-/// them), logs the effective config, and returns `run(config)`. Whatever is
+/// them), logs the effective config at debug, and returns `run(config)`. Whatever is
 /// thrown on the way is logged as one error line, and the exit code is 1.
 int run_node(const std::string& name, const NodeArgs& args, const std::function<int(const Config&)>& run,
              const std::function<void(Config&)>& adjust = {});
