@@ -42,7 +42,9 @@ std::vector<std::uint8_t> read_raw(const std::filesystem::path& path, std::size_
   std::vector<std::uint8_t> v(count);
   std::ifstream f(path, std::ios::binary);
   f.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(count));
-  if (!f) throw std::runtime_error("bench_mapping: " + path.string() + " holds fewer than " + std::to_string(count) + " cells");
+  if (!f)
+    throw std::runtime_error("bench_mapping: " + path.string() + " holds fewer than " + std::to_string(count) +
+                             " cells");
   return v;
 }
 
@@ -87,10 +89,11 @@ NumpyAnchor run_numpy_anchor(const std::vector<std::vector<mapping::DepthFrame>>
     std::ofstream meta(dir / "meta.txt");
     meta.precision(17);
     meta << "frames " << count << "\nwidth " << k.width << "\nheight " << k.height << "\nfx " << k.fx << "\nfy " << k.fy
-         << "\ncx " << k.cx << "\ncy " << k.cy << "\nrange_m " << config.mapping.range_m << "\nband_lo " << band_lo << "\nband_hi "
-         << band_hi << "\ngrid_width " << g.width << "\ngrid_height " << g.height << "\nresolution " << g.resolution
-         << "\norigin_x " << g.origin.x << "\norigin_y " << g.origin.y
-         << "\nrobot_radius_m " << config.robot.radius_m << "\nrobot_height_m " << config.robot.height_m
+         << "\ncx " << k.cx << "\ncy " << k.cy << "\nrange_m " << config.mapping.range_m << "\nband_lo " << band_lo
+         << "\nband_hi " << band_hi << "\ngrid_width " << g.width << "\ngrid_height " << g.height << "\nresolution "
+         << g.resolution << "\norigin_x " << g.origin.x << "\norigin_y " << g.origin.y << "\nrobot_radius_m "
+         << config.robot.radius_m << "\nrobot_height_m "
+         << config.robot.height_m
          // mapper.cpp's kSurfaceStep and kBodyMargin, for the cross-check under comap's rules
          << "\nsurface_step_m 0.02\nbody_margin_m 0.06\n";
   }
@@ -105,7 +108,8 @@ NumpyAnchor run_numpy_anchor(const std::vector<std::vector<mapping::DepthFrame>>
     throw std::runtime_error("bench_mapping: '" + cmd + "' failed (is python3-numpy installed?)");
   }
   NumpyAnchor a{ms / 1e3, points, read_raw(dir / "occupied.u8", g.cell_count()),
-                read_raw(dir / "explored.u8", g.cell_count()), read_raw(dir / "occupied_comap_rules.u8", g.cell_count())};
+                read_raw(dir / "explored.u8", g.cell_count()),
+                read_raw(dir / "occupied_comap_rules.u8", g.cell_count())};
   std::filesystem::remove_all(dir);
   return a;
 }
@@ -193,22 +197,26 @@ int main(int argc, char** argv) {
     for (const auto& [pc, origin] : clouds) tree.insertPointCloud(pc, origin);
   });
 
-  std::printf("scene %s, 3 robots, %d steps: %zu frames, %zu points within %.1f m (numpy: %zu, OctoMap: %zu); "
-              "median CPU times of %d runs over every frame\n\n",
-              scene.name.c_str(), steps, clouds.size(), points, config.mapping.range_m, numpy.points, octo_points,
-              kRepeats);
+  std::printf(
+      "scene %s, 3 robots, %d steps: %zu frames, %zu points within %.1f m (numpy: %zu, OctoMap: %zu); "
+      "median CPU times of %d runs over every frame\n\n",
+      scene.name.c_str(), steps, clouds.size(), points, config.mapping.range_m, numpy.points, octo_points, kRepeats);
   const double n_frames = static_cast<double>(clouds.size());
-  const double comap_rate = points / t_comap, numpy_rate = numpy.points / numpy.seconds, octo_rate = octo_points / t_octo;
+  const double comap_rate = points / t_comap, numpy_rate = numpy.points / numpy.seconds,
+               octo_rate = octo_points / t_octo;
   std::printf("| mapper | work per frame | points per CPU s | CPU ms per frame | vs anchor |\n|---|---|---|---|---|\n");
-  std::printf("| numpy map builder, the authors' way (anchor) | project, bin by cell and height band (np.digitize, "
-              "np.bincount), add counts, threshold; no free-space rays | %.2f M | %.3f | 1.0x |\n",
-              numpy_rate / 1e6, numpy.seconds * 1e3 / n_frames);
-  std::printf("| comap Mapper::integrate | the same binning, plus one free-space ray per image column, other robots' "
-              "bodies masked | %.2f M | %.3f | %.1fx |\n",
-              comap_rate / 1e6, t_comap * 1e3 / n_frames, comap_rate / numpy_rate);
-  std::printf("| OctoMap insertPointCloud, 10 cm (reference, different work) | a 3-D ray per point into an octree, "
-              "log-odds on every cell it crosses | %.2f M | %.3f | not comparable |\n\n",
-              octo_rate / 1e6, t_octo * 1e3 / n_frames);
+  std::printf(
+      "| numpy map builder, the authors' way (anchor) | project, bin by cell and height band (np.digitize, "
+      "np.bincount), add counts, threshold; no free-space rays | %.2f M | %.3f | 1.0x |\n",
+      numpy_rate / 1e6, numpy.seconds * 1e3 / n_frames);
+  std::printf(
+      "| comap Mapper::integrate | the same binning, plus one free-space ray per image column, other robots' "
+      "bodies masked | %.2f M | %.3f | %.1fx |\n",
+      comap_rate / 1e6, t_comap * 1e3 / n_frames, comap_rate / numpy_rate);
+  std::printf(
+      "| OctoMap insertPointCloud, 10 cm (reference, different work) | a 3-D ray per point into an octree, "
+      "log-odds on every cell it crosses | %.2f M | %.3f | not comparable |\n\n",
+      octo_rate / 1e6, t_octo * 1e3 / n_frames);
 
   // Cell by cell on the same grid: comap's static map (robots' bodies not in
   // it) against the anchor's. Occupied cells come from points alone in both;
@@ -217,7 +225,7 @@ int main(int argc, char** argv) {
   const auto& sm = final_mapper.static_map();
   const auto& g = sm.geometry();
   std::size_t occ_comap = 0, occ_numpy = 0, occ_both = 0, near_comap = 0, near_numpy = 0, exp_comap = 0, exp_numpy = 0,
-              exp_both = 0, occ_stepped = 0, stepped_both = 0;
+              exp_both = 0, occ_rules = 0, rules_both = 0;
   auto occupied_near = [&](auto&& occupied, int x, int y) {
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx)
@@ -231,35 +239,43 @@ int main(int argc, char** argv) {
       const bool a = comap_occupied(x, y), b = numpy_occupied(x, y);
       occ_comap += a, occ_numpy += b, occ_both += a && b;
       const bool st = numpy.occupied_comap_rules[g.index({x, y})] != 0;
-      occ_stepped += st, stepped_both += a && st;
+      occ_rules += st, rules_both += a && st;
       near_comap += a && occupied_near(numpy_occupied, x, y);
       near_numpy += b && occupied_near(comap_occupied, x, y);
       const bool ea = sm.explored()(x, y) != 0, eb = numpy.explored[g.index({x, y})] != 0;
       exp_comap += ea, exp_numpy += eb, exp_both += ea && eb;
     }
-  auto pct = [](std::size_t a, std::size_t b) { return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0; };
-  std::printf("comap's map against the anchor's on the same frames and grid (comap steps obstacle points 2 cm into "
-              "their surface, leaves out points on other robots and never clears an occupied cell; the anchor, as the "
-              "authors' builder, does none of that but clears a cell's counts when a frame sees only floor in it):\n\n");
+  auto pct = [](std::size_t a, std::size_t b) {
+    return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0;
+  };
+  std::printf(
+      "comap's map against the anchor's on the same frames and grid (comap steps obstacle points 2 cm into "
+      "their surface, leaves out points on other robots and never clears an occupied cell; the anchor, as the "
+      "authors' builder, does none of that but clears a cell's counts when a frame sees only floor in it):\n\n");
   std::printf("| cells | comap | anchor | in both | agreement |\n|---|---|---|---|---|\n");
   std::printf("| occupied | %zu | %zu | %zu | %.1f %% of the cells either marks |\n", occ_comap, occ_numpy, occ_both,
               pct(occ_both, occ_comap + occ_numpy - occ_both));
-  std::printf("| occupied, with one of the other's within one cell | %zu | %zu | | %.1f %% of comap's, %.1f %% of the "
-              "anchor's |\n",
-              near_comap, near_numpy, pct(near_comap, occ_comap), pct(near_numpy, occ_numpy));
-  std::printf("| occupied, the anchor under comap's three rules (untimed cross-check) | %zu | %zu | %zu | %.1f %% of the "
-              "cells either marks |\n",
-              occ_comap, occ_stepped, stepped_both, pct(stepped_both, occ_comap + occ_stepped - stepped_both));
-  std::printf("| explored (comap: points and free-space rays; anchor: points only) | %zu | %zu | %zu | %.1f %% of the "
-              "anchor's are explored in comap |\n\n",
-              exp_comap, exp_numpy, exp_both, pct(exp_both, exp_numpy));
+  std::printf(
+      "| occupied, with one of the other's within one cell | %zu | %zu | | %.1f %% of comap's, %.1f %% of the "
+      "anchor's |\n",
+      near_comap, near_numpy, pct(near_comap, occ_comap), pct(near_numpy, occ_numpy));
+  std::printf(
+      "| occupied, the anchor under comap's three rules (untimed cross-check) | %zu | %zu | %zu | %.1f %% of the "
+      "cells either marks |\n",
+      occ_comap, occ_rules, rules_both, pct(rules_both, occ_comap + occ_rules - rules_both));
+  std::printf(
+      "| explored (comap: points and free-space rays; anchor: points only) | %zu | %zu | %zu | %.1f %% of the "
+      "anchor's are explored in comap |\n\n",
+      exp_comap, exp_numpy, exp_both, pct(exp_both, exp_numpy));
 
   const auto& map = sm;
   mapping::Frontiers fr;
-  const double t_frontier = bench::median_cpu_seconds(51, [&] { fr = mapping::extract_frontiers(map, config.mapping); });
+  const double t_frontier =
+      bench::median_cpu_seconds(51, [&] { fr = mapping::extract_frontiers(map, config.mapping); });
   const auto cov = mapping::coverage(final_mapper.map(), scene);
-  std::printf("frontier extraction on the %dx%d map after the run (%.1f %% covered): %.3f CPU ms, %zu clusters, %zu nodes\n\n",
-              geometry.width, geometry.height, cov.percent, t_frontier * 1e3, fr.clusters.size(), fr.nodes.size());
+  std::printf(
+      "frontier extraction on the %dx%d map after the run (%.1f %% covered): %.3f CPU ms, %zu clusters, %zu nodes\n\n",
+      geometry.width, geometry.height, cov.percent, t_frontier * 1e3, fr.clusters.size(), fr.nodes.size());
 
   // Bytes per step on the wire.
   mapping::Mapper m(geometry, config.mapping, config.robot);

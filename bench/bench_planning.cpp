@@ -42,33 +42,38 @@ int main(int argc, char** argv) {
     }
     fixture = planning::testing::make_fixture(preset, seed, robots, radius);
     const double explored = mapping::coverage(fixture.map, scene).percent;
-    // Each run prepares the input and plans on it, timed apart: a planner's
-    // figure is the median of its runs' sums, the preparation's the median
-    // over every planner's runs.
+    // Each run prepares the input and plans on it, timed apart, the planners
+    // taking turns so that a slow spell of this shared machine hits them all
+    // alike: a planner's figure is the median of its runs' sums, the
+    // preparation's the median over every run.
     const planning::PlanningInput in = planning::prepare_planning_input(fixture.map, fixture.robots);
-    std::vector<double> prep;
-    std::vector<double> with_prep;
+    std::vector<std::unique_ptr<planning::GlobalPlanner>> planners;
     for (const auto& name : planning::global_planner_names()) {
-      auto planner = planning::make_global_planner(name);
-      planner->plan(in);
-      std::vector<double> sums;
-      for (int i = 0; i < kRepeats; ++i) {
+      planners.push_back(planning::make_global_planner(name));
+      planners.back()->plan(in);
+    }
+    std::vector<double> prep;
+    std::vector<std::vector<double>> sums(planners.size());
+    for (int i = 0; i < kRepeats; ++i)
+      for (std::size_t p = 0; p < planners.size(); ++p) {
         const double t0 = bench::cpu_seconds();
         const planning::PlanningInput fresh = planning::prepare_planning_input(fixture.map, fixture.robots);
         const double t1 = bench::cpu_seconds();
-        planner->plan(fresh);
+        planners[p]->plan(fresh);
         const double t2 = bench::cpu_seconds();
         prep.push_back(t1 - t0);
-        sums.push_back(t2 - t0);
+        sums[p].push_back(t2 - t0);
       }
-      with_prep.push_back(bench::median(sums));
-    }
-    std::printf("| %d | %.0f %% | %zu | %.2f |", robots, explored, in.frontiers.nodes.size(), bench::median(prep) * 1e3);
+    std::vector<double> with_prep;
+    for (const auto& s : sums) with_prep.push_back(bench::median(s));
+    std::printf("| %d | %.0f %% | %zu | %.2f |", robots, explored, in.frontiers.nodes.size(),
+                bench::median(prep) * 1e3);
     for (const double t : with_prep) std::printf(" %.2f |", t * 1e3);
     std::printf("\n");
   }
   std::printf("\nscene %s; median CPU times of %d runs a planner; every plan time includes the shared preparation.\n",
               spec.c_str(), kRepeats);
-  std::printf("The paper quotes 400 ms per global plan for CoScan and 40 ms for NeuralCoMapping (on a GPU), measured "
-              "on the authors' machine and inputs: a quote of another machine, not a ratio.\n");
+  std::printf(
+      "The paper quotes 400 ms per global plan for CoScan and 40 ms for NeuralCoMapping (on a GPU), measured "
+      "on the authors' machine and inputs: a quote of another machine, not a ratio.\n");
 }
