@@ -64,6 +64,10 @@ NumpyAnchor run_numpy_anchor(const std::vector<std::vector<mapping::DepthFrame>>
   char pattern[] = "/tmp/comap_bench_mapping_XXXXXX";
   if (!mkdtemp(pattern)) throw std::runtime_error("bench_mapping: cannot make a folder in /tmp");
   const std::filesystem::path dir = pattern;
+  struct RemoveOnExit {  // the folder goes whichever way this returns
+    std::filesystem::path dir;
+    ~RemoveOnExit() { std::filesystem::remove_all(dir); }
+  } remove_on_exit{dir};
   std::vector<float> depth;
   std::vector<double> poses, start_xy;
   std::vector<std::int32_t> robot_index;
@@ -103,15 +107,10 @@ NumpyAnchor run_numpy_anchor(const std::vector<std::vector<mapping::DepthFrame>>
   double ms = -1;
   unsigned long long points = 0;
   const bool ok = p && std::fscanf(p, "%lf %llu", &ms, &points) == 2;
-  if (!p || pclose(p) != 0 || !ok) {
-    std::filesystem::remove_all(dir);
+  if (!p || pclose(p) != 0 || !ok)
     throw std::runtime_error("bench_mapping: '" + cmd + "' failed (is python3-numpy installed?)");
-  }
-  NumpyAnchor a{ms / 1e3, points, read_raw(dir / "occupied.u8", g.cell_count()),
-                read_raw(dir / "explored.u8", g.cell_count()),
-                read_raw(dir / "occupied_comap_rules.u8", g.cell_count())};
-  std::filesystem::remove_all(dir);
-  return a;
+  return {ms / 1e3, points, read_raw(dir / "occupied.u8", g.cell_count()),
+          read_raw(dir / "explored.u8", g.cell_count()), read_raw(dir / "occupied_comap_rules.u8", g.cell_count())};
 }
 
 }  // namespace
