@@ -237,6 +237,31 @@ TEST(Supervision, EachServiceKilledUnderComapUpIsRestartedAndTheFleetCarriesOn) 
   EXPECT_TRUE(run.up().running());
 }
 
+TEST(Supervision, ComapUpWithoutModeOptionsKeepsTheFleetUpEpisodeAfterEpisodeWithTheRobotsThatJoined) {
+  UpRun run("stays-up");
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  // No --mode, no --episodes: real time, until stopped. Short episodes, so
+  // that several pass.
+  run.start_up({"--scene", "gibson-small:1", "--robots", "2", "--max-steps", "30", "--rate-hz", "20"});
+  ASSERT_TRUE(run.wait([&] { return run.tick && run.tick->step() >= 5; }, 120s)) << run.up_log();
+  const std::string domain = std::to_string(run.domain());
+  EXPECT_NE(run.up_log().find("real time at 20 Hz, episode after episode until stopped"), std::string::npos)
+      << run.up_log();
+  EXPECT_NE(run.up_log().find("add a robot:  comap robot add --domain " + domain + "\n"), std::string::npos)
+      << run.up_log();
+  const std::string first = run.comap({"robot", "add", "--domain", domain, "--id", "early", "--timeout", "30"},
+                                      "add-early.log");
+  ASSERT_NE(first.find("robot 'early' added"), std::string::npos) << first;
+  const std::uint32_t joined_in = run.tick->episode();
+  // Two episodes later the fleet still takes robots, and keeps the first.
+  ASSERT_TRUE(run.wait([&] { return run.tick->episode() >= joined_in + 2 && run.tick->step() >= 1; }, 120s));
+  EXPECT_TRUE(run.alive("early")) << "robots alive in episode " << run.tick->episode();
+  const std::string later = run.comap({"robot", "add", "--domain", domain, "--id", "later", "--timeout", "30"},
+                                      "add-later.log");
+  EXPECT_NE(later.find("robot 'later' added"), std::string::npos) << later;
+  EXPECT_TRUE(run.wait([&] { return run.alive("later") && run.alive("early"); }, 60s));
+}
+
 TEST(Supervision, AServiceThatCrashesInALoopIsGivenUpOnAfterTheLimit) {
   UpRun run("loop");
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
