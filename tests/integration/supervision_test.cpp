@@ -288,5 +288,22 @@ TEST(Supervision, AServiceThatCrashesInALoopIsGivenUpOnAfterTheLimit) {
             std::string::npos);
 }
 
+TEST(Supervision, WithNoRestartTheFirstExitStopsEverything) {
+  UpRun run("no-restart");
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  setenv("COMAP_UP_EXTRA_ARGS_PLANNER", "--no-such-option", 1);
+  run.start_up({"--scene", "gibson-small:1", "--no-restart"});
+  unsetenv("COMAP_UP_EXTRA_ARGS_PLANNER");
+  const auto deadline = Clock::now() + 120s;
+  while (run.up().running() && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
+  ASSERT_FALSE(run.up().running()) << run.up_log();
+  EXPECT_EQ(run.up().exit_code(), 1);
+  const std::string log = run.up_log();
+  EXPECT_TRUE(std::regex_search(log, std::regex("comap up: planner exited with code [0-9]+ \\(see .*planner.log\\); "
+                                                "restarts are off \\(--no-restart\\); stopping the others")))
+      << log;
+  EXPECT_EQ(log.find("restart 1"), std::string::npos) << log;
+}
+
 }  // namespace
 }  // namespace comap
