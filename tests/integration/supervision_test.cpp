@@ -274,9 +274,13 @@ TEST(Supervision, AServiceThatCrashesInALoopIsGivenUpOnAfterTheLimit) {
   ASSERT_FALSE(run.up().running()) << run.up_log();
   EXPECT_EQ(run.up().exit_code(), 1);
   const std::string log = run.up_log();
+  // Immediate, then doubling from the policy's 0.25 s.
+  const char* delays[] = {"0.00", "0.25", "0.50"};
   for (int k = 1; k <= 3; ++k)
     EXPECT_TRUE(std::regex_search(log, std::regex("comap up: planner \\(pid [0-9]+\\) exited with code [0-9]+ after "
-                                                  "[0-9.]+ s up; restart " + std::to_string(k) + " ")))
+                                                  "[0-9.]+ s up; restart " + std::to_string(k) + " \\(" +
+                                                  std::to_string(k) + " within 60 s\\) after " + delays[k - 1] +
+                                                  " s: pid [0-9]+\n")))
         << log;
   EXPECT_TRUE(std::regex_search(log, std::regex("comap up: planner exited 4 times within 60 s \\(the last time: "
                                                 "exited with code [0-9]+\\); giving up \\(see .*planner.log\\); "
