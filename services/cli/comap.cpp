@@ -21,7 +21,6 @@
 #include <iostream>
 #include <map>
 #include <random>
-#include <set>
 #include <sstream>
 #include <thread>
 
@@ -36,9 +35,9 @@
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"
-#include "fleet_keeper.hpp"
 #include "recorder.hpp"
 #include "services.hpp"
+#include "sim_restarts.hpp"
 
 namespace fs = std::filesystem;
 using namespace comap;
@@ -280,44 +279,15 @@ int run_up(const Common& common, cli::ServiceSpec r, const cli::RestartPolicy& p
   fs::remove(r.mapping_state);
   comap::dds::install_stop_handlers();
 
-  // The simulator's world lives only in its process: a restarted simulator
-  // cannot go on with the episode it was in, so it starts the next one
-  // (seeded as that episode would have been), which the episode it was in
-  // tells, seen here on sim/episode.
-  comap::dds::Participant participant(r.domain, "comap-up", r.profile);
-  comap::dds::Reader<msg::EpisodeStatusPubSubType> episodes(participant, comap::dds::topics::kEpisode,
-                                                           comap::dds::topics::state_stream());
-  std::optional<std::uint32_t> episode_seen;
-  auto take_episodes = [&] {
-    while (auto e = episodes.take()) episode_seen = std::max(episode_seen.value_or(0), e->episode());
-  };
   auto say = [](const std::string& line) {
     std::fprintf(stderr, "comap up: %s\n", line.c_str());
     std::fflush(stderr);
   };
-  std::set<RobotId> initial_robots;
-  for (int i = 0; i < r.robots; ++i) initial_robots.insert(RobotId("robot_" + std::to_string(i)));
-  cli::FleetKeeper fleet(participant, initial_robots, say);
-  bool sim_started = false;
+  comap::dds::Participant participant(r.domain, "comap-up", r.profile);
+  cli::SimulatorRestarts sim_restarts(participant, r, say);
   auto launches = cli::service_launches(r);
   for (auto& l : launches) {
-    auto args = l.name == "sim" ? std::function<std::vector<std::string>()>([&] {
-      take_episodes();
-      const bool restart = sim_started;
-      sim_started = true;
-      cli::ServiceSpec s = r;
-      if (episode_seen) {
-        s.first_episode = *episode_seen + 1;
-        const auto skipped = s.first_episode - r.first_episode;
-        s.seed = r.seed + skipped;
-        if (r.episodes > 0) s.episodes = std::max(1, r.episodes - static_cast<int>(skipped));
-        std::fprintf(stderr, "comap up: episode %u was lost with the simulator (its world lives only in its process); "
-                     "the restarted simulator starts episode %u\n", *episode_seen, s.first_episode);
-      }
-      if (restart) fleet.simulator_restarted(s.first_episode);
-      return cli::service_args(s, "sim");
-    })
-                                : l.args;
+    auto args = l.name == "sim" ? [&sim_restarts] { return sim_restarts.args(); } : l.args;
     l.args = [args, extra = extra_args(l.name)] {
       auto a = args();
       a.insert(a.end(), extra.begin(), extra.end());
@@ -345,8 +315,7 @@ int run_up(const Common& common, cli::ServiceSpec r, const cli::RestartPolicy& p
   std::fflush(stdout);
   int code = 0;
   while (!comap::dds::stop_requested()) {
-    take_episodes();
-    fleet.poll();
+    sim_restarts.poll();
     if (auto why = supervisor.poll()) {
       std::fprintf(stderr, "comap up: %s; stopping the others\n", why->c_str());
       code = 1;

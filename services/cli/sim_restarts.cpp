@@ -1,6 +1,8 @@
-#include "fleet_keeper.hpp"
+#include "sim_restarts.hpp"
 
 #include <unistd.h>
+
+#include <algorithm>
 
 #include "comap/dds/topics.hpp"
 
@@ -9,16 +11,41 @@ namespace comap::cli {
 namespace t = dds::topics;
 using namespace std::chrono_literals;
 
-FleetKeeper::FleetKeeper(dds::Participant& participant, std::set<RobotId> initial,
-                         std::function<void(const std::string&)> log)
-    : roster_(participant),
+SimulatorRestarts::SimulatorRestarts(dds::Participant& participant, ServiceSpec spec,
+                                     std::function<void(const std::string&)> log)
+    : spec_(std::move(spec)),
+      log_(std::move(log)),
+      roster_(participant),
       spawn_(participant, t::kSpawn, t::stream()),
       replies_(participant, t::kFleetReply, t::stream()),
-      episodes_(participant, t::kEpisode, t::state_stream()),
-      initial_(std::move(initial)),
-      log_(std::move(log)) {}
+      episodes_(participant, t::kEpisode, t::state_stream()) {
+  for (int i = 0; i < spec_.robots; ++i) initial_.insert(RobotId("robot_" + std::to_string(i)));
+}
 
-void FleetKeeper::poll() {
+std::vector<std::string> SimulatorRestarts::args() {
+  poll();
+  ServiceSpec s = spec_;
+  if (!started_) {
+    started_ = true;
+    return service_args(s, "sim");
+  }
+  if (episode_seen_) {
+    s.first_episode = *episode_seen_ + 1;
+    const std::uint32_t skipped = s.first_episode - spec_.first_episode;
+    s.seed = spec_.seed + skipped;
+    if (spec_.episodes > 0) s.episodes = std::max(1, spec_.episodes - static_cast<int>(skipped));
+    log_("episode " + std::to_string(*episode_seen_) + " was lost with the simulator (its world lives only in its "
+         "process); the restarted simulator starts episode " + std::to_string(s.first_episode));
+  }
+  for (const RobotId& id : known_) pending_.emplace(id, "comap-up-" + std::to_string(getpid()) + ":" + id.str());
+  pending_since_ = std::chrono::steady_clock::now();
+  last_sent_ = {};
+  restarted_episode_ = s.first_episode;
+  stepping_ = false;
+  return service_args(s, "sim");
+}
+
+void SimulatorRestarts::poll() {
   using Kind = dds::FleetRoster::Event::Kind;
   for (const auto& e : roster_.poll()) {
     if (e.info.source() != "sim" || initial_.count(e.id)) continue;
@@ -36,8 +63,10 @@ void FleetKeeper::poll() {
       break;
     }
   }
-  while (auto e = episodes_.take())
+  while (auto e = episodes_.take()) {
+    episode_seen_ = std::max(episode_seen_.value_or(0), e->episode());
     if (e->episode() >= restarted_episode_ && e->step() >= 1) stepping_ = true;
+  }
   if (pending_.empty()) return;
   const auto now = std::chrono::steady_clock::now();
   if (now - pending_since_ > 60s) {
@@ -54,16 +83,6 @@ void FleetKeeper::poll() {
     r.robot_id(id.str());
     spawn_.write(r);
   }
-}
-
-void FleetKeeper::simulator_restarted(std::uint32_t episode) {
-  poll();
-  restarted_episode_ = episode;
-  stepping_ = false;
-  for (const RobotId& id : known_)
-    pending_.emplace(id, "comap-up-" + std::to_string(getpid()) + ":" + id.str());
-  pending_since_ = std::chrono::steady_clock::now();
-  last_sent_ = {};
 }
 
 }  // namespace comap::cli
