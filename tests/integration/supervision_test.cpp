@@ -237,6 +237,31 @@ TEST(Supervision, EachServiceKilledUnderComapUpIsRestartedAndTheFleetCarriesOn) 
   EXPECT_TRUE(run.up().running());
 }
 
+TEST(Supervision, ComapUpWithoutModeOptionsKeepsTheFleetUpEpisodeAfterEpisodeWithTheRobotsThatJoined) {
+  UpRun run("stays-up");
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  // No --mode, no --episodes: real time, until stopped. Short episodes, so
+  // that several pass.
+  run.start_up({"--scene", "gibson-small:1", "--robots", "2", "--max-steps", "30", "--rate-hz", "20"});
+  ASSERT_TRUE(run.wait([&] { return run.tick && run.tick->step() >= 5; }, 120s)) << run.up_log();
+  const std::string domain = std::to_string(run.domain());
+  EXPECT_NE(run.up_log().find("real time at 20 Hz, episode after episode until stopped"), std::string::npos)
+      << run.up_log();
+  EXPECT_NE(run.up_log().find("add a robot:  comap robot add --domain " + domain + "\n"), std::string::npos)
+      << run.up_log();
+  const std::string first = run.comap({"robot", "add", "--domain", domain, "--id", "early", "--timeout", "30"},
+                                      "add-early.log");
+  ASSERT_NE(first.find("robot 'early' added"), std::string::npos) << first;
+  const std::uint32_t joined_in = run.tick->episode();
+  // Two episodes later the fleet still takes robots, and keeps the first.
+  ASSERT_TRUE(run.wait([&] { return run.tick->episode() >= joined_in + 2 && run.tick->step() >= 1; }, 120s));
+  EXPECT_TRUE(run.alive("early")) << "robots alive in episode " << run.tick->episode();
+  const std::string later = run.comap({"robot", "add", "--domain", domain, "--id", "later", "--timeout", "30"},
+                                      "add-later.log");
+  EXPECT_NE(later.find("robot 'later' added"), std::string::npos) << later;
+  EXPECT_TRUE(run.wait([&] { return run.alive("later") && run.alive("early"); }, 60s));
+}
+
 TEST(Supervision, AServiceThatCrashesInALoopIsGivenUpOnAfterTheLimit) {
   UpRun run("loop");
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
@@ -249,9 +274,13 @@ TEST(Supervision, AServiceThatCrashesInALoopIsGivenUpOnAfterTheLimit) {
   ASSERT_FALSE(run.up().running()) << run.up_log();
   EXPECT_EQ(run.up().exit_code(), 1);
   const std::string log = run.up_log();
+  // Immediate, then doubling from the policy's 0.25 s.
+  const char* delays[] = {"0.00", "0.25", "0.50"};
   for (int k = 1; k <= 3; ++k)
     EXPECT_TRUE(std::regex_search(log, std::regex("comap up: planner \\(pid [0-9]+\\) exited with code [0-9]+ after "
-                                                  "[0-9.]+ s up; restart " + std::to_string(k) + " ")))
+                                                  "[0-9.]+ s up; restart " + std::to_string(k) + " \\(" +
+                                                  std::to_string(k) + " within 60 s\\) after " + delays[k - 1] +
+                                                  " s: pid [0-9]+\n")))
         << log;
   EXPECT_TRUE(std::regex_search(log, std::regex("comap up: planner exited 4 times within 60 s \\(the last time: "
                                                 "exited with code [0-9]+\\); giving up \\(see .*planner.log\\); "
@@ -261,6 +290,23 @@ TEST(Supervision, AServiceThatCrashesInALoopIsGivenUpOnAfterTheLimit) {
   EXPECT_NE(read_file(fs::temp_directory_path() / ("comap-up-loop-" + std::to_string(getpid())) / "up/logs/planner.log")
                 .find("--no-such-option"),
             std::string::npos);
+}
+
+TEST(Supervision, WithNoRestartTheFirstExitStopsEverything) {
+  UpRun run("no-restart");
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  setenv("COMAP_UP_EXTRA_ARGS_PLANNER", "--no-such-option", 1);
+  run.start_up({"--scene", "gibson-small:1", "--no-restart"});
+  unsetenv("COMAP_UP_EXTRA_ARGS_PLANNER");
+  const auto deadline = Clock::now() + 120s;
+  while (run.up().running() && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
+  ASSERT_FALSE(run.up().running()) << run.up_log();
+  EXPECT_EQ(run.up().exit_code(), 1);
+  const std::string log = run.up_log();
+  EXPECT_TRUE(std::regex_search(log, std::regex("comap up: planner exited with code [0-9]+ \\(see .*planner.log\\); "
+                                                "restarts are off \\(--no-restart\\); stopping the others")))
+      << log;
+  EXPECT_EQ(log.find("restart 1"), std::string::npos) << log;
 }
 
 }  // namespace
