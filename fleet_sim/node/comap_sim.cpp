@@ -493,18 +493,23 @@ int main(int argc, char** argv) {
   CLI::App app{"comap-sim: the fleet simulator as a DDS service"};
   args.node.add_to(app);
   app.add_option("--scene", args.scene, "NAME[:SEED] preset or PATH.yaml");
-  app.add_option("--seed", args.seed, "seed for spawns and noise (the config's seed)");
+  app.add_option("--seed", args.seed, "seed for spawns and noise (the config's seed)")->check(comap::dds::seed_validator());
   app.add_option("--robots", args.robots, "robots at the start (default: the config's episode.robots)")
       ->check(CLI::Range(0, 256));
   app.add_option("--max-steps", args.max_steps, "horizon (0: the paper's, 5000 or 10000 steps)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--mode", args.mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
-  app.add_option("--rate-hz", args.rate_hz, "steps per second in real time (iGibson: 5)")->check(CLI::Range(0.1, 1000.0));
+  app.add_option("--rate-hz", args.rate_hz, "steps per second in real time (iGibson: 5)")
+      ->check(comap::dds::finite_number())
+      ->check(CLI::Range(0.1, 1000.0));
   app.add_option("--lockstep-timeout", args.lockstep_timeout_s, "seconds to wait for the map and the actions of a step")
+      ->check(comap::dds::finite_number())
       ->check(CLI::Range(0.01, 3600.0));
   app.add_option("--wait-services", args.wait_services_s, "seconds to wait for the mapping and planning services")
+      ->check(comap::dds::finite_number())
       ->check(CLI::Range(0.0, 3600.0));
-  app.add_option("--episode", args.episode, "episode number carried in every message (of the first episode)");
+  app.add_option("--episode", args.episode, "episode number carried in every message (of the first episode)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{UINT32_MAX}));  // strtoull would wrap a negative number
   app.add_option("--episodes", args.episodes,
                  "episodes one after another, the k-th with seed + k (0: until stopped)")
       ->check(CLI::NonNegativeNumber);

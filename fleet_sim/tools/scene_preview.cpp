@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "comap/core/result.hpp"
 #include "comap/sim/fleet_sim.hpp"
 #include "comap/sim/map_loader.hpp"
 #include "comap/sim/scene_generator.hpp"
@@ -24,12 +25,18 @@ int main(int argc, char** argv) {
   app.add_option("scene", spec, "PRESET:SEED (presets: gibson-small ... mp3d-large) or PATH.yaml")->required();
   app.add_option("--out", out, "PNG to write");
   app.add_option("--robots", robots, "robots to spawn in the picture")->check(CLI::Range(0, 64));
-  app.add_option("--seed", seed, "seed for the spawns");
+  app.add_option("--seed", seed, "seed for the spawns")
+      ->check(CLI::Validator([](std::string& text) { return seed_problem(text); }, "SEED"));
   app.add_option("--scale", scale, "pixels per 10 cm cell")->check(CLI::Range(1, 8));
   app.add_option("--depth", depth_out, "also write the first robot's depth image to this PNG");
   app.add_flag("--crop", crop, "crop a map larger than 48 x 48 m to its centre");
   CLI11_PARSE(app, argc, argv);
   try {
+    // Both only act on spawned robots: with none, say so rather than write nothing.
+    if (robots == 0 && !depth_out.empty())
+      throw Exception(ErrorCode::kInvalidArgument, "--depth draws the first robot's view, but --robots is 0");
+    if (robots == 0 && app.count("--seed"))
+      throw Exception(ErrorCode::kInvalidArgument, "--seed seeds the robots' spawns, but --robots is 0");
     Scene scene;
     if (spec.ends_with(".yaml") || std::filesystem::exists(spec)) {
       sim::MapLoadOptions options;
@@ -37,7 +44,8 @@ int main(int argc, char** argv) {
       scene = sim::load_ros_map(spec, {}, {}, options);
     } else {
       const auto colon = spec.find(':');
-      scene = sim::generate_scene(spec.substr(0, colon), colon == std::string::npos ? 0 : std::stoull(spec.substr(colon + 1)));
+      scene = sim::generate_scene(spec.substr(0, colon),
+                                  colon == std::string::npos ? 0 : parse_seed(spec.substr(colon + 1), "scene '" + spec + "'"));
     }
     Config config;
     config.seed = seed;

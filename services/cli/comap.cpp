@@ -18,6 +18,7 @@
 #include <iostream>
 #include <map>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "comap/core/config.hpp"
@@ -59,8 +60,31 @@ struct Common {
 
 void check_planners(const std::vector<std::string>& planners) {
   const auto valid = planning::global_planner_names();
-  for (const auto& p : planners)
+  std::string list;
+  for (const auto& p : planners) list += (list.empty() ? "" : ",") + p;
+  std::set<std::string> seen;
+  for (const auto& p : planners) {
+    if (p.empty())
+      throw Exception(ErrorCode::kInvalidArgument,
+                      "--planner '" + list + "': an empty planner name; separate names by single commas");
+    // A second run of one planner would be a second table row of the same name.
+    if (!seen.insert(p).second)
+      throw Exception(ErrorCode::kInvalidArgument, "--planner '" + list + "': '" + p + "' is given twice");
     if (std::find(valid.begin(), valid.end(), p) == valid.end()) planning::make_global_planner(p);  // throws with the list
+  }
+}
+
+/// "a,b" -> {a, b}. Empty names stay ("a,,b", "a,") so that check_planners
+/// refuses them; CLI11's delimiter would drop them without a word.
+std::vector<std::string> split_commas(const std::vector<std::string>& words) {
+  std::vector<std::string> out;
+  for (const auto& w : words) {
+    std::size_t begin = 0;
+    for (std::size_t comma; (comma = w.find(',', begin)) != std::string::npos; begin = comma + 1)
+      out.push_back(w.substr(begin, comma - begin));
+    out.push_back(w.substr(begin));
+  }
+  return out;
 }
 
 std::string shared_dir() {
@@ -109,6 +133,7 @@ int run_eval(const Common& common, const std::vector<std::string>& scenes, const
   } else {
     for (const auto& s : scenes) spec.scenes.push_back(episode::resolve_scene(s, spec.config));
   }
+  sim::check_unique_scene_names(spec.scenes);
   spec.figures_dir = (fs::path(out) / "figures").string();
   spdlog::info("effective config:\n{}", to_yaml(spec.config));
   const int total = static_cast<int>(spec.scenes.size() * spec.planners.size()) * episodes;
@@ -385,7 +410,7 @@ int main(int argc, char** argv) {
   std::uint64_t demo_seed = 1;
   std::string demo_out = "out/demo", demo_scene = "gibson-large:1", demo_planner = "coscan";
   auto* demo = app.add_subcommand("demo", "one episode, 3 robots, a procedural scene; writes maps and results.json");
-  demo->add_option("--seed", demo_seed, "seed for spawns and noise");
+  demo->add_option("--seed", demo_seed, "seed for spawns and noise")->check(comap::dds::seed_validator());
   demo->add_option("--out", demo_out, "output folder");
   demo->add_option("--scene", demo_scene, "NAME[:SEED] preset or PATH.yaml");
   demo->add_option("--planner", demo_planner, "global planner");
@@ -408,13 +433,13 @@ int main(int argc, char** argv) {
   up_cmd->add_option("--scene", up.scene, "NAME[:SEED] preset or PATH.yaml");
   up_cmd->add_option("--planner", up.planner, "global planner");
   up_cmd->add_option("--local-planner", up.local_planner, "fmm or ompl");
-  up_cmd->add_option("--seed", up.seed, "seed for spawns, noise and planners");
+  up_cmd->add_option("--seed", up.seed, "seed for spawns, noise and planners")->check(comap::dds::seed_validator());
   up_cmd->add_option("--robots", up.robots, "robots at the start")->check(CLI::Range(0, 256));
   up_cmd->add_option("--max-steps", up.max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
   up_cmd->add_option("--episodes", up.episodes, "episodes one after another, the k-th with seed + k (0: until Ctrl-C)")
       ->check(CLI::NonNegativeNumber);
   up_cmd->add_option("--mode", up.mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
-  up_cmd->add_option("--rate-hz", up.rate_hz, "steps per second in real time")->check(CLI::Range(0.1, 1000.0));
+  up_cmd->add_option("--rate-hz", up.rate_hz, "steps per second in real time")->check(comap::dds::finite_number())->check(CLI::Range(0.1, 1000.0));
   up_cmd->add_option("--out", up_out, "folder for the effective config and the services' logs");
   up_common.add(up_cmd);
 
@@ -432,14 +457,18 @@ int main(int argc, char** argv) {
   remove->add_option("id", remove_id, "the robot's id")->required();
   for (auto* c : {add, remove}) {
     robot_dds.add(c);
-    c->add_option("--timeout", robot_timeout, "seconds to wait for the simulator")->check(CLI::Range(0.1, 600.0));
+    c->add_option("--timeout", robot_timeout, "seconds to wait for the simulator")
+        ->check(comap::dds::finite_number())
+        ->check(CLI::Range(0.1, 600.0));
   }
 
   DdsOptions status_dds;
   double status_wait = 1.5;
   auto* status = app.add_subcommand("status", "the services, the episode and the robots on a domain");
   status_dds.add(status);
-  status->add_option("--wait", status_wait, "seconds to listen")->check(CLI::Range(0.1, 600.0));
+  status->add_option("--wait", status_wait, "seconds to listen")
+      ->check(comap::dds::finite_number())
+      ->check(CLI::Range(0.1, 600.0));
 
   std::vector<std::string> scenes, planners;
   std::string suite, out = "out/eval", local_planner = "fmm";
@@ -449,10 +478,10 @@ int main(int argc, char** argv) {
   auto* scene_opt = eval->add_option("--scene", scenes, "NAME[:SEED] preset (gibson-small ... mp3d-large) or PATH.yaml");
   auto* suite_opt = eval->add_option("--suite", suite, "gibson-like, mp3d-like or real");
   scene_opt->excludes(suite_opt);
-  eval->add_option("--planner", planners, "comma-separated global planners")->delimiter(',')->required();
+  eval->add_option("--planner", planners, "comma-separated global planners")->required();
   eval->add_option("--robots", robots, "robots per episode")->check(CLI::Range(1, 256));
   eval->add_option("--episodes", episodes, "episodes per scene and planner")->check(CLI::Range(1, 100000));
-  eval->add_option("--seed", seed, "seed of the run");
+  eval->add_option("--seed", seed, "seed of the run")->check(comap::dds::seed_validator());
   eval->add_option("--max-steps", max_steps, "horizon (0: the paper's, 5000 or 10000 steps)")->check(CLI::NonNegativeNumber);
   eval->add_option("--jobs", jobs, "episodes run in parallel")->check(CLI::Range(1, 256));
   eval->add_option("--scenes-per-bin", per_bin, "scenes per size bin in a procedural suite")->check(CLI::Range(1, 1000));
@@ -474,8 +503,8 @@ int main(int argc, char** argv) {
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
     if (*status) return run_status(status_dds, status_wait);
     if (scenes.empty() && suite.empty()) throw Exception(ErrorCode::kInvalidArgument, "comap eval: give --scene or --suite");
-    return run_eval(eval_common, scenes, suite, planners, robots, episodes, seed, max_steps, jobs, per_bin, local_planner,
-                    out);
+    return run_eval(eval_common, scenes, suite, split_commas(planners), robots, episodes, seed, max_steps, jobs, per_bin,
+                    local_planner, out);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "comap: %s\n", e.what());
     return 1;

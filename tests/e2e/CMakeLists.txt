@@ -37,3 +37,4 @@ string(REPEAT "r" 65 long_id)
 comap_program_error(robot_process_long_id comap-robot "--id: robot id longer than 64 characters" --domain 224 --id ${long_id})
 comap_program_error(robot_process_as_sim comap-robot "--source 'sim' is the simulator's own robots'"
   --domain 224 --id scout --source sim)
+include(${CMAKE_CURRENT_SOURCE_DIR}/inputs.cmake)

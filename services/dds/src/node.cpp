@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <malloc.h>
 
@@ -33,6 +34,20 @@ void NodeArgs::add_to(CLI::App& app) {
   app.add_option("--profile", profile, "Fast DDS XML profile (default: the loopback profile, or $COMAP_DDS_PROFILE)");
   app.add_option("--health-every", health_every, "steps between health lines in the log")->check(CLI::PositiveNumber);
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
+}
+
+CLI::Validator seed_validator() {
+  return CLI::Validator([](std::string& text) { return seed_problem(text); }, "SEED");
+}
+
+CLI::Validator finite_number() {
+  return CLI::Validator(
+      [](std::string& text) {
+        double v = 0;
+        return CLI::detail::lexical_cast(text, v) && !std::isfinite(v) ? "expected a finite number, got '" + text + "'"
+                                                                       : std::string();
+      },
+      "FINITE");
 }
 
 Config NodeArgs::load_config() const {

@@ -255,7 +255,7 @@ int main(int argc, char** argv) {
   args.node.add_to(app);
   app.add_option("--planner", args.planner, "global planner: nearest, greedy, vorseg, mtsp, coscan");
   app.add_option("--local-planner", args.local_planner, "fmm or ompl");
-  app.add_option("--seed", args.seed, "seed of the planners (the config's seed)");
+  app.add_option("--seed", args.seed, "seed of the planners (the config's seed)")->check(comap::dds::seed_validator());
   app.add_flag("--realtime", args.realtime,
                "the simulator runs in real time: poses best effort, and only the latest tick is decided");
   CLI11_PARSE(app, argc, argv);

@@ -17,6 +17,7 @@
 
 namespace CLI {
 class App;
+class Validator;
 }
 
 namespace comap::dds {
@@ -34,6 +35,14 @@ struct NodeArgs {
   /// The config file with the overrides applied; throws comap::Exception naming the bad key.
   Config load_config() const;
 };
+
+/// The check of a --seed option: CLI11 alone would wrap "-5" to 2^64 - 5 and
+/// take a value beyond 64 bits as 2^64 - 1. Fails with seed_problem()'s text.
+CLI::Validator seed_validator();
+
+/// The check of a floating-point option, ahead of its CLI::Range: the range
+/// lets "nan" through (every comparison with NaN is false).
+CLI::Validator finite_number();
 
 /// A service's main once its options are parsed: logs as `name` at
 /// args.log_level, installs the stop handlers, keeps freed memory, loads the
