@@ -493,11 +493,12 @@ int main(int argc, char** argv) {
   CLI::App app{"comap-sim: the fleet simulator as a DDS service"};
   args.node.add_to(app);
   app.add_option("--scene", args.scene, "NAME[:SEED] preset or PATH.yaml");
-  app.add_option("--seed", args.seed, "seed for spawns and noise (the config's seed)")->check(comap::dds::seed_validator());
+  app.add_option("--seed", args.seed, "seed for spawns and noise (the config's seed)")
+      ->check(comap::dds::seed_validator());
   app.add_option("--robots", args.robots, "robots at the start (default: the config's episode.robots)")
       ->check(CLI::Range(0, 256));
   app.add_option("--max-steps", args.max_steps, "horizon (0: the paper's, 5000 or 10000 steps)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(comap::dds::integer_at_least(0));
   app.add_option("--mode", args.mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--rate-hz", args.rate_hz, "steps per second in real time (iGibson: 5)")
       ->check(comap::dds::finite_number())
@@ -512,7 +513,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{UINT32_MAX}));  // strtoull would wrap a negative number
   app.add_option("--episodes", args.episodes,
                  "episodes one after another, the k-th with seed + k (0: until stopped)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(comap::dds::integer_at_least(0));
   CLI11_PARSE(app, argc, argv);
   return comap::dds::run_node(
       "comap-sim", args.node,

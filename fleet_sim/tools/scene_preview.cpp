@@ -44,8 +44,9 @@ int main(int argc, char** argv) {
       scene = sim::load_ros_map(spec, {}, {}, options);
     } else {
       const auto colon = spec.find(':');
-      scene = sim::generate_scene(spec.substr(0, colon),
-                                  colon == std::string::npos ? 0 : parse_seed(spec.substr(colon + 1), "scene '" + spec + "'"));
+      const std::uint64_t scene_seed =
+          colon == std::string::npos ? 0 : parse_seed(spec.substr(colon + 1), "scene '" + spec + "'");
+      scene = sim::generate_scene(spec.substr(0, colon), scene_seed);
     }
     Config config;
     config.seed = seed;

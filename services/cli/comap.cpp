@@ -417,7 +417,7 @@ int main(int argc, char** argv) {
   int demo_max_steps = 0;
   bool demo_inproc = false;
   DdsOptions demo_dds;
-  demo->add_option("--max-steps", demo_max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
+  demo->add_option("--max-steps", demo_max_steps, "horizon (0: the paper's)")->check(comap::dds::integer_at_least(0));
   demo->add_flag("--inproc", demo_inproc, "run the episode in this process instead of as DDS services");
   demo_dds.add(demo, "DDS domain id (default: a random one in 201..219, private to this demo)");
   demo_common.add(demo);
@@ -435,11 +435,13 @@ int main(int argc, char** argv) {
   up_cmd->add_option("--local-planner", up.local_planner, "fmm or ompl");
   up_cmd->add_option("--seed", up.seed, "seed for spawns, noise and planners")->check(comap::dds::seed_validator());
   up_cmd->add_option("--robots", up.robots, "robots at the start")->check(CLI::Range(0, 256));
-  up_cmd->add_option("--max-steps", up.max_steps, "horizon (0: the paper's)")->check(CLI::NonNegativeNumber);
+  up_cmd->add_option("--max-steps", up.max_steps, "horizon (0: the paper's)")->check(comap::dds::integer_at_least(0));
   up_cmd->add_option("--episodes", up.episodes, "episodes one after another, the k-th with seed + k (0: until Ctrl-C)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(comap::dds::integer_at_least(0));
   up_cmd->add_option("--mode", up.mode, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
-  up_cmd->add_option("--rate-hz", up.rate_hz, "steps per second in real time")->check(comap::dds::finite_number())->check(CLI::Range(0.1, 1000.0));
+  up_cmd->add_option("--rate-hz", up.rate_hz, "steps per second in real time")
+      ->check(comap::dds::finite_number())
+      ->check(CLI::Range(0.1, 1000.0));
   up_cmd->add_option("--out", up_out, "folder for the effective config and the services' logs");
   up_common.add(up_cmd);
 
@@ -482,7 +484,8 @@ int main(int argc, char** argv) {
   eval->add_option("--robots", robots, "robots per episode")->check(CLI::Range(1, 256));
   eval->add_option("--episodes", episodes, "episodes per scene and planner")->check(CLI::Range(1, 100000));
   eval->add_option("--seed", seed, "seed of the run")->check(comap::dds::seed_validator());
-  eval->add_option("--max-steps", max_steps, "horizon (0: the paper's, 5000 or 10000 steps)")->check(CLI::NonNegativeNumber);
+  eval->add_option("--max-steps", max_steps, "horizon (0: the paper's, 5000 or 10000 steps)")
+      ->check(comap::dds::integer_at_least(0));
   eval->add_option("--jobs", jobs, "episodes run in parallel")->check(CLI::Range(1, 256));
   eval->add_option("--scenes-per-bin", per_bin, "scenes per size bin in a procedural suite")->check(CLI::Range(1, 1000));
   eval->add_option("--local-planner", local_planner, "fmm or ompl");
@@ -503,8 +506,8 @@ int main(int argc, char** argv) {
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
     if (*status) return run_status(status_dds, status_wait);
     if (scenes.empty() && suite.empty()) throw Exception(ErrorCode::kInvalidArgument, "comap eval: give --scene or --suite");
-    return run_eval(eval_common, scenes, suite, split_commas(planners), robots, episodes, seed, max_steps, jobs, per_bin,
-                    local_planner, out);
+    return run_eval(eval_common, scenes, suite, split_commas(planners), robots, episodes, seed, max_steps, jobs,
+                    per_bin, local_planner, out);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "comap: %s\n", e.what());
     return 1;

@@ -79,3 +79,7 @@ comap_input_test(nan_rate FAIL "--rate-hz: expected a finite number, got 'nan'" 
 comap_input_test(nan_wait FAIL "--wait: expected a finite number, got 'nan'" comap status --domain 226 --wait nan)
 comap_input_test(nan_lockstep_timeout FAIL "--lockstep-timeout: expected a finite number, got 'nan'"
   comap-sim --domain 226 --lockstep-timeout nan)
+comap_input_test(bad_max_steps FAIL "--max-steps: expected an integer >= 0, got 'many'"
+  comap eval --scene gibson-small:1 --planner greedy --max-steps many)
+comap_input_test(bad_health_every FAIL "--health-every: expected an integer >= 1, got '0'"
+  comap-planner --domain 226 --health-every 0)

@@ -32,7 +32,7 @@ void NodeArgs::add_to(CLI::App& app) {
   app.add_option("--config", config_file, "YAML config (config/default.yaml lists every key)");
   app.add_option("--set", overrides, "override one config key, e.g. --set planning.global_period_steps=20");
   app.add_option("--profile", profile, "Fast DDS XML profile (default: the loopback profile, or $COMAP_DDS_PROFILE)");
-  app.add_option("--health-every", health_every, "steps between health lines in the log")->check(CLI::PositiveNumber);
+  app.add_option("--health-every", health_every, "steps between health lines in the log")->check(integer_at_least(1));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
 }
 
@@ -48,6 +48,17 @@ CLI::Validator finite_number() {
                                                                        : std::string();
       },
       "FINITE");
+}
+
+CLI::Validator integer_at_least(int lo) {
+  return CLI::Validator(
+      [lo](std::string& text) {
+        std::int64_t v = 0;
+        return CLI::detail::lexical_cast(text, v) && v >= lo
+                   ? std::string()
+                   : "expected an integer >= " + std::to_string(lo) + ", got '" + text + "'";
+      },
+      "INT>=" + std::to_string(lo));
 }
 
 Config NodeArgs::load_config() const {

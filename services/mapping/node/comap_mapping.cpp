@@ -284,9 +284,10 @@ int main(int argc, char** argv) {
   comap::MappingArgs args;
   CLI::App app{"comap-mapping: the mapping service (depth frames in, map updates and snapshots out)"};
   args.node.add_to(app);
-  app.add_option("--snapshot-every", args.snapshot_every, "steps between map snapshots")->check(CLI::PositiveNumber);
+  app.add_option("--snapshot-every", args.snapshot_every, "steps between map snapshots")
+      ->check(comap::dds::integer_at_least(1));
   app.add_option("--strength", args.strength, "ownership strength: the strongest live mapping service is followed")
-      ->check(CLI::NonNegativeNumber);
+      ->check(comap::dds::integer_at_least(0));
   app.add_flag("--best-effort", args.best_effort, "take sensor/depth best effort (for a simulator in real-time mode)");
   app.add_option("--name", args.name, "instance name on services/health (e.g. mapping-standby)");
   app.add_option("--state", args.state_file,

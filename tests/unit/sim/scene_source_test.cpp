@@ -55,7 +55,8 @@ TEST(SceneSource, ANameTakenTwiceInARunNamesBothSpecs) {
   EXPECT_THAT([&] { check_unique_scene_names({resolve_scene(a, c), resolve_scene(b, c)}); },
               ThrowsMessage<Exception>(AllOf(HasSubstr("scenes '" + a + "' and '" + b + "' are both named 'room'"),
                                              HasSubstr("rename one"))));
-  EXPECT_THAT([&] { check_unique_scene_names({resolve_scene("gibson-small:3", c), resolve_scene("gibson-small:3", c)}); },
+  const SceneSource twice = resolve_scene("gibson-small:3", c);
+  EXPECT_THAT([&] { check_unique_scene_names({twice, twice}); },
               ThrowsMessage<Exception>(HasSubstr("scene 'gibson-small:3' is given twice")));
   // A preset without a seed is seed 1: the same scene under two specs.
   EXPECT_THAT([&] { check_unique_scene_names({resolve_scene("gibson-small", c), resolve_scene("gibson-small:1", c)}); },

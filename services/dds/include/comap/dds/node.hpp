@@ -44,6 +44,11 @@ CLI::Validator seed_validator();
 /// lets "nan" through (every comparison with NaN is false).
 CLI::Validator finite_number();
 
+/// The check of an integer option with a lower bound, in the config's words
+/// ("expected an integer >= 0, got 'x'"); CLI::NonNegativeNumber's message
+/// spells out the largest double as its upper bound.
+CLI::Validator integer_at_least(int lo);
+
 /// A service's main once its options are parsed: logs as `name` at
 /// args.log_level, installs the stop handlers, keeps freed memory, loads the
 /// config, lets `adjust` apply the service's own options to it (and check
