@@ -64,3 +64,4 @@ comap_cli_error(robot_remove_odd_id "robot remove: robot id 'a b' has a characte
   robot remove --domain 222 "a b" --timeout 1)
 comap_program_error(robot_process_as_sim comap-robot "--source 'sim' is the simulator's own robots'"
   --domain 224 --id scout --source sim)
+include(${CMAKE_CURRENT_SOURCE_DIR}/inputs.cmake)

@@ -276,7 +276,7 @@ int main(int argc, char** argv) {
   app.add_option("--planner", args.planner, "global planner: " + CLI::detail::join(comap::planning::global_planner_names(), ", "));
   app.add_option("--local-planner", args.local_planner,
                  "local planner: " + CLI::detail::join(comap::planning::local_planner_names(), ", "));
-  app.add_option("--seed", args.seed, "seed of the planners (the config's seed)");
+  app.add_option("--seed", args.seed, "seed of the planners (the config's seed)")->check(comap::dds::seed_validator());
   app.add_flag("--realtime", args.realtime,
                "the simulator runs in real time: poses best effort, and only the latest tick is decided");
   CLI11_PARSE(app, argc, argv);
