@@ -15,9 +15,8 @@ foreach(program comap comap-sim comap-mapping comap-planner comap-robot comap-sc
   endif()
   list(APPEND commits "${commit}")
 endforeach()
+# Not compared across programs: after a partial build (./dev demo builds four
+# of the six) the others rightly name the commit they were built from.
 list(REMOVE_DUPLICATES commits)
-list(LENGTH commits n)
-if(NOT n EQUAL 1)
-  message(FATAL_ERROR "the programs name different commits: ${commits}")
-endif()
-message(STATUS "every program: ${VERSION}, commit ${commits}")
+string(JOIN ", " commits ${commits})
+message(STATUS "every program answers version ${VERSION}; commits: ${commits}")
