@@ -18,8 +18,8 @@
 #include <optional>
 #include <thread>
 
-#include "comap/dds/convert.hpp"
 #include "comap/core/version.hpp"
+#include "comap/dds/convert.hpp"
 #include "comap/dds/node.hpp"
 #include "comap/dds/roster.hpp"
 #include "comap/dds/topics.hpp"

@@ -21,8 +21,8 @@
 #include <set>
 #include <thread>
 
-#include "comap/dds/convert.hpp"
 #include "comap/core/version.hpp"
+#include "comap/dds/convert.hpp"
 #include "comap/dds/map_replica.hpp"
 #include "comap/dds/node.hpp"
 #include "comap/dds/roster.hpp"
@@ -497,7 +497,8 @@ int main(int argc, char** argv) {
   app.option_defaults()->always_capture_default();
   app.set_version_flag("--version", comap::version_line("comap-sim"));
   args.node.add_to(app);
-  app.add_option("--scene", args.scene, "NAME[:SEED] (NAME: " + CLI::detail::join(comap::sim::scene_preset_names(), ", ") + ") or PATH.yaml");
+  app.add_option("--scene", args.scene,
+                 "NAME[:SEED] (NAME: " + CLI::detail::join(comap::sim::scene_preset_names(), ", ") + ") or PATH.yaml");
   app.add_option("--seed", args.seed, "seed for spawns and noise (the config's seed)");
   app.add_option("--robots", args.robots, "robots at the start (-1: the config's episode.robots)")
       ->check(CLI::Range(0, 256));

@@ -25,7 +25,9 @@ int main(int argc, char** argv) {
   int robots = 3, scale = 3;
   std::uint64_t seed = 1;
   bool crop = false;
-  app.add_option("scene", spec, "NAME[:SEED] (NAME: " + CLI::detail::join(sim::scene_preset_names(), ", ") + ") or PATH.yaml")->required();
+  app.add_option("scene", spec,
+                 "NAME[:SEED] (NAME: " + CLI::detail::join(sim::scene_preset_names(), ", ") + ") or PATH.yaml")
+      ->required();
   app.add_option("--out", out, "PNG to write");
   app.add_option("--robots", robots, "robots to spawn in the picture")->check(CLI::Range(0, 64));
   app.add_option("--seed", seed, "seed for the spawns");

@@ -463,9 +463,12 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   auto* eval = app.add_subcommand("eval", "every planner on every scene, the paper's way; writes results and figures");
   auto* scene_opt = eval->add_option("--scene", scenes, scene_help);
-  auto* suite_opt = eval->add_option("--suite", suite, "gibson-like, mp3d-like or real (the floor plans in ../shared/scenes/real)");
+  auto* suite_opt =
+      eval->add_option("--suite", suite, "gibson-like, mp3d-like or real (the floor plans in ../shared/scenes/real)");
   scene_opt->excludes(suite_opt);
-  eval->add_option("--planner", planners, "comma-separated global planners: " + names(planning::global_planner_names()))->delimiter(',')->required();
+  eval->add_option("--planner", planners, "comma-separated global planners: " + names(planning::global_planner_names()))
+      ->delimiter(',')
+      ->required();
   eval->add_option("--robots", robots, "robots per episode")->check(CLI::Range(1, 256));
   eval->add_option("--episodes", episodes, "episodes per scene and planner")->check(CLI::Range(1, 100000));
   eval->add_option("--seed", seed, "seed of the run");

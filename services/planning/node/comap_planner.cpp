@@ -259,7 +259,8 @@ int main(int argc, char** argv) {
   app.option_defaults()->always_capture_default();
   app.set_version_flag("--version", comap::version_line("comap-planner"));
   args.node.add_to(app);
-  app.add_option("--planner", args.planner, "global planner: " + CLI::detail::join(comap::planning::global_planner_names(), ", "));
+  app.add_option("--planner", args.planner,
+                 "global planner: " + CLI::detail::join(comap::planning::global_planner_names(), ", "));
   app.add_option("--local-planner", args.local_planner,
                  "local planner: " + CLI::detail::join(comap::planning::local_planner_names(), ", "));
   app.add_option("--seed", args.seed, "seed of the planners (the config's seed)");
