@@ -1,5 +1,6 @@
 add_subdirectory(dds)
 add_subdirectory(mapping)
 add_subdirectory(planning)
+add_subdirectory(plot)
 add_subdirectory(episode)
 add_subdirectory(cli)

@@ -6,6 +6,7 @@
 //   comap robot add [--id ID] [--near ID | --pose x,y,theta]
 //   comap robot remove ID
 //   comap status                                     services, episode, robots on the domain
+//   comap plot RESULTS.json... [--out DIR]           the figures of evaluations, drawn again
 // Every subcommand that talks DDS takes --domain and --profile (default: the
 // loopback profile, which keeps all traffic on 127.0.0.1).
 #include <CLI/CLI.hpp>
@@ -18,6 +19,7 @@
 #include <iostream>
 #include <map>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "comap/core/config.hpp"
@@ -29,9 +31,11 @@
 #include "comap/dds/roster.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
+#include "comap/episode/figures.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"
+#include "comap/plot/learning.hpp"
 #include "recorder.hpp"
 #include "services.hpp"
 
@@ -104,9 +108,7 @@ int run_eval(const Common& common, const std::vector<std::string>& scenes, const
   spec.suite = suite;
   if (!suite.empty()) {
     spec.scenes = episode::suite_scenes(suite, per_bin, shared_dir(), spec.config);
-    spec.binning = suite == "gibson-like" ? episode::Binning::kGibson
-                   : suite == "mp3d-like" ? episode::Binning::kMatterport
-                                          : episode::Binning::kPerScene;
+    spec.binning = episode::binning_of_suite(suite);
   } else {
     for (const auto& s : scenes) spec.scenes.push_back(episode::resolve_scene(s, spec.config));
   }
@@ -124,6 +126,27 @@ int run_eval(const Common& common, const std::vector<std::string>& scenes, const
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "\n" << table << "\nwrote " << out << "/results.json, results.csv, table.md and figures/ in "
             << static_cast<int>(s) << " s\n";
+  return 0;
+}
+
+/// The figures of results.json files (and of learning logs, *.csv), as eval draws them.
+int run_plot(const std::vector<std::string>& files, const std::string& out) {
+  std::set<std::string> written;
+  for (const auto& file : files) {
+    std::vector<std::string> pngs;
+    if (fs::path(file).extension() == ".csv") {
+      const std::string stem = (fs::path(out) / (fs::path(file).stem().string() + "__learning")).string();
+      pngs.push_back(plot::write_learning_curves(plot::read_learning_log(file), "learning curves: " + file, stem).png);
+    } else {
+      pngs = episode::write_eval_figures(episode::read_eval_figures(file), out);
+    }
+    for (const auto& png : pngs) {
+      // Two inputs drawing the same figure would leave only the last one's.
+      if (!written.insert(png).second)
+        throw Exception(ErrorCode::kAlreadyExists, "comap plot: '" + file + "' draws '" + png + "' again (another input has the same scene or suite): plot them into separate --out folders");
+      std::printf("wrote %s and .svg\n", png.c_str());
+    }
+  }
   return 0;
 }
 
@@ -469,6 +492,12 @@ int main(int argc, char** argv) {
   eval->add_option("--out", out, "output folder");
   eval_common.add(eval);
 
+  std::vector<std::string> plot_files;
+  std::string plot_out = "out/figures";
+  auto* plot_cmd = app.add_subcommand("plot", "draw the figures of results.json files (and learning logs, *.csv) again");
+  plot_cmd->add_option("files", plot_files, "results.json files that comap eval wrote")->required();
+  plot_cmd->add_option("--out", plot_out, "folder for the figures (PNG and SVG)");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*demo)
@@ -482,6 +511,7 @@ int main(int argc, char** argv) {
     if (*add) return run_robot_add(robot_dds, add_id, add_near, add_pose, robot_timeout);
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
     if (*status) return run_status(status_dds, status_wait);
+    if (*plot_cmd) return run_plot(plot_files, plot_out);
     if (scenes.empty() && suite.empty()) throw Exception(ErrorCode::kInvalidArgument, "comap eval: give --scene or --suite");
     return run_eval(eval_common, scenes, suite, planners, robots, episodes, seed, max_steps, jobs, per_bin, local_planner,
                     out);

@@ -19,6 +19,27 @@ comap_cli_error(zero_robots "--robots: Value 0 not in range"
   eval --scene gibson-small:1 --planner greedy --robots 0)
 comap_cli_error(bad_override "key 'planning.global_period_steps' = '-3': expected an integer in \\[1, 10000\\]"
   eval --scene gibson-small:1 --planner greedy --set planning.global_period_steps=-3)
+# comap plot: the figures from a results.json, and one clear error per bad input.
+add_test(NAME cli.plot_draws_figures
+  COMMAND ${CMAKE_COMMAND} -DCOMAP=${comap_cli} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/plot
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.cmake)
+set_tests_properties(cli.plot_draws_figures PROPERTIES LABELS e2e)
+set(plot_inputs ${CMAKE_CURRENT_BINARY_DIR}/plot_inputs)
+file(WRITE ${plot_inputs}/empty.json "")
+file(WRITE ${plot_inputs}/malformed.json "{\"episodes\": [{\"scene\": ")
+file(WRITE ${plot_inputs}/no_mtsp.json [=[
+{"config": {"eval": {"planners": ["greedy", "mtsp"]}},
+ "episodes": [{"scene": "s", "scene_area_m2": 10, "planner": "greedy", "steps": 2, "coverage_curve": [0, 50, 99]}]}
+]=])
+comap_cli_error(plot_missing_file "results file '/nonexistent/results.json': cannot open \\(No such file or directory\\)"
+  plot /nonexistent/results.json --out ${plot_inputs}/out)
+comap_cli_error(plot_empty_file "results file '[^']*empty.json': empty file" plot ${plot_inputs}/empty.json --out ${plot_inputs}/out)
+comap_cli_error(plot_malformed_file "results file '[^']*malformed.json': not JSON \\(.*parse error"
+  plot ${plot_inputs}/malformed.json --out ${plot_inputs}/out)
+comap_cli_error(plot_planner_without_episodes "results file '[^']*no_mtsp.json': planner 'mtsp' has no episodes"
+  plot ${plot_inputs}/no_mtsp.json --out ${plot_inputs}/out)
+comap_cli_error(plot_without_files "files is required" plot)
+
 # The DDS subcommands on domains no test uses (integration tests draw 1..200): nothing answers there.
 comap_cli_error(robot_add_without_simulator "no simulator on DDS domain 221 \\(waited 1 s; is `comap up` running\\?\\)"
   robot add --domain 221 --timeout 1)

@@ -9,8 +9,6 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
 
@@ -44,6 +42,14 @@ void write_file(const fs::path& path, const std::string& text) {
   if (!f) throw Exception(ErrorCode::kIoError, "cannot write '" + path.string() + "'");
 }
 
+/// Coverage to 0.01 %: the figures need no more, and results.json stays a third the size.
+std::vector<double> rounded_curve(const std::vector<double>& curve) {
+  std::vector<double> out;
+  out.reserve(curve.size());
+  for (double c : curve) out.push_back(std::round(c * 100.0) / 100.0);
+  return out;
+}
+
 std::string fixed(double v, int digits) {
   std::ostringstream s;
   s.setf(std::ios::fixed);
@@ -52,13 +58,10 @@ std::string fixed(double v, int digits) {
   return s.str();
 }
 
-struct Bin {
-  std::string label;
-  double lo, hi;
-};
+}  // namespace
 
-std::vector<Bin> bins_of(const EvalSpec& spec) {
-  switch (spec.binning) {
+std::vector<SizeBin> size_bins(Binning binning) {
+  switch (binning) {
     case Binning::kGibson: return {{"Small (< 35 m²)", 0, 35}, {"Middle (35-70 m²)", 35, 70}, {"Large (> 70 m²)", 70, 1e9}};
     case Binning::kMatterport:
       return {{"Small (< 100 m²)", 0, 100}, {"Middle (100-300 m²)", 100, 300}, {"Large (> 300 m²)", 300, 1e9}};
@@ -67,7 +70,9 @@ std::vector<Bin> bins_of(const EvalSpec& spec) {
   return {};
 }
 
-}  // namespace
+Binning binning_of_suite(const std::string& suite) {
+  return suite == "gibson-like" ? Binning::kGibson : suite == "mp3d-like" ? Binning::kMatterport : Binning::kPerScene;
+}
 
 std::vector<SceneSource> suite_scenes(const std::string& suite, int per_bin, const std::string& shared_dir,
                                       const Config& config) {
@@ -155,7 +160,7 @@ EvalResult run_eval(const EvalSpec& spec, const std::function<void(int, int, con
 
 std::string results_table(const EvalSpec& spec, const EvalResult& result) {
   // Columns: the size bins, or one per scene.
-  std::vector<Bin> bins = bins_of(spec);
+  std::vector<SizeBin> bins = size_bins(spec.binning);
   std::vector<std::vector<int>> column_of_scene(spec.scenes.size());
   if (bins.empty())
     for (std::size_t s = 0; s < spec.scenes.size(); ++s) bins.push_back({spec.scenes[s].name, 0, 0});
@@ -237,7 +242,8 @@ std::string write_results(const EvalSpec& spec, const EvalResult& result, const 
                              {"steps", r.steps},
                              {"terminated_by", r.terminated_by},
                              {"global_plan_ms_mean", r.global_plan_ms_mean},
-                             {"bumps", r.bumps}});
+                             {"bumps", r.bumps},
+                             {"coverage_curve", rounded_curve(r.coverage_curve)}});
     csv << r.scene << "," << fixed(r.scene_area_m2, 2) << "," << r.planner << "," << r.robots << "," << r.seed << ","
         << row.episode << "," << fixed(r.coverage_pct, 3) << "," << r.steps << "," << r.terminated_by << ","
         << fixed(r.global_plan_ms_mean, 3) << "," << r.bumps << "\n";
@@ -259,66 +265,6 @@ void write_trajectory_figure(const OccupancyMap& map, const EpisodeResult& resul
     d.robots.push_back({rec.trajectory.back(), trajectory, rec.goals});
   }
   mapping::write_map_png(map, path, d);
-}
-
-void write_coverage_figure(const std::string& title, const std::vector<std::string>& planners,
-                           const std::vector<std::vector<std::vector<double>>>& curves, const std::string& path) {
-  const int W = 720, H = 420, left = 60, right = 170, top = 40, bottom = 50;
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  std::size_t longest = 1;
-  for (const auto& per_planner : curves)
-    for (const auto& c : per_planner) longest = std::max(longest, c.size());
-  const int pw = W - left - right, ph = H - top - bottom;
-  auto px = [&](double step, double pct) {
-    return cv::Point(left + static_cast<int>(pw * step / (longest - 1 ? longest - 1 : 1)),
-                     top + static_cast<int>(ph * (1.0 - pct / 100.0)));
-  };
-  const cv::Scalar grey(200, 200, 200), black(0, 0, 0);
-  for (int pct = 0; pct <= 100; pct += 20) {
-    cv::line(img, px(0, pct), px(longest - 1, pct), grey, 1);
-    cv::putText(img, std::to_string(pct), px(0, pct) + cv::Point(-35, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1);
-  }
-  for (int k = 0; k <= 4; ++k) {
-    const double step = (longest - 1) * k / 4.0;
-    cv::putText(img, std::to_string(static_cast<int>(step)), px(step, 0) + cv::Point(-10, 20), cv::FONT_HERSHEY_SIMPLEX,
-                0.45, black, 1);
-  }
-  cv::rectangle(img, px(0, 100), px(longest - 1, 0), black, 1);
-  cv::putText(img, title, {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1);
-  cv::putText(img, "steps", {left + pw / 2 - 20, H - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1);
-  cv::putText(img, "cov. %", {5, top - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1);
-  static const cv::Scalar kColours[] = {{214, 112, 31}, {44, 160, 44}, {40, 39, 214}, {189, 103, 148},
-                                        {75, 86, 140},  {194, 119, 227}, {34, 189, 188}, {207, 190, 23}};
-  for (std::size_t p = 0; p < planners.size(); ++p) {
-    if (curves[p].empty()) continue;
-    // The mean over episodes; an episode that ended keeps its final coverage.
-    std::vector<double> mean(longest, 0.0);
-    for (const auto& c : curves[p])
-      for (std::size_t t = 0; t < longest; ++t) mean[t] += (t < c.size() ? c[t] : c.back()) / curves[p].size();
-    const cv::Scalar colour = kColours[p % std::size(kColours)];
-    for (std::size_t t = 1; t < longest; ++t) cv::line(img, px(t - 1, mean[t - 1]), px(t, mean[t]), colour, 2, cv::LINE_AA);
-    const int y = top + 20 + static_cast<int>(p) * 22;
-    cv::line(img, {W - right + 15, y - 5}, {W - right + 40, y - 5}, colour, 3);
-    cv::putText(img, planners[p], {W - right + 48, y}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1);
-  }
-  if (!cv::imwrite(path, img)) throw Exception(ErrorCode::kIoError, "cannot write '" + path + "'");
-}
-
-void write_coverage_figures(const EvalSpec& spec, const EvalResult& result) {
-  if (spec.figures_dir.empty()) return;
-  for (std::size_t s = 0; s < spec.scenes.size(); ++s) {
-    std::vector<std::vector<std::vector<double>>> curves(spec.planners.size());
-    for (const auto& row : result.rows)
-      if (row.scene_index == static_cast<int>(s)) {
-        const auto p = std::find(spec.planners.begin(), spec.planners.end(), row.result.planner) - spec.planners.begin();
-        curves[p].push_back(row.result.coverage_curve);
-      }
-    std::string file = spec.scenes[s].name + "__coverage.png";
-    std::replace(file.begin(), file.end(), ':', '-');
-    write_coverage_figure("coverage on " + spec.scenes[s].name + " (" + std::to_string(spec.config.episode.robots) +
-                              " robots)",
-                          spec.planners, curves, (fs::path(spec.figures_dir) / file).string());
-  }
 }
 
 }  // namespace comap::episode

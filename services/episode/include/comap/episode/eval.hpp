@@ -28,6 +28,20 @@ std::vector<SceneSource> suite_scenes(const std::string& suite, int per_bin, con
 /// one column per scene.
 enum class Binning { kGibson, kMatterport, kPerScene };
 
+/// A size bin: scenes of lo <= area < hi square metres.
+struct SizeBin {
+  std::string label;
+  double lo{0};
+  double hi{0};
+};
+
+/// The bins of a binning, smallest first; none for kPerScene.
+std::vector<SizeBin> size_bins(Binning binning);
+
+/// The binning a suite's table uses: gibson-like and mp3d-like take the
+/// paper's bins, anything else (real, a list of scenes) one column per scene.
+Binning binning_of_suite(const std::string& suite);
+
 struct EvalSpec {
   Config config;
   std::vector<SceneSource> scenes;
@@ -69,10 +83,12 @@ std::string results_table(const EvalSpec& spec, const EvalResult& result);
 /// The final map with every robot's trajectory and goals in its own colour (Figure 3).
 void write_trajectory_figure(const OccupancyMap& map, const EpisodeResult& result, const std::string& path);
 
-/// One coverage figure per scene in spec.figures_dir, comparing the planners.
+/// The evaluation's figures in spec.figures_dir (figures.hpp): coverage per
+/// scene comparing the planners, and steps per size bin and planner.
 void write_coverage_figures(const EvalSpec& spec, const EvalResult& result);
 
-/// Coverage over steps, one line per planner (the mean over its episodes).
+/// Coverage over steps, one curve per planner (the mean over its episodes with
+/// their spread), drawn by comap::plot to `path` (.png) and beside it as .svg.
 void write_coverage_figure(const std::string& title, const std::vector<std::string>& planners,
                            const std::vector<std::vector<std::vector<double>>>& curves, const std::string& path);
 

@@ -1,0 +1,190 @@
+#include "comap/episode/figures.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "comap/plot/figures.hpp"
+
+namespace comap::episode {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::size_t index_of(const std::vector<std::string>& names, const std::string& name) {
+  return std::find(names.begin(), names.end(), name) - names.begin();
+}
+
+/// One typed field of a JSON object, with an error that says where.
+template <class T>
+T get(const json& object, const char* key, const std::string& where) {
+  const auto it = object.find(key);
+  const bool ok = it != object.end() && (std::is_same_v<T, std::string> ? it->is_string() : it->is_number());
+  if (!ok)
+    throw Exception(ErrorCode::kParseError, where + ": '" + key + "' missing or not a " +
+                                                (std::is_same_v<T, std::string> ? "string" : "number"));
+  return it->get<T>();
+}
+
+std::vector<std::string> string_list(const json& object, const char* key, const std::string& where) {
+  const auto it = object.find(key);
+  if (it == object.end()) return {};
+  if (!it->is_array() || !std::all_of(it->begin(), it->end(), [](const json& v) { return v.is_string(); }))
+    throw Exception(ErrorCode::kParseError, where + ": '" + key + "' is not a list of names");
+  return it->get<std::vector<std::string>>();
+}
+
+/// Adds the names that only the episodes mention, in the order they appear.
+void add_missing(std::vector<std::string>& names, const std::string& name) {
+  if (index_of(names, name) == names.size()) names.push_back(name);
+}
+
+}  // namespace
+
+std::string file_stem(std::string name) {
+  std::replace(name.begin(), name.end(), ':', '-');
+  std::replace(name.begin(), name.end(), '/', '-');
+  return name;
+}
+
+EvalFigures eval_figures(const EvalSpec& spec, const EvalResult& result) {
+  EvalFigures f;
+  f.source = "comap eval";
+  f.suite = spec.suite;
+  f.robots = spec.config.episode.robots;
+  f.binning = spec.binning;
+  for (const auto& s : spec.scenes) f.scenes.push_back(s.name);
+  f.planners = spec.planners;
+  for (const auto& row : result.rows)
+    f.episodes.push_back({f.scenes.at(row.scene_index), row.result.scene_area_m2, row.result.planner, row.result.steps,
+                          row.result.coverage_curve});
+  return f;
+}
+
+EvalFigures read_eval_figures(const std::string& path) {
+  const std::string where = "results file '" + path + "'";
+  std::ifstream in(path);
+  if (!in) throw Exception(ErrorCode::kNotFound, where + ": cannot open (" + std::strerror(errno) + ")");
+  std::stringstream text;
+  text << in.rdbuf();
+  if (text.str().find_first_not_of(" \t\r\n") == std::string::npos)
+    throw Exception(ErrorCode::kParseError, where + ": empty file");
+  json j;
+  try {
+    j = json::parse(text.str());
+  } catch (const json::parse_error& e) {
+    throw Exception(ErrorCode::kParseError, where + ": not JSON (" + e.what() + ")");
+  }
+  if (!j.is_object()) throw Exception(ErrorCode::kParseError, where + ": not a JSON object");
+  const json config = j.value("config", json::object());
+  const json eval = config.is_object() ? config.value("eval", json::object()) : json::object();
+  if (!eval.is_object()) throw Exception(ErrorCode::kParseError, where + ": 'config.eval' is not an object");
+  EvalFigures f;
+  f.source = where;
+  f.suite = eval.value("suite", "");
+  f.binning = binning_of_suite(f.suite);
+  f.scenes = string_list(eval, "scenes", where + " config.eval");
+  f.planners = string_list(eval, "planners", where + " config.eval");
+  if (config.contains("episode") && config["episode"].is_object() && config["episode"].contains("robots"))
+    f.robots = get<int>(config["episode"], "robots", where + " config.episode");
+  const auto episodes = j.find("episodes");
+  if (episodes == j.end() || !episodes->is_array()) throw Exception(ErrorCode::kParseError, where + ": no 'episodes' list");
+  if (episodes->empty()) throw Exception(ErrorCode::kInvalidArgument, where + ": no episodes");
+  for (std::size_t i = 0; i < episodes->size(); ++i) {
+    const json& e = (*episodes)[i];
+    const std::string at = where + " episode " + std::to_string(i);
+    if (!e.is_object()) throw Exception(ErrorCode::kParseError, at + ": not an object");
+    FigureEpisode ep{get<std::string>(e, "scene", at), get<double>(e, "scene_area_m2", at),
+                     get<std::string>(e, "planner", at), get<int>(e, "steps", at), {}};
+    const auto curve = e.find("coverage_curve");
+    if (curve == e.end())
+      throw Exception(ErrorCode::kParseError, at + ": no 'coverage_curve' (results.json has carried the curves since "
+                                                   "comap draws its figures from it: run that evaluation again)");
+    if (!curve->is_array() || curve->empty() ||
+        !std::all_of(curve->begin(), curve->end(), [](const json& v) { return v.is_number(); }))
+      throw Exception(ErrorCode::kParseError, at + ": 'coverage_curve' is not a non-empty list of numbers");
+    ep.coverage_curve = curve->get<std::vector<double>>();
+    add_missing(f.scenes, ep.scene);
+    add_missing(f.planners, ep.planner);
+    f.episodes.push_back(std::move(ep));
+  }
+  return f;
+}
+
+std::vector<std::string> write_eval_figures(const EvalFigures& f, const std::string& dir) {
+  for (const auto& p : f.planners)
+    if (std::none_of(f.episodes.begin(), f.episodes.end(), [&](const FigureEpisode& e) { return e.planner == p; }))
+      throw Exception(ErrorCode::kInvalidArgument, f.source + ": planner '" + p + "' has no episodes");
+  for (const auto& s : f.scenes)
+    if (std::none_of(f.episodes.begin(), f.episodes.end(), [&](const FigureEpisode& e) { return e.scene == s; }))
+      throw Exception(ErrorCode::kInvalidArgument, f.source + ": scene '" + s + "' has no episodes");
+  fs::create_directories(dir);
+  std::vector<std::string> written;
+  const std::string robots = f.robots > 0 ? ", " + std::to_string(f.robots) + " robots" : "";
+
+  for (const auto& scene : f.scenes) {
+    std::vector<plot::CoverageSeries> series;
+    std::size_t runs = 0;
+    for (const auto& p : f.planners) {
+      plot::CoverageSeries s{p, {}};
+      for (const auto& e : f.episodes)
+        if (e.scene == scene && e.planner == p) s.episodes.push_back(e.coverage_curve);
+      runs = std::max(runs, s.episodes.size());
+      // A planner may have run on other scenes only; it is left out here.
+      if (!s.episodes.empty()) series.push_back(std::move(s));
+    }
+    const std::string spread = runs > 1 ? " (mean ± s.d. over " + std::to_string(runs) + " episodes)" : "";
+    written.push_back(plot::write_coverage_figure("coverage on " + scene + robots + spread, series,
+                                                  (fs::path(dir) / (file_stem(scene) + "__coverage")).string())
+                          .png);
+  }
+
+  // Steps per size bin (the table's columns) and planner.
+  plot::BarChart chart;
+  std::vector<SizeBin> bins = size_bins(f.binning);
+  if (bins.empty())
+    for (const auto& s : f.scenes) bins.push_back({s, 0, 0});
+  for (const auto& b : bins) chart.groups.push_back(b.label);
+  chart.series = f.planners;
+  std::vector<std::vector<std::vector<double>>> steps(f.planners.size(), std::vector<std::vector<double>>(bins.size()));
+  for (const auto& e : f.episodes) {
+    std::size_t b = 0;
+    if (f.binning == Binning::kPerScene) b = index_of(f.scenes, e.scene);
+    else
+      while (b + 1 < bins.size() && !(e.scene_area_m2 >= bins[b].lo && e.scene_area_m2 < bins[b].hi)) ++b;
+    steps[index_of(f.planners, e.planner)][b].push_back(e.steps);
+  }
+  for (const auto& per_planner : steps) {
+    chart.values.emplace_back();
+    for (const auto& samples : per_planner) chart.values.back().push_back(plot::summarize(samples));
+  }
+  chart.title = "time to explore" + robots + " (mean ± s.d. over episodes)";
+  chart.y_label = "steps";
+  const std::string name = f.suite.empty() ? "scenes" : file_stem(f.suite);
+  plot::FigureSize size;
+  size.width_px = std::max(size.width_px, 220 * static_cast<int>(bins.size()) + 160);
+  written.push_back(plot::write_bar_chart(chart, (fs::path(dir) / (name + "__steps")).string(), size).png);
+  return written;
+}
+
+void write_coverage_figures(const EvalSpec& spec, const EvalResult& result) {
+  if (spec.figures_dir.empty()) return;
+  write_eval_figures(eval_figures(spec, result), spec.figures_dir);
+}
+
+void write_coverage_figure(const std::string& title, const std::vector<std::string>& planners,
+                           const std::vector<std::vector<std::vector<double>>>& curves, const std::string& path) {
+  std::vector<plot::CoverageSeries> series;
+  for (std::size_t p = 0; p < planners.size() && p < curves.size(); ++p) series.push_back({planners[p], curves[p]});
+  plot::write_coverage_figure(title, series, (fs::path(path).parent_path() / fs::path(path).stem()).string());
+}
+
+}  // namespace comap::episode
