@@ -136,7 +136,7 @@ int run_plot(const std::vector<std::string>& files, const std::string& out) {
     std::vector<std::string> pngs;
     if (fs::path(file).extension() == ".csv") {
       const std::string stem = (fs::path(out) / (fs::path(file).stem().string() + "__learning")).string();
-      pngs.push_back(plot::write_learning_curves(plot::read_learning_log(file), "learning curves: " + file, stem).png);
+      pngs.push_back(plot::write_learning_curves(plot::read_learning_log(file), "learning curves: " + fs::path(file).filename().string(), stem).png);
     } else {
       pngs = episode::write_eval_figures(episode::read_eval_figures(file), out);
     }

@@ -170,7 +170,7 @@ std::vector<std::string> write_eval_figures(const EvalFigures& f, const std::str
   chart.y_label = "steps";
   const std::string name = f.suite.empty() ? "scenes" : file_stem(f.suite);
   plot::FigureSize size;
-  size.width_px = std::max(size.width_px, 220 * static_cast<int>(bins.size()) + 160);
+  size.width_px = std::max(size.width_px, 300 * static_cast<int>(bins.size()) + 160);
   written.push_back(plot::write_bar_chart(chart, (fs::path(dir) / (name + "__steps")).string(), size).png);
   return written;
 }

@@ -135,8 +135,8 @@ Written write_bar_chart(const BarChart& chart, const std::string& stem, const Fi
        << "set style data histogram\nset style histogram errorbars gap 1.5 lw 1.3\n"
        << "set style fill solid 0.9 border rgb '#404040'\nset boxwidth 0.92\n"
        << "set yrange [0:*]\nset xtics scale 0\nset grid noxtics ytics\n"
-       // Above the plot, so bars of any height stay uncovered.
-       << "set key outside top center horizontal\n"
+       // Below the axis, so bars of any height stay uncovered.
+       << "set key outside below center horizontal\n"
        << "plot ";
   for (std::size_t s = 0; s < chart.series.size(); ++s)
     body << (s ? ", " : "") << "$bars using " << 2 + 2 * s << ":" << 3 + 2 * s << (s ? "" : ":xtic(1)") << " lc rgb '"

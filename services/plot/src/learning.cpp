@@ -102,8 +102,10 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
   const Panel panels[] = {{"return", "return per episode", 2},  {"coverage", "coverage (%)", 3},
                           {"episode length", "steps", 4},       {"losses", "", 0},
                           {"policy entropy", "entropy (nats)", 7}, {"KL to the old policy", "KL", 8}};
+  // gnuplot's own x ticks crowd a third of the width: four or five round ones.
+  const double last_update = log.rows.back().update, first_update = log.rows.front().update;
   body << detail::kAxesStyle << "set multiplot layout 2,3 title " << quoted(title) << "\n"
-       << "set xlabel 'PPO update'\nset key inside top right\n";
+       << "set xlabel 'PPO update'\nset xtics " << detail::num(detail::round_step((last_update - first_update) / 4)) << "\n";
   for (std::size_t p = 0; p < std::size(panels); ++p) {
     const Panel& panel = panels[p];
     body << "set title " << quoted(panel.title) << "\n";
@@ -111,8 +113,9 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
       // Policy and value losses differ by orders of magnitude: each its axis.
       body << "set ylabel 'policy loss' tc rgb '" << detail::colour(0) << "'\nset y2label 'value loss' tc rgb '"
            << detail::colour(1) << "'\nset ytics nomirror\nset y2tics\n"
-           << "plot $log using 1:5 with lines lw 2 lc rgb '" << detail::colour(0) << "' title 'policy' axes x1y1, "
-           << "$log using 1:6 with lines lw 2 lc rgb '" << detail::colour(1) << "' title 'value' axes x1y2\n"
+           // The axis labels in the curves' colours are the legend: a key would cover data.
+           << "plot $log using 1:5 with lines lw 2 lc rgb '" << detail::colour(0) << "' notitle axes x1y1, "
+           << "$log using 1:6 with lines lw 2 lc rgb '" << detail::colour(1) << "' notitle axes x1y2\n"
            << "unset y2tics\nunset y2label\nset ylabel tc default\n";
       continue;
     }

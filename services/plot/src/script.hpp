@@ -2,6 +2,7 @@
 // What every figure's gnuplot script shares: the palette, the look and the
 // two outputs. Private to comap::plot.
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -21,6 +22,15 @@ inline std::string num(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
+}
+
+/// The round tick step (1, 2 or 5 times a power of ten) nearest above `raw`.
+inline double round_step(double raw) {
+  if (!(raw > 0)) return 1;
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (raw <= m * p) return m * p;
+  return 10 * p;
 }
 
 /// `data` (datablocks) once, then `body` drawn to STEM.png and to STEM.svg.

@@ -81,7 +81,7 @@ TEST_F(Figures, FromAFixedResultsJson) {
                                 (dir_ / "figures/gibson-like__steps.png").string()));
   expect_not_blank(pngs[0], 960, 600);
   expect_not_blank(pngs[1], 960, 600);
-  expect_not_blank(pngs[2], 960, 600);
+  expect_not_blank(pngs[2], 1060, 600);  // wider than 960 for three bins' labels
 }
 
 TEST_F(Figures, EvalWritesTheCurvesThatPlotReads) {
