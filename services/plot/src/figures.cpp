@@ -21,10 +21,10 @@ std::string two_outputs(const std::string& data, const std::string& body, const 
   s << "set terminal pngcairo size " << dims << " font " << font << " noenhanced linewidth 1.3 background '#ffffff'\n"
     << "set output " << quoted(stem + ".png") << "\n"
     << body << "unset output\n";
-  // The svg terminal's font size is in points at 96 dpi against pngcairo's
-  // 72: 3/4 of it gives the same proportions.
+  // pngcairo draws a point as 4/3 pixel, the svg terminal as one: 4/3 of the
+  // size keeps the SVG's proportions those of the PNG.
   s << "reset\nset encoding utf8\n"
-    << "set terminal svg size " << dims << " dynamic font " << quoted("DejaVu Sans," + std::to_string(font_pt * 3 / 4 + 1))
+    << "set terminal svg size " << dims << " dynamic font " << quoted("DejaVu Sans," + std::to_string(font_pt * 4 / 3))
     << " noenhanced linewidth 1.3 background '#ffffff'\n"
     << "set output " << quoted(stem + ".svg") << "\n"
     << body << "unset output\n";
