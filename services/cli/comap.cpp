@@ -19,7 +19,6 @@
 #include <iostream>
 #include <map>
 #include <random>
-#include <set>
 #include <thread>
 
 #include "comap/core/config.hpp"
@@ -131,22 +130,33 @@ int run_eval(const Common& common, const std::vector<std::string>& scenes, const
 
 /// The figures of results.json files (and of learning logs, *.csv), as eval draws them.
 int run_plot(const std::vector<std::string>& files, const std::string& out) {
-  std::set<std::string> written;
+  // Every input is read and checked before anything is drawn, so one bad
+  // file, or two that would draw the same figure, leaves no figure changed.
+  std::vector<episode::EvalFigures> evals;
+  std::vector<std::pair<std::string, plot::LearningLog>> logs;
+  std::map<std::string, std::string> drawn_by;
+  auto claim = [&](const std::string& name, const std::string& file) {
+    const auto [it, fresh] = drawn_by.emplace(name, file);
+    if (!fresh)
+      throw Exception(ErrorCode::kAlreadyExists, "comap plot: '" + file + "' and '" + it->second + "' both draw '" +
+                                                     name + "': plot them into separate --out folders");
+  };
   for (const auto& file : files) {
-    std::vector<std::string> pngs;
     if (fs::path(file).extension() == ".csv") {
-      const std::string stem = (fs::path(out) / (fs::path(file).stem().string() + "__learning")).string();
-      pngs.push_back(plot::write_learning_curves(plot::read_learning_log(file), "learning curves: " + fs::path(file).filename().string(), stem).png);
+      logs.emplace_back(file, plot::read_learning_log(file));
+      claim(fs::path(file).stem().string() + "__learning", file);
     } else {
-      pngs = episode::write_eval_figures(episode::read_eval_figures(file), out);
-    }
-    for (const auto& png : pngs) {
-      // Two inputs drawing the same figure would leave only the last one's.
-      if (!written.insert(png).second)
-        throw Exception(ErrorCode::kAlreadyExists, "comap plot: '" + file + "' draws '" + png + "' again (another input has the same scene or suite): plot them into separate --out folders");
-      std::printf("wrote %s and .svg\n", png.c_str());
+      evals.push_back(episode::read_eval_figures(file));
+      for (const auto& name : episode::eval_figure_names(evals.back())) claim(name, file);
     }
   }
+  for (const auto& [file, log] : logs) {
+    const std::string title = "learning curves: " + fs::path(file).filename().string();
+    const std::string stem = (fs::path(out) / (fs::path(file).stem().string() + "__learning")).string();
+    std::printf("wrote %s and .svg\n", plot::write_learning_curves(log, title, stem).png.c_str());
+  }
+  for (const auto& f : evals)
+    for (const auto& png : episode::write_eval_figures(f, out)) std::printf("wrote %s and .svg\n", png.c_str());
   return 0;
 }
 

@@ -39,6 +39,12 @@ comap_cli_error(plot_malformed_file "results file '[^']*malformed.json': not JSO
 comap_cli_error(plot_planner_without_episodes "results file '[^']*no_mtsp.json': planner 'mtsp' has no episodes"
   plot ${plot_inputs}/no_mtsp.json --out ${plot_inputs}/out)
 comap_cli_error(plot_without_files "files is required" plot)
+file(WRITE ${plot_inputs}/a/results.json [=[
+{"episodes": [{"scene": "s", "scene_area_m2": 10, "planner": "greedy", "steps": 2, "coverage_curve": [0, 50, 99]}]}
+]=])
+file(COPY ${plot_inputs}/a/results.json DESTINATION ${plot_inputs}/b)
+comap_cli_error(plot_same_figure_twice "'[^']*b/results.json' and '[^']*a/results.json' both draw 's__coverage'"
+  plot ${plot_inputs}/a/results.json ${plot_inputs}/b/results.json --out ${plot_inputs}/out)
 
 # The DDS subcommands on domains no test uses (integration tests draw 1..200): nothing answers there.
 comap_cli_error(robot_add_without_simulator "no simulator on DDS domain 221 \\(waited 1 s; is `comap up` running\\?\\)"

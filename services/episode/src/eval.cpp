@@ -42,7 +42,7 @@ void write_file(const fs::path& path, const std::string& text) {
   if (!f) throw Exception(ErrorCode::kIoError, "cannot write '" + path.string() + "'");
 }
 
-/// Coverage to 0.01 %: the figures need no more, and results.json stays a third the size.
+/// Coverage to 0.01 %: the figures need no more, and 17 digits a step would swell results.json.
 std::vector<double> rounded_curve(const std::vector<double>& curve) {
   std::vector<double> out;
   out.reserve(curve.size());

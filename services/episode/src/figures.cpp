@@ -96,14 +96,18 @@ EvalFigures read_eval_figures(const std::string& path) {
   if (config.contains("episode") && config["episode"].is_object() && config["episode"].contains("robots"))
     f.robots = get<int>(config["episode"], "robots", where + " config.episode");
   const auto episodes = j.find("episodes");
-  if (episodes == j.end() || !episodes->is_array()) throw Exception(ErrorCode::kParseError, where + ": no 'episodes' list");
+  if (episodes == j.end() || !episodes->is_array())
+    throw Exception(ErrorCode::kParseError, where + ": no 'episodes' list");
   if (episodes->empty()) throw Exception(ErrorCode::kInvalidArgument, where + ": no episodes");
   for (std::size_t i = 0; i < episodes->size(); ++i) {
     const json& e = (*episodes)[i];
     const std::string at = where + " episode " + std::to_string(i);
     if (!e.is_object()) throw Exception(ErrorCode::kParseError, at + ": not an object");
-    FigureEpisode ep{get<std::string>(e, "scene", at), get<double>(e, "scene_area_m2", at),
-                     get<std::string>(e, "planner", at), get<int>(e, "steps", at), {}};
+    FigureEpisode ep{get<std::string>(e, "scene", at),
+                     get<double>(e, "scene_area_m2", at),
+                     get<std::string>(e, "planner", at),
+                     get<int>(e, "steps", at),
+                     {}};
     const auto curve = e.find("coverage_curve");
     if (curve == e.end())
       throw Exception(ErrorCode::kParseError, at + ": no 'coverage_curve' (results.json has carried the curves since "
@@ -119,6 +123,13 @@ EvalFigures read_eval_figures(const std::string& path) {
   return f;
 }
 
+std::vector<std::string> eval_figure_names(const EvalFigures& f) {
+  std::vector<std::string> names;
+  for (const auto& scene : f.scenes) names.push_back(file_stem(scene) + "__coverage");
+  names.push_back((f.suite.empty() ? "scenes" : file_stem(f.suite)) + "__steps");
+  return names;
+}
+
 std::vector<std::string> write_eval_figures(const EvalFigures& f, const std::string& dir) {
   for (const auto& p : f.planners)
     if (std::none_of(f.episodes.begin(), f.episodes.end(), [&](const FigureEpisode& e) { return e.planner == p; }))
@@ -129,8 +140,11 @@ std::vector<std::string> write_eval_figures(const EvalFigures& f, const std::str
   fs::create_directories(dir);
   std::vector<std::string> written;
   const std::string robots = f.robots > 0 ? ", " + std::to_string(f.robots) + " robots" : "";
+  const std::vector<std::string> names = eval_figure_names(f);
+  auto stem = [&](std::size_t figure) { return (fs::path(dir) / names.at(figure)).string(); };
 
-  for (const auto& scene : f.scenes) {
+  for (std::size_t i = 0; i < f.scenes.size(); ++i) {
+    const std::string& scene = f.scenes[i];
     std::vector<plot::CoverageSeries> series;
     std::size_t runs = 0;
     for (const auto& p : f.planners) {
@@ -142,9 +156,7 @@ std::vector<std::string> write_eval_figures(const EvalFigures& f, const std::str
       if (!s.episodes.empty()) series.push_back(std::move(s));
     }
     const std::string spread = runs > 1 ? " (mean ± s.d. over " + std::to_string(runs) + " episodes)" : "";
-    written.push_back(plot::write_coverage_figure("coverage on " + scene + robots + spread, series,
-                                                  (fs::path(dir) / (file_stem(scene) + "__coverage")).string())
-                          .png);
+    written.push_back(plot::write_coverage_figure("coverage on " + scene + robots + spread, series, stem(i)).png);
   }
 
   // Steps per size bin (the table's columns) and planner.
@@ -157,7 +169,8 @@ std::vector<std::string> write_eval_figures(const EvalFigures& f, const std::str
   std::vector<std::vector<std::vector<double>>> steps(f.planners.size(), std::vector<std::vector<double>>(bins.size()));
   for (const auto& e : f.episodes) {
     std::size_t b = 0;
-    if (f.binning == Binning::kPerScene) b = index_of(f.scenes, e.scene);
+    if (f.binning == Binning::kPerScene)
+      b = index_of(f.scenes, e.scene);
     else
       while (b + 1 < bins.size() && !(e.scene_area_m2 >= bins[b].lo && e.scene_area_m2 < bins[b].hi)) ++b;
     steps[index_of(f.planners, e.planner)][b].push_back(e.steps);
@@ -168,10 +181,9 @@ std::vector<std::string> write_eval_figures(const EvalFigures& f, const std::str
   }
   chart.title = "time to explore" + robots + " (mean ± s.d. over episodes)";
   chart.y_label = "steps";
-  const std::string name = f.suite.empty() ? "scenes" : file_stem(f.suite);
   plot::FigureSize size;
   size.width_px = std::max(size.width_px, 300 * static_cast<int>(bins.size()) + 160);
-  written.push_back(plot::write_bar_chart(chart, (fs::path(dir) / (name + "__steps")).string(), size).png);
+  written.push_back(plot::write_bar_chart(chart, stem(f.scenes.size()), size).png);
   return written;
 }
 

@@ -62,7 +62,8 @@ Written write_coverage_figure(const std::string& title, const std::vector<Covera
   for (const auto& s : series) {
     if (s.episodes.empty()) throw Exception(ErrorCode::kInvalidArgument, what + ": '" + s.label + "' has no episodes");
     for (const auto& e : s.episodes) {
-      if (e.empty()) throw Exception(ErrorCode::kInvalidArgument, what + ": '" + s.label + "' has an empty coverage curve");
+      if (e.empty())
+        throw Exception(ErrorCode::kInvalidArgument, what + ": '" + s.label + "' has an empty coverage curve");
       longest = std::max(longest, e.size());
     }
   }
@@ -87,7 +88,8 @@ Written write_coverage_figure(const std::string& title, const std::vector<Covera
   }
   body << detail::kAxesStyle << "set title " << quoted(title) << "\n"
        << "set xlabel 'steps'\nset ylabel 'coverage (%)'\n"
-       << "set xrange [0:" << longest - 1 << "]\nset yrange [0:100]\nset ytics 20\nset mytics 2\n"
+       << "set xrange [0:" << longest - 1
+       << "]\nset yrange [0:100]\nset ytics 20\nset mytics 2\n"
        // Coverage rises to its plateau from the left, so the lower right is empty.
        << "set key inside bottom right Left reverse box lc rgb '#c0c0c0' opaque\n"
        << "set style fill transparent solid 0.18 noborder\n"
@@ -106,8 +108,9 @@ Written write_bar_chart(const BarChart& chart, const std::string& stem, const Fi
   if (chart.series.empty() || chart.groups.empty())
     throw Exception(ErrorCode::kInvalidArgument, what + ": needs at least one series and one group");
   if (chart.values.size() != chart.series.size())
-    throw Exception(ErrorCode::kInvalidArgument, what + ": " + std::to_string(chart.values.size()) + " rows of values for " +
-                                                     std::to_string(chart.series.size()) + " series");
+    throw Exception(ErrorCode::kInvalidArgument, what + ": " + std::to_string(chart.values.size()) +
+                                                     " rows of values for " + std::to_string(chart.series.size()) +
+                                                     " series");
   for (std::size_t s = 0; s < chart.series.size(); ++s) {
     if (chart.values[s].size() != chart.groups.size())
       throw Exception(ErrorCode::kInvalidArgument, what + ": series '" + chart.series[s] + "' has " +

@@ -28,7 +28,9 @@ struct TempFile {
     std::vector<char> buf(pattern.begin(), pattern.end());
     buf.push_back('\0');
     fd = mkstemps(buf.data(), static_cast<int>(std::strlen(suffix)));
-    if (fd < 0) throw Exception(ErrorCode::kIoError, "cannot create a temporary file for gnuplot: " + std::string(std::strerror(errno)));
+    if (fd < 0)
+      throw Exception(ErrorCode::kIoError,
+                      "cannot create a temporary file for gnuplot: " + std::string(std::strerror(errno)));
     path = buf.data();
   }
   ~TempFile() {
@@ -57,9 +59,12 @@ std::string gnuplot_program() {
 std::string quoted(const std::string& text) {
   std::string out = "'";
   for (char c : text) {
-    if (c == '\'') out += "''";
-    else if (c == '\n' || c == '\r') out += ' ';
-    else out += c;
+    if (c == '\'')
+      out += "''";
+    else if (c == '\n' || c == '\r')
+      out += ' ';
+    else
+      out += c;
   }
   return out + "'";
 }
@@ -111,10 +116,11 @@ void run_gnuplot(const std::string& script, const std::string& what) {
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::string messages = read_all(errors.path);
     while (!messages.empty() && (messages.back() == '\n' || messages.back() == ' ')) messages.pop_back();
-    throw Exception(ErrorCode::kInternal, what + ": '" + program + "' failed" +
-                                              (WIFEXITED(status) ? " with exit status " + std::to_string(WEXITSTATUS(status))
-                                                                 : std::string(" (killed by a signal)")) +
-                                              (messages.empty() ? "" : ":\n" + messages));
+    throw Exception(ErrorCode::kInternal,
+                    what + ": '" + program + "' failed" +
+                        (WIFEXITED(status) ? " with exit status " + std::to_string(WEXITSTATUS(status))
+                                           : std::string(" (killed by a signal)")) +
+                        (messages.empty() ? "" : ":\n" + messages));
   }
 }
 

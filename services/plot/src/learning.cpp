@@ -19,8 +19,10 @@ namespace {
 std::vector<std::string> split_csv(const std::string& line) {
   std::vector<std::string> out(1);
   for (char c : line) {
-    if (c == ',') out.emplace_back();
-    else if (c != '\r') out.back() += c;
+    if (c == ',')
+      out.emplace_back();
+    else if (c != '\r')
+      out.back() += c;
   }
   for (auto& f : out) {
     const auto b = f.find_first_not_of(" \t"), e = f.find_last_not_of(" \t");
@@ -57,7 +59,8 @@ LearningLog read_learning_log(const std::string& path) {
   for (std::size_t i = 0; i < header.size(); ++i) index[header[i]] = i;
   std::vector<std::size_t> at;
   for (const auto& c : kColumns) {
-    if (!index.count(c.name)) throw Exception(ErrorCode::kParseError, where + " line 1: no column '" + std::string(c.name) + "'");
+    if (!index.count(c.name))
+      throw Exception(ErrorCode::kParseError, where + " line 1: no column '" + std::string(c.name) + "'");
     at.push_back(index[c.name]);
   }
   LearningLog log;
@@ -65,8 +68,9 @@ LearningLog read_learning_log(const std::string& path) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto fields = split_csv(line);
     if (fields.size() < header.size())
-      throw Exception(ErrorCode::kParseError, where + " line " + std::to_string(n) + ": " + std::to_string(fields.size()) +
-                                                  " fields, the header has " + std::to_string(header.size()));
+      throw Exception(ErrorCode::kParseError, where + " line " + std::to_string(n) + ": " +
+                                                  std::to_string(fields.size()) + " fields, the header has " +
+                                                  std::to_string(header.size()));
     LearningRow row;
     for (std::size_t c = 0; c < std::size(kColumns); ++c) {
       const std::string& text = fields[at[c]];
@@ -99,20 +103,22 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
     const char* y_label;
     int column;
   };
-  const Panel panels[] = {{"return", "return per episode", 2},  {"coverage", "coverage (%)", 3},
-                          {"episode length", "steps", 4},       {"losses", "", 0},
+  const Panel panels[] = {{"return", "return per episode", 2},     {"coverage", "coverage (%)", 3},
+                          {"episode length", "steps", 4},          {"losses", "", 0},
                           {"policy entropy", "entropy (nats)", 7}, {"KL to the old policy", "KL", 8}};
   // gnuplot's own x ticks crowd a third of the width: four or five round ones.
   const double last_update = log.rows.back().update, first_update = log.rows.front().update;
   body << detail::kAxesStyle << "set multiplot layout 2,3 title " << quoted(title) << "\n"
-       << "set xlabel 'PPO update'\nset xtics " << detail::num(detail::round_step((last_update - first_update) / 4)) << "\n";
+       << "set xlabel 'PPO update'\nset xtics " << detail::num(detail::round_step((last_update - first_update) / 4))
+       << "\n";
   for (std::size_t p = 0; p < std::size(panels); ++p) {
     const Panel& panel = panels[p];
     body << "set title " << quoted(panel.title) << "\n";
     if (panel.column == 0) {
       // Policy and value losses differ by orders of magnitude: each its axis.
       body << "set ylabel 'policy loss' tc rgb '" << detail::colour(0) << "'\nset y2label 'value loss' tc rgb '"
-           << detail::colour(1) << "'\nset ytics nomirror\nset y2tics\n"
+           << detail::colour(1)
+           << "'\nset ytics nomirror\nset y2tics\n"
            // The axis labels in the curves' colours are the legend: a key would cover data.
            << "plot $log using 1:5 with lines lw 2 lc rgb '" << detail::colour(0) << "' notitle axes x1y1, "
            << "$log using 1:6 with lines lw 2 lc rgb '" << detail::colour(1) << "' notitle axes x1y2\n"
@@ -121,8 +127,7 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
     }
     body << "set ylabel " << quoted(panel.y_label) << "\n";
     if (panel.column == 3) body << "set yrange [*:100]\n";
-    body << "plot $log using 1:" << panel.column << " with lines lw 2 lc rgb '" << detail::colour(0)
-         << "' notitle\n";
+    body << "plot $log using 1:" << panel.column << " with lines lw 2 lc rgb '" << detail::colour(0) << "' notitle\n";
     if (panel.column == 3) body << "set yrange [*:*]\n";
   }
   body << "unset multiplot\n";

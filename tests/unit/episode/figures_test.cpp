@@ -23,9 +23,8 @@ using ::testing::ThrowsMessage;
 
 class Figures : public ::testing::Test {
  protected:
-  fs::path dir_ = fs::temp_directory_path() /
-                  ("comap_figures_test_" + std::to_string(::getpid()) + "_" +
-                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::path dir_ = fs::temp_directory_path() / ("comap_figures_test_" + std::to_string(::getpid()) + "_" +
+                                               ::testing::UnitTest::GetInstance()->current_test_info()->name());
   void SetUp() override { fs::create_directories(dir_); }
   void TearDown() override { fs::remove_all(dir_); }
   std::string write(const std::string& name, const std::string& text) const {
@@ -47,17 +46,20 @@ void expect_not_blank(const std::string& png, int width, int height) {
 }
 
 nlohmann::json episode(const std::string& scene, double area, const std::string& planner, std::vector<double> curve) {
-  return {{"scene", scene}, {"scene_area_m2", area}, {"planner", planner}, {"steps", static_cast<int>(curve.size()) - 1},
-          {"coverage_pct", curve.back()}, {"coverage_curve", curve}};
+  return {{"scene", scene},
+          {"scene_area_m2", area},
+          {"planner", planner},
+          {"steps", static_cast<int>(curve.size()) - 1},
+          {"coverage_pct", curve.back()},
+          {"coverage_curve", curve}};
 }
 
 /// A small results.json of the shape comap eval writes: two Gibson-like scenes, two planners.
 nlohmann::json fixed_results() {
   nlohmann::json j;
   j["config"]["episode"]["robots"] = 3;
-  j["config"]["eval"] = {{"suite", "gibson-like"},
-                         {"planners", {"greedy", "coscan"}},
-                         {"scenes", {"gibson-small:1", "gibson-large:1"}}};
+  j["config"]["eval"] = {
+      {"suite", "gibson-like"}, {"planners", {"greedy", "coscan"}}, {"scenes", {"gibson-small:1", "gibson-large:1"}}};
   j["episodes"] = {episode("gibson-small:1", 30.5, "greedy", {0, 20, 45, 70, 90, 99}),
                    episode("gibson-small:1", 30.5, "greedy", {0, 25, 50, 80, 98}),
                    episode("gibson-small:1", 30.5, "coscan", {0, 30, 60, 95, 99.5}),
@@ -122,7 +124,8 @@ TEST_F(Figures, BadResultsJsonNamesTheFileAndWhatIsWrong) {
   EXPECT_THAT([&] { read_eval_figures(malformed); },
               ThrowsMessage<Exception>(AllOf(HasSubstr("'" + malformed + "'"), HasSubstr("not JSON"))));
   const std::string none = write("none_run.json", R"({"config": {}, "episodes": []})");
-  EXPECT_THAT([&] { read_eval_figures(none); }, ThrowsMessage<Exception>(AllOf(HasSubstr(none), HasSubstr("no episodes"))));
+  EXPECT_THAT([&] { read_eval_figures(none); },
+              ThrowsMessage<Exception>(AllOf(HasSubstr(none), HasSubstr("no episodes"))));
 
   auto j = fixed_results();
   j["episodes"][3].erase("coverage_curve");
@@ -147,8 +150,8 @@ TEST_F(Figures, APlannerWithNoEpisodesIsNamed) {
   const std::string path = write("results.json", j.dump());
   const EvalFigures f = read_eval_figures(path);
   EXPECT_THAT([&] { write_eval_figures(f, (dir_ / "figures").string()); },
-              ThrowsMessage<Exception>(AllOf(HasSubstr("results file '" + path + "'"),
-                                             HasSubstr("planner 'mtsp' has no episodes"))));
+              ThrowsMessage<Exception>(
+                  AllOf(HasSubstr("results file '" + path + "'"), HasSubstr("planner 'mtsp' has no episodes"))));
   EXPECT_FALSE(fs::exists(dir_ / "figures"));
 }
 

@@ -25,9 +25,8 @@ using ::testing::ThrowsMessage;
 /// A folder of this test's own, removed at the end.
 class PlotTest : public ::testing::Test {
  protected:
-  fs::path dir_ = fs::temp_directory_path() /
-                  ("comap_plot_test_" + std::to_string(::getpid()) + "_" +
-                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::path dir_ = fs::temp_directory_path() / ("comap_plot_test_" + std::to_string(::getpid()) + "_" +
+                                               ::testing::UnitTest::GetInstance()->current_test_info()->name());
   void SetUp() override { fs::create_directories(dir_); }
   void TearDown() override { fs::remove_all(dir_); }
   std::string stem(const std::string& name) const { return (dir_ / name).string(); }
@@ -81,7 +80,8 @@ TEST_F(PlotTest, CoverageFigureIsDrawnWithItsSvg) {
   expect_figure(w, 960, 600);
   std::ifstream svg(w.svg);
   const std::string text((std::istreambuf_iterator<char>(svg)), std::istreambuf_iterator<char>());
-  for (const char* label : {"greedy", "coscan", "nearest (1 episode)", "gibson-large:1"}) EXPECT_THAT(text, HasSubstr(label));
+  for (const char* label : {"greedy", "coscan", "nearest (1 episode)", "gibson-large:1"})
+    EXPECT_THAT(text, HasSubstr(label));
 }
 
 TEST_F(PlotTest, BarChartHasErrorBarsAndLeavesEmptyBarsOut) {
@@ -108,9 +108,9 @@ TEST_F(PlotTest, LearningCurvesFromALog) {
   Rng rng(3);
   for (int u = 0; u < 40; ++u)
     csv += std::to_string(u) + "," + std::to_string(-6.0 + u * 0.1 + rng.uniform(-0.5, 0.5)) + "," +
-           std::to_string(80.0 + u * 0.4) + "," + std::to_string(900 - u * 8) + "," + std::to_string(-0.02 + 0.001 * u) +
-           "," + std::to_string(3.0 / (1 + u)) + "," + std::to_string(2.2 - 0.02 * u) + "," +
-           std::to_string(0.01 + rng.uniform(0.0, 0.005)) + ",5e-4\n";
+           std::to_string(80.0 + u * 0.4) + "," + std::to_string(900 - u * 8) + "," +
+           std::to_string(-0.02 + 0.001 * u) + "," + std::to_string(3.0 / (1 + u)) + "," +
+           std::to_string(2.2 - 0.02 * u) + "," + std::to_string(0.01 + rng.uniform(0.0, 0.005)) + ",5e-4\n";
   const LearningLog log = read_learning_log(write("train.csv", csv));
   ASSERT_EQ(log.rows.size(), 40u);
   EXPECT_DOUBLE_EQ(log.rows[10].update, 10);
@@ -125,8 +125,10 @@ TEST_F(PlotTest, LearningLogBadInputNamesFileLineAndColumn) {
   EXPECT_THAT([&] { read_learning_log(missing); },
               ThrowsMessage<Exception>(AllOf(HasSubstr("'" + missing + "'"), HasSubstr("cannot open"))));
   const std::string empty = write("empty.csv", "");
-  EXPECT_THAT([&] { read_learning_log(empty); }, ThrowsMessage<Exception>(AllOf(HasSubstr(empty), HasSubstr("empty file"))));
-  const std::string no_kl = write("no_kl.csv", "update,return,coverage_pct,steps,policy_loss,value_loss,entropy\n1,2,3,4,5,6,7\n");
+  EXPECT_THAT([&] { read_learning_log(empty); },
+              ThrowsMessage<Exception>(AllOf(HasSubstr(empty), HasSubstr("empty file"))));
+  const std::string no_kl =
+      write("no_kl.csv", "update,return,coverage_pct,steps,policy_loss,value_loss,entropy\n1,2,3,4,5,6,7\n");
   EXPECT_THAT([&] { read_learning_log(no_kl); },
               ThrowsMessage<Exception>(AllOf(HasSubstr(no_kl), HasSubstr("line 1: no column 'kl'"))));
   const std::string header = "update,return,coverage_pct,steps,policy_loss,value_loss,entropy,kl\n";
@@ -134,23 +136,32 @@ TEST_F(PlotTest, LearningLogBadInputNamesFileLineAndColumn) {
   EXPECT_THAT([&] { read_learning_log(bad); },
               ThrowsMessage<Exception>(AllOf(HasSubstr(bad), HasSubstr("line 3: column 'coverage_pct' = 'abc'"))));
   const std::string nan = write("nan.csv", header + "0,1,2,3,4,5,6,nan\n");
-  EXPECT_THAT([&] { read_learning_log(nan); }, ThrowsMessage<Exception>(HasSubstr("column 'kl' = 'nan': expected a finite")));
+  EXPECT_THAT([&] { read_learning_log(nan); },
+              ThrowsMessage<Exception>(HasSubstr("column 'kl' = 'nan': expected a finite")));
   const std::string short_row = write("short.csv", header + "0,1,2\n");
-  EXPECT_THAT([&] { read_learning_log(short_row); }, ThrowsMessage<Exception>(HasSubstr("line 2: 3 fields, the header has 8")));
+  EXPECT_THAT([&] { read_learning_log(short_row); },
+              ThrowsMessage<Exception>(HasSubstr("line 2: 3 fields, the header has 8")));
   const std::string no_rows = write("no_rows.csv", header);
   EXPECT_THAT([&] { read_learning_log(no_rows); }, ThrowsMessage<Exception>(HasSubstr("a header and no rows")));
 }
 
 TEST_F(PlotTest, DataItCannotDrawIsRefusedByName) {
-  EXPECT_THAT([&] { write_coverage_figure("t", {{"coscan", {}}}, stem("c")); },
-              ThrowsMessage<Exception>(AllOf(HasSubstr("c.png"), HasSubstr("'coscan' has no episodes"))));
-  EXPECT_THAT([&] { write_coverage_figure("t", {{"greedy", {{}}}}, stem("c")); },
-              ThrowsMessage<Exception>(HasSubstr("'greedy' has an empty coverage curve")));
+  EXPECT_THAT(
+      [&] {
+        write_coverage_figure("t", {{"coscan", {}}}, stem("c"));
+      },
+      ThrowsMessage<Exception>(AllOf(HasSubstr("c.png"), HasSubstr("'coscan' has no episodes"))));
+  EXPECT_THAT(
+      [&] {
+        write_coverage_figure("t", {{"greedy", {{}}}}, stem("c"));
+      },
+      ThrowsMessage<Exception>(HasSubstr("'greedy' has an empty coverage curve")));
   BarChart ragged{"t", "steps", {"a", "b"}, {"greedy"}, {{summarize({1})}}};
   EXPECT_THAT([&] { write_bar_chart(ragged, stem("b")); },
               ThrowsMessage<Exception>(HasSubstr("series 'greedy' has 1 values for 2 groups")));
   BarChart empty{"t", "steps", {"a"}, {"greedy"}, {{summarize({})}}};
-  EXPECT_THAT([&] { write_bar_chart(empty, stem("b")); }, ThrowsMessage<Exception>(HasSubstr("series 'greedy' has no samples")));
+  EXPECT_THAT([&] { write_bar_chart(empty, stem("b")); },
+              ThrowsMessage<Exception>(HasSubstr("series 'greedy' has no samples")));
   EXPECT_FALSE(fs::exists(stem("c") + ".png"));
 }
 
@@ -174,15 +185,18 @@ struct ScopedEnv {
 
 TEST_F(PlotTest, AMissingGnuplotSaysWhichPackageToInstall) {
   ScopedEnv env("COMAP_GNUPLOT", "/nonexistent/gnuplot");
-  EXPECT_THAT([&] { write_coverage_figure("t", {{"greedy", {{0, 50}}}}, stem("c")); },
-              ThrowsMessage<Exception>(AllOf(HasSubstr("cannot run '/nonexistent/gnuplot'"),
-                                             HasSubstr("No such file"), HasSubstr("gnuplot-nox"))));
+  EXPECT_THAT(
+      [&] {
+        write_coverage_figure("t", {{"greedy", {{0, 50}}}}, stem("c"));
+      },
+      ThrowsMessage<Exception>(
+          AllOf(HasSubstr("cannot run '/nonexistent/gnuplot'"), HasSubstr("No such file"), HasSubstr("gnuplot-nox"))));
 }
 
 TEST_F(PlotTest, AGnuplotErrorIsQuoted) {
   EXPECT_THAT([&] { run_gnuplot("plot $nodata using 1:2\n", "test figure"); },
-              ThrowsMessage<Exception>(AllOf(HasSubstr("test figure: 'gnuplot' failed with exit status"),
-                                             HasSubstr("nodata"))));
+              ThrowsMessage<Exception>(
+                  AllOf(HasSubstr("test figure: 'gnuplot' failed with exit status"), HasSubstr("nodata"))));
 }
 
 }  // namespace

@@ -47,6 +47,10 @@ EvalFigures read_eval_figures(const std::string& results_json);
 /// episodes or a scene without episodes, naming the source.
 std::vector<std::string> write_eval_figures(const EvalFigures& figures, const std::string& dir);
 
+/// The figures write_eval_figures draws, as file names without folder or
+/// extension, in the order it draws them.
+std::vector<std::string> eval_figure_names(const EvalFigures& figures);
+
 /// A name as a file name: ':' and '/' become '-' (gibson-large:1 -> gibson-large-1).
 std::string file_stem(std::string name);
 
