@@ -92,7 +92,7 @@ Written write_coverage_figure(const std::string& title, const std::vector<Covera
        << "]\nset yrange [0:100]\nset ytics 20\nset mytics 2\n"
        // Coverage rises to its plateau from the left, so the lower right is empty.
        << "set key inside bottom right Left reverse box lc rgb '#c0c0c0' opaque\n"
-       << "set style fill transparent solid 0.18 noborder\n"
+       << "set style fill transparent solid 0.12 noborder\n"
        << "plot ";
   for (std::size_t i = 0; i < series.size(); ++i)
     body << (i ? ", " : "") << "$c" << i << " using 1:2:3 with filledcurves lc rgb '" << colour(i) << "' notitle";
@@ -137,7 +137,9 @@ Written write_bar_chart(const BarChart& chart, const std::string& stem, const Fi
        << "set datafile missing '?'\n"
        << "set style data histogram\nset style histogram errorbars gap 1.5 lw 1.3\n"
        << "set style fill solid 0.9 border rgb '#404040'\nset boxwidth 0.92\n"
-       << "set yrange [0:*]\nset xtics scale 0\nset grid noxtics ytics\n"
+       << "set yrange [0:*]\nset xtics scale 0\n"
+       // A cluster spans under one unit around its index; gnuplot's own range pads a whole one.
+       << "set xrange [-0.6:" << num(chart.groups.size() - 0.4) << "]\nset grid noxtics ytics\n"
        // Below the axis, so bars of any height stay uncovered.
        << "set key outside below center horizontal\n"
        << "plot ";
