@@ -8,7 +8,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <sstream>
 
 #include "comap/plot/figures.hpp"
@@ -89,7 +88,7 @@ EvalFigures read_eval_figures(const std::string& path) {
   if (!eval.is_object()) throw Exception(ErrorCode::kParseError, where + ": 'config.eval' is not an object");
   EvalFigures f;
   f.source = where;
-  f.suite = eval.value("suite", "");
+  f.suite = eval.contains("suite") ? get<std::string>(eval, "suite", where + " config.eval") : "";
   f.binning = binning_of_suite(f.suite);
   f.scenes = string_list(eval, "scenes", where + " config.eval");
   f.planners = string_list(eval, "planners", where + " config.eval");

@@ -138,6 +138,12 @@ TEST_F(Figures, BadResultsJsonNamesTheFileAndWhatIsWrong) {
   EXPECT_THAT([&] { read_eval_figures(typed); },
               ThrowsMessage<Exception>(HasSubstr("episode 2: 'steps' missing or not a number")));
   j = fixed_results();
+  j["config"]["eval"]["suite"] = 3;
+  const std::string suite = write("suite.json", j.dump());
+  EXPECT_THAT(
+      [&] { read_eval_figures(suite); },
+      ThrowsMessage<Exception>(AllOf(HasSubstr(suite), HasSubstr("config.eval: 'suite' missing or not a string"))));
+  j = fixed_results();
   j["episodes"][0]["coverage_curve"] = {0, "x"};
   const std::string curve = write("curve.json", j.dump());
   EXPECT_THAT([&] { read_eval_figures(curve); },

@@ -52,7 +52,9 @@ struct EvalSpec {
   int jobs{1};
   Binning binning{Binning::kPerScene};
   std::string suite;        ///< for the record only
-  std::string figures_dir;  ///< where the first episode of each (scene, planner) draws its map; empty: none
+  /// Where the first episode of each (scene, planner) draws its map and
+  /// write_coverage_figures the evaluation's figures; empty: none.
+  std::string figures_dir;
 };
 
 struct EpisodeRow {
