@@ -7,6 +7,7 @@
 //   comap robot add [--id ID] [--near ID | --pose x,y,theta]
 //   comap robot remove ID
 //   comap status                                     services, episode, robots on the domain
+//   comap plot RESULTS.json... [--out DIR]           the figures of evaluations, drawn again
 // Every subcommand that talks DDS takes --domain and --profile (default: the
 // loopback profile, which keeps all traffic on 127.0.0.1).
 #include <CLI/CLI.hpp>
@@ -36,11 +37,13 @@
 #include "comap/dds/roster.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
+#include "comap/episode/figures.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"
 #include "comap/planning/local_planner.hpp"
 #include "comap/sim/scene_generator.hpp"
+#include "comap/plot/learning.hpp"
 #include "recorder.hpp"
 #include "services.hpp"
 #include "sim_restarts.hpp"
@@ -137,9 +140,7 @@ int run_eval(const Common& common, const std::vector<std::string>& scenes, const
   spec.suite = suite;
   if (!suite.empty()) {
     spec.scenes = episode::suite_scenes(suite, per_bin, shared_dir(), spec.config);
-    spec.binning = suite == "gibson-like" ? episode::Binning::kGibson
-                   : suite == "mp3d-like" ? episode::Binning::kMatterport
-                                          : episode::Binning::kPerScene;
+    spec.binning = episode::binning_of_suite(suite);
   } else {
     for (const auto& s : scenes) spec.scenes.push_back(episode::resolve_scene(s, spec.config));
   }
@@ -159,6 +160,38 @@ int run_eval(const Common& common, const std::vector<std::string>& scenes, const
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "\n" << table << "\nwrote " << out << "/results.json, results.csv, table.md and figures/ in "
             << static_cast<int>(s) << " s\n";
+  return 0;
+}
+
+/// The figures of results.json files (and of learning logs, *.csv), as eval draws them.
+int run_plot(const std::vector<std::string>& files, const std::string& out) {
+  // Every input is read and checked before anything is drawn, so one bad
+  // file, or two that would draw the same figure, leaves no figure changed.
+  std::vector<episode::EvalFigures> evals;
+  std::vector<std::pair<std::string, plot::LearningLog>> logs;
+  std::map<std::string, std::string> drawn_by;
+  auto claim = [&](const std::string& name, const std::string& file) {
+    const auto [it, fresh] = drawn_by.emplace(name, file);
+    if (!fresh)
+      throw Exception(ErrorCode::kAlreadyExists, "comap plot: '" + file + "' and '" + it->second + "' both draw '" +
+                                                     name + "': plot them into separate --out folders");
+  };
+  for (const auto& file : files) {
+    if (fs::path(file).extension() == ".csv") {
+      logs.emplace_back(file, plot::read_learning_log(file));
+      claim(fs::path(file).stem().string() + "__learning", file);
+    } else {
+      evals.push_back(episode::read_eval_figures(file));
+      for (const auto& name : episode::eval_figure_names(evals.back())) claim(name, file);
+    }
+  }
+  for (const auto& [file, log] : logs) {
+    const std::string title = "learning curves: " + fs::path(file).filename().string();
+    const std::string stem = (fs::path(out) / (fs::path(file).stem().string() + "__learning")).string();
+    std::printf("wrote %s and .svg\n", plot::write_learning_curves(log, title, stem).png.c_str());
+  }
+  for (const auto& f : evals)
+    for (const auto& png : episode::write_eval_figures(f, out)) std::printf("wrote %s and .svg\n", png.c_str());
   return 0;
 }
 
@@ -603,6 +636,12 @@ int main(int argc, char** argv) {
   eval->add_option("--out", out, "output folder");
   eval_common.add(eval);
 
+  std::vector<std::string> plot_files;
+  std::string plot_out = "out/figures";
+  auto* plot_cmd = app.add_subcommand("plot", "draw the figures of results.json files (and learning logs, *.csv) again");
+  plot_cmd->add_option("files", plot_files, "results.json files that comap eval wrote")->required();
+  plot_cmd->add_option("--out", plot_out, "folder for the figures (PNG and SVG)");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*demo)
@@ -618,6 +657,7 @@ int main(int argc, char** argv) {
     if (*add) return run_robot_add(robot_dds, add_id, add_near, add_pose, robot_timeout);
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
     if (*status) return run_status(status_dds, status_wait);
+    if (*plot_cmd) return run_plot(plot_files, plot_out);
     if (scenes.empty() && suite.empty()) throw Exception(ErrorCode::kInvalidArgument, "comap eval: give --scene or --suite");
     return run_eval(eval_common, scenes, suite, split_commas(planners), robots, episodes, seed, max_steps, jobs,
                     per_bin, local_planner, out);
