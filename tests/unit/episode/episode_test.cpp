@@ -11,6 +11,7 @@
 #include "comap/core/result.hpp"
 #include "comap/episode/eval.hpp"
 #include "comap/sim/scene_generator.hpp"
+#include "../sim/office_floor_plan.hpp"
 
 namespace comap::episode {
 namespace {
@@ -87,6 +88,25 @@ TEST(Episode, RobotsJoinAndLeaveMidEpisode) {
   for (const auto& rec : r.robot_records) left += rec.left_step >= 0;
   EXPECT_EQ(left, 1);
   EXPECT_GE(r.coverage_pct, 80.0);
+}
+
+TEST(Episode, ThreeRobotsExploreA54By59MetreOfficeToTheEnd) {
+  // Larger than the paper's 48 m map and not square: the map follows the scene.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("comap_office_" + std::to_string(::getpid()));
+  const std::string yaml = sim::testing::write_office_plan(dir);
+  EpisodeOptions o = options("coscan");
+  const Scene scene = resolve_scene(yaml, o.config).build();
+  std::filesystem::remove_all(dir);
+  Episode ep(scene, o);
+  const GridGeometry& g = ep.map().geometry();
+  EXPECT_EQ(g, scene.grid);
+  EXPECT_GT(g.width, 540);
+  EXPECT_GT(g.height, 590);
+  const EpisodeResult r = ep.run();
+  EXPECT_EQ(r.robots, 3);
+  EXPECT_EQ(r.terminated_by, "no_reachable_frontier");
+  EXPECT_LT(r.steps, ep.max_steps());
+  EXPECT_GE(r.coverage_pct, 90.0);
 }
 
 TEST(Eval, ResultsJsonFollowsTheSchema) {

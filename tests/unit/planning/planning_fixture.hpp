@@ -11,13 +11,14 @@
 namespace comap::planning::testing {
 
 /// The scene's true occupancy (obstacle band) inside a disc of `radius_m`
-/// around `centre`, unknown elsewhere, in the scene's 480 x 480 map.
-inline OccupancyMap explored_disc(const Scene& scene, Point2 centre, double radius_m) {
+/// around `centre`, unknown elsewhere, in the scene's map of `size_cells`
+/// (as map.size_cells: 0 fits the scene).
+inline OccupancyMap explored_disc(const Scene& scene, Point2 centre, double radius_m, int size_cells = 480) {
   const RobotConfig robot;
   const MappingConfig mapping;
   const auto obstacles =
       sim::rasterize(scene.boxes, scene.grid, mapping.floor_offset_m, robot.height_m + mapping.head_offset_m);
-  OccupancyMap m(scene.map_geometry(480));
+  OccupancyMap m(scene.map_geometry(size_cells));
   const auto& g = m.geometry();
   for (int y = 0; y < scene.grid.height; ++y)
     for (int x = 0; x < scene.grid.width; ++x) {

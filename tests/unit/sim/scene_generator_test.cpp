@@ -28,8 +28,10 @@ TEST_P(ScenePresets, LandInTheirAreaBinFitTheMapAndAreConnected) {
     EXPECT_LT(s.explorable_area_m2, preset.max_area_m2);
     EXPECT_LE(s.grid.width, 480);
     EXPECT_LE(s.grid.height, 480);
-    // The map centred on the scene covers every box.
-    const GridGeometry map = s.map_geometry(480);
+    // The map centred on the scene covers every box. It is the paper's
+    // 480 x 480 when it fits the scene, as every procedural scene's does.
+    const GridGeometry map = s.map_geometry(0);
+    EXPECT_EQ(map, s.map_geometry(480));
     for (const Box& b : s.boxes) {
       EXPECT_TRUE(map.contains(map.world_to_cell({b.min_x + 1e-6, b.min_y + 1e-6})));
       EXPECT_TRUE(map.contains(map.world_to_cell({b.max_x - 1e-6, b.max_y - 1e-6})));
