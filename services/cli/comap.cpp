@@ -7,7 +7,8 @@
 //   comap robot remove ID
 //   comap status                                     services, episode, robots on the domain
 // Every subcommand that talks DDS takes --domain and --profile (default: the
-// loopback profile, which keeps all traffic on 127.0.0.1).
+// loopback profile, which keeps all traffic on 127.0.0.1). demo, eval and up
+// take --config, --set and --crop (a floor plan larger than 48 m keeps its centre).
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
@@ -44,15 +45,20 @@ struct Common {
   std::string config_file;
   std::vector<std::string> overrides;
   std::string log_level = "info";
+  bool crop = false;
 
   void add(CLI::App* app) {
     app->add_option("--config", config_file, "YAML config (config/default.yaml lists every key)");
     app->add_option("--set", overrides, "override one config key, e.g. --set planning.global_period_steps=20");
     app->add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
+    app->add_flag("--crop", crop,
+                  "a floor plan larger than 48 x 48 m (or map.size_cells) keeps its centre, instead of the map "
+                  "growing to hold it (map.crop)");
   }
   Config load() const {
     Config c = config_file.empty() ? Config{} : load_config(config_file);
     for (const auto& o : overrides) apply_override(c, o);
+    if (crop) c.map.crop = true;
     return c;
   }
 };

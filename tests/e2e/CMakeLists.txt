@@ -4,6 +4,10 @@ set(comap_cli $<TARGET_FILE:comap>)
 add_test(NAME cli.demo_writes_results
   COMMAND ${CMAKE_COMMAND} -DCOMAP=${comap_cli} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/demo
           -P ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.cmake)
+add_test(NAME cli.large_floor_plan_fits_or_crops
+  COMMAND ${CMAKE_COMMAND} -DCOMAP=${comap_cli} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/crop
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/crop_test.cmake)
+set_tests_properties(cli.large_floor_plan_fits_or_crops PROPERTIES LABELS e2e)
 
 function(comap_cli_error name pattern)
   add_test(NAME cli.${name} COMMAND ${comap_cli} ${ARGN})

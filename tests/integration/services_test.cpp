@@ -1,6 +1,6 @@
 // The services as real processes on the DDS loopback, each test on a random
-// domain: a lockstep run against the in-process episode, robots joining and
-// leaving mid-run, kill -9 of the planner and of the mapping primary, and
+// domain: lockstep runs against the in-process episode (one on a map larger
+// than the paper's), robots joining and leaving mid-run, kill -9 of the planner and of the mapping primary, and
 // malformed messages from a test publisher.
 #include <gtest/gtest.h>
 
@@ -12,14 +12,17 @@
 #include <set>
 #include <thread>
 
+#include "comap/core/rng.hpp"
 #include "comap/dds/convert.hpp"
 #include "comap/dds/domain_lease.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
+#include "comap/msg/mapPubSubTypes.h"
 #include "comap/msg/planPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
+#include "../unit/sim/office_floor_plan.hpp"
 #include "recorder.hpp"
 #include "services.hpp"
 
@@ -200,6 +203,51 @@ TEST(Services, AMappingServiceKilledAndRestartedLosesNothingOfTheMap) {
   EXPECT_GT(dds.steps, killed_at + 10) << "the run ended before the restart mattered";
   EXPECT_NE(run.log("mapping").find("restored the map of step"), std::string::npos) << run.log("mapping");
   expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
+}
+
+TEST(Services, ALockstepRunOnA54By59MetreOfficeRepeatsTheInProcessEpisode) {
+  // A map larger than the paper's and not square: its size reaches the
+  // services in sim/episode's GridFrame, its tiles in map/updates.
+  const std::uint64_t seed = 13;
+  const Config config = config_with_seed(seed);
+  ServiceRun run("office", config);
+  SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+  const std::string yaml = sim::testing::write_office_plan(run.path("office"));
+  run.start_all(yaml, seed, "coscan", {"--max-steps", "150"});
+  const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+  episode::EpisodeOptions o;
+  o.config = config;
+  o.global_planner = "coscan";
+  o.max_steps = 150;
+  episode::Episode local(sim::resolve_scene(yaml, config).build(), o);
+  expect_same_run(dds, local.run());
+  ASSERT_NE(run.recorder().map(), nullptr);
+  EXPECT_EQ(run.recorder().map()->geometry(), local.scene().grid);
+  EXPECT_GT(local.scene().grid.width, 540);
+  EXPECT_TRUE(*run.recorder().map() == local.map()) << "the map over DDS differs from the in-process one";
+}
+
+TEST(MapOnTheWire, A550By600MapCrossesGridFrameAndASerialisedSnapshot) {
+  OccupancyMap map(GridGeometry{550, 600, 0.1, {-1.0, -1.5}});
+  Rng rng(7);
+  for (int y = 0; y < 600; ++y)
+    for (int x = 0; x < 550; ++x)
+      if (x > 40 && y > 60) map.set({x, y}, rng.uniform() < 0.1 ? CellState::kOccupied : CellState::kFree);
+  const auto frame = dds::from_msg(dds::to_msg(map.geometry()), "test");
+  ASSERT_TRUE(frame) << frame.error().message;
+  EXPECT_EQ(*frame, map.geometry());
+
+  const msg::MapSnapshot sent = dds::to_msg(encode_snapshot(map), 4);
+  msg::MapSnapshotPubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(const_cast<msg::MapSnapshot*>(&sent))());
+  ASSERT_TRUE(type.serialize(const_cast<msg::MapSnapshot*>(&sent), &payload));
+  msg::MapSnapshot received;
+  ASSERT_TRUE(type.deserialize(&payload, &received));
+  const auto snapshot = dds::from_msg(received);
+  ASSERT_TRUE(snapshot) << snapshot.error().message;
+  const auto decoded = decode_snapshot(*snapshot);
+  ASSERT_TRUE(decoded) << decoded.error().message;
+  EXPECT_TRUE(*decoded == map);
 }
 
 /// Sends a fleet request and waits for its reply.
