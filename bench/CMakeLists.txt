@@ -23,6 +23,10 @@ add_executable(bench_planning bench_planning.cpp)
 target_link_libraries(bench_planning PRIVATE comap::planning comap::sim)
 comap_warnings(bench_planning)
 
+add_executable(bench_map_size bench_map_size.cpp)
+target_link_libraries(bench_map_size PRIVATE comap::planning comap::sim comap::dds)
+comap_warnings(bench_map_size)
+
 add_executable(bench_episode bench_episode.cpp)
 target_link_libraries(bench_episode PRIVATE comap::episode)
 comap_warnings(bench_episode)
