@@ -21,6 +21,11 @@ add_test(NAME cli.build_info_outside_git_is_unknown
 set_tests_properties(cli.demo_output_leads_with_what_matters cli.help_shows_defaults_and_names
   cli.version_of_every_program cli.build_info_outside_git_is_unknown PROPERTIES LABELS e2e)
 
+add_test(NAME cli.large_floor_plan_fits_or_crops
+  COMMAND ${CMAKE_COMMAND} -DCOMAP=${comap_cli} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/crop
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/crop_test.cmake)
+set_tests_properties(cli.large_floor_plan_fits_or_crops PROPERTIES LABELS e2e)
+
 function(comap_cli_error name pattern)
   add_test(NAME cli.${name} COMMAND ${comap_cli} ${ARGN})
   set_tests_properties(cli.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${pattern}" LABELS e2e)
