@@ -479,6 +479,15 @@ std::string uptime(std::uint64_t started_ms, std::int64_t now_ms) {
   return buf;
 }
 
+/// ", 12 rejected (foreign_sender 10, not_finite 2)", or nothing.
+std::string rejected_by_reason(const msg::ServiceHealth& h) {
+  if (!h.rejected()) return "";
+  std::string out = ", " + std::to_string(h.rejected()) + " rejected";
+  std::string reasons;
+  for (const auto& c : h.rejections()) reasons += (reasons.empty() ? "" : ", ") + c.reason() + " " + std::to_string(c.count());
+  return reasons.empty() ? out : out + " (" + reasons + ")";
+}
+
 int run_status(const DdsOptions& o, double wait_s) {
   namespace t = comap::dds::topics;
   comap::dds::Participant participant(o.domain, "comap-status", o.profile);
@@ -508,7 +517,7 @@ int run_status(const DdsOptions& o, double wait_s) {
   for (const auto& [name, h] : services)
     std::printf("  %-16s pid %-7d %-8s up %-8s restarts %-3u step %-6u %s%s\n", name.c_str(), h.pid(),
                 h.state().c_str(), uptime(h.started_ms(), now_ms).c_str(), h.restarts(), h.step(), h.detail().c_str(),
-                h.rejected() ? (", " + std::to_string(h.rejected()) + " rejected").c_str() : "");
+                rejected_by_reason(h).c_str());
   if (episode)
     std::printf("episode %u on %s: step %u of %u, coverage %.1f %% (%.1f of %.1f m²)%s%s\n", episode->episode(),
                 episode->scene().c_str(), episode->step(), episode->max_steps(), episode->coverage_pct(),

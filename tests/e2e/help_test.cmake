@@ -44,14 +44,14 @@ set(log_levels "trace, debug, info, warn, error or off")
 set(c ${BIN}/comap)
 
 check_help("comap demo" COMMAND ${c} demo NAMES ${planners} ${scenes} ${log_levels}
-           "--seed UINT=1" "--out TEXT=out/demo" "--scene TEXT=gibson-large:1" "--planner TEXT=coscan"
-           "--max-steps INT:NONNEGATIVE=0" "=a free one in 201..219")
+           "--seed UINT:SEED=1" "--out TEXT=out/demo" "--scene TEXT=gibson-large:1" "--planner TEXT=coscan"
+           "--max-steps INT:INT>=0=0" "=a free one in 201..219")
 check_help("comap eval" COMMAND ${c} eval NAMES ${planners} ${local_planners} ${scenes} "gibson-like, mp3d-like or real"
            "--robots INT:INT in [1 - 256]=3" "--local-planner TEXT=fmm" "--out TEXT=out/eval")
 check_help("comap up" COMMAND ${c} up NAMES ${planners} ${local_planners} ${scenes} "{lockstep,realtime}=" "--domain UINT")
-check_help("comap robot add" COMMAND ${c} robot add NAMES "--timeout FLOAT:FLOAT in [0.1 - 600]=10")
-check_help("comap robot remove" COMMAND ${c} robot remove NAMES "--timeout FLOAT:FLOAT in [0.1 - 600]=10")
-check_help("comap status" COMMAND ${c} status NAMES "--wait FLOAT:FLOAT in [0.1 - 600]=1.5" "--domain UINT")
+check_help("comap robot add" COMMAND ${c} robot add NAMES "--timeout FLOAT:FINITE:FLOAT in [0.1 - 600]=10")
+check_help("comap robot remove" COMMAND ${c} robot remove NAMES "--timeout FLOAT:FINITE:FLOAT in [0.1 - 600]=10")
+check_help("comap status" COMMAND ${c} status NAMES "--wait FLOAT:FINITE:FLOAT in [0.1 - 600]=1.5" "--domain UINT")
 check_help("comap-sim" COMMAND ${BIN}/comap-sim NAMES ${scenes} "{lockstep,realtime}=lockstep" "--rate-hz")
 check_help("comap-mapping" COMMAND ${BIN}/comap-mapping NAMES "--snapshot-every")
 check_help("comap-planner" COMMAND ${BIN}/comap-planner NAMES ${planners} ${local_planners} "--planner TEXT=coscan")

@@ -83,6 +83,9 @@ TEST(Inbound, ClockEpisodeActionsAndStatusAreChecked) {
   EXPECT_EQ(refused(e), dds::reason::kTooLong);
   e.scene("x"), e.map_frame().resolution(0);
   EXPECT_EQ(refused(e), dds::reason::kOutOfRange);
+  e.map_frame().resolution(0.1), e.map_frame().width(4000);  // past the largest map
+  EXPECT_EQ(refused(e), dds::reason::kOutOfRange);
+  e.map_frame().width(480);
   e.map_frame().resolution(0.1), e.coverage_pct(kNaN);
   EXPECT_EQ(refused(e), dds::reason::kNotFinite);
   e.coverage_pct(150);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "comap/core/config.hpp"
 #include "comap/core/ids.hpp"
 #include "comap/core/map_codec.hpp"
 
@@ -55,9 +56,10 @@ class Check {
     return *this;
   }
   Check& grid(const std::string& field, const msg::GridFrame& g) {
-    if (!bad_ && (g.width() == 0 || g.height() == 0))
+    if (!bad_ && (g.width() == 0 || g.height() == 0 || g.width() > kMaxMapCells || g.height() > kMaxMapCells))
       fail(reason::kOutOfRange, what_ + ": " + field + " is " + std::to_string(g.width()) + " x " +
-                                    std::to_string(g.height()) + " cells");
+                                    std::to_string(g.height()) + " cells, expected 1 to " +
+                                    std::to_string(kMaxMapCells) + " a side");
     range(field + ".resolution", g.resolution(), 0.01, 1.0);
     range(field + ".origin.x", g.origin().x(), -1e4, 1e4).range(field + ".origin.y", g.origin().y(), -1e4, 1e4);
     return *this;
