@@ -217,8 +217,15 @@ TEST(Supervision, EachServiceKilledUnderComapUpIsRestartedAndTheFleetCarriesOn) 
     EXPECT_TRUE(run.wait([&] { return run.alive("scout") && run.alive("added"); }, 60s))
         << "robots alive at step " << run.tick->step() << " of episode " << run.tick->episode() << ":\n"
         << run.up_log();
+    // The old simulator's announcement of it lives until its lease lapses, so
+    // the robot may show alive before the new one answered: wait for that.
     if (name == "sim") {
-      EXPECT_NE(run.up_log().find("robot 'added' is back: the restarted simulator spawned it again"), std::string::npos)
+      EXPECT_TRUE(run.wait(
+          [&] {
+            return run.up_log().find("robot 'added' is back: the restarted simulator spawned it again") !=
+                   std::string::npos;
+          },
+          60s))
           << run.up_log();
     }
 
