@@ -718,7 +718,7 @@ TEST(Services, AStrangersBadSamplesOnEveryTopicChangeNothingAndAreCountedByReaso
   ASSERT_TRUE(run.wait([&] { return run.step() >= 3; }, 60s));
   for (int round = 0; round < 5 && !run.recorder().done(); ++round) {
     send_bad_samples(stranger, std::max(run.step(), 0));
-    run.wait([] { return false; }, 0s);
+    run.recorder().poll();
     std::this_thread::sleep_for(20ms);
   }
   EXPECT_FALSE(run.recorder().done()) << "the run ended before the stranger was done: use a larger scene";
@@ -882,7 +882,7 @@ TEST(Services, ARandomFuzzerOverEveryTopicChangesNothing) {
   int sent = 0;
   for (; sent < 3000 && Clock::now() < until && !run.recorder().done(); ++sent) {
     fuzzer.send_one(stranger);
-    if (sent % 50 == 0) run.wait([] { return false; }, 0s), std::this_thread::sleep_for(2ms);
+    if (sent % 50 == 0) run.recorder().poll(), std::this_thread::sleep_for(2ms);
   }
   EXPECT_GE(sent, 300) << "the run ended before the fuzzer sent enough: use a larger scene";
   const episode::EpisodeResult dds = final_result(run, "coscan", seed);
