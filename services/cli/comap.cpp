@@ -659,6 +659,14 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
+    // --seed when given, else the config's seed (--config, --set seed=N): its
+    // default of 1 must not overwrite a seed the config sets.
+    auto seed_of = [](CLI::App* cmd, const Common& common, std::uint64_t given) {
+      return cmd->get_option("--seed")->count() ? given : common.load().seed;
+    };
+    if (*demo) demo_seed = seed_of(demo, demo_common, demo_seed);
+    if (*up_cmd) up.seed = seed_of(up_cmd, up_common, up.seed);
+    if (*eval) seed = seed_of(eval, eval_common, seed);
     if (*demo)
       return run_demo(demo_common, demo_seed, demo_scene, demo_planner, demo_out, demo_max_steps, demo_inproc, demo_dds,
                       demo->get_option("--domain")->count() > 0);

@@ -97,3 +97,13 @@ comap_cli_error(robot_remove_odd_id "robot remove: robot id 'a b' has a characte
 comap_program_error(robot_process_as_sim comap-robot "--source 'sim' is the simulator's own robots'"
   --domain 224 --id scout --source sim)
 include(${CMAKE_CURRENT_SOURCE_DIR}/inputs.cmake)
+
+# The config's seed is the run's seed unless --seed is given (its default of 1 used to overwrite it).
+add_test(NAME cli.config_seed_is_the_runs_seed
+  COMMAND ${comap_cli} demo --inproc --set seed=7 --max-steps 3 --out ${CMAKE_CURRENT_BINARY_DIR}/config_seed)
+set_tests_properties(cli.config_seed_is_the_runs_seed PROPERTIES PASS_REGULAR_EXPRESSION "with the coscan planner \\(seed 7\\)"
+  LABELS e2e)
+add_test(NAME cli.seed_option_wins_over_the_config
+  COMMAND ${comap_cli} demo --inproc --set seed=7 --seed 3 --max-steps 3 --out ${CMAKE_CURRENT_BINARY_DIR}/seed_option)
+set_tests_properties(cli.seed_option_wins_over_the_config PROPERTIES PASS_REGULAR_EXPRESSION "with the coscan planner \\(seed 3\\)"
+  LABELS e2e)

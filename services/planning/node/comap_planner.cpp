@@ -287,5 +287,7 @@ int main(int argc, char** argv) {
         comap::PlannerService service(args, config);
         return service.run();
       },
-      [&](comap::Config& config) { config.seed = args.seed; });
+      [&](comap::Config& config) {  // --seed when given, else the config's
+        if (app.get_option("--seed")->count()) config.seed = args.seed;
+      });
 }
