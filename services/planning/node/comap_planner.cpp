@@ -131,12 +131,12 @@ class PlannerService {
       const auto& p = s->data;
       const std::string what = "state/pose from '" + p->robot_id() + "' step " + std::to_string(p->step());
       if (!sim_.admit(s->info, rejected_, what)) continue;
-      auto id = dds::robot_id_from_msg(p->robot_id(), what);  // checked: both are good
+      const RobotId id(p->robot_id());  // checked: the id and the pose are good
       auto pose = dds::from_msg(p->pose(), what);
       if (p->episode() < episode_) continue;  // an episode that is over
-      poses_[{p->episode(), p->step()}][*id] = {*id, *pose, p->bumped()};
+      poses_[{p->episode(), p->step()}][id] = {id, *pose, p->bumped()};
       if (p->episode() != episode_) continue;
-      if (auto& last = latest_[*id]; p->step() >= last.first) last = {p->step(), {*id, *pose, p->bumped()}};
+      if (auto& last = latest_[id]; p->step() >= last.first) last = {p->step(), {id, *pose, p->bumped()}};
     }
     if (map_) map_->poll(rejected_);
   }

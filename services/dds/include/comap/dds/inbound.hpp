@@ -99,31 +99,25 @@ class Rejections final {
   std::map<std::pair<std::string, std::string>, Seen> seen_;  // (sender, reason)
 };
 
-/// Takes the next well-formed sample, dropping (and counting) the others.
+/// Takes the next well-formed sample with its info (for the caller's own
+/// checks: who sent it), dropping (and counting) the others.
 template <class PubSub>
-std::optional<typename PubSub::type> take_checked(Reader<PubSub>& reader, Rejections& rejected) {
+std::optional<typename Reader<PubSub>::Sample> take_checked_sample(Reader<PubSub>& reader, Rejections& rejected) {
   while (auto s = reader.take_sample()) {
     if (!s->data) continue;  // a disposal or an unregistration: no data to check
     if (auto bad = check(*s->data)) {
       rejected.reject(*bad, sender_of(s->info));
       continue;
     }
-    return std::move(s->data);
+    return s;
   }
   return std::nullopt;
 }
 
-/// As take_checked, with the sample's sender for the caller's own checks.
+/// As take_checked_sample, the message alone.
 template <class PubSub>
-std::optional<typename Reader<PubSub>::Sample> take_checked_sample(Reader<PubSub>& reader, Rejections& rejected) {
-  while (auto s = reader.take_sample()) {
-    if (!s->data) continue;
-    if (auto bad = check(*s->data)) {
-      rejected.reject(*bad, sender_of(s->info));
-      continue;
-    }
-    return s;
-  }
+std::optional<typename PubSub::type> take_checked(Reader<PubSub>& reader, Rejections& rejected) {
+  if (auto s = take_checked_sample(reader, rejected)) return std::move(s->data);
   return std::nullopt;
 }
 
