@@ -41,6 +41,8 @@ planning:
   fmm_epsilon: 0.001
   fmm_tau: 4
   fmm_lambda_o: 0.25
+  replan_when_idle: true    # comap: plan early when a robot arrives (paper: false)
+  give_up_after_steps: 40   # comap: give up a goal not approached for 40 steps (paper: 0, never)
   frontier_max_distance_m: 10     # code: farther frontiers masked; NOT READ YET: for the
                                   # neural planner (not built); no classic planner uses it
 episode:
@@ -49,7 +51,12 @@ episode:
   max_steps: 5000
   max_steps_large: 10000    # scenes larger than large_scene_m2
   large_scene_m2: 300
-  step_reward: -0.015       # NOT READ YET: the reward, for the learning
-  area_reward_per_m2: 0.005 # environment (issue 13); lambda_c
+  # The reward of a decision, for the period since the one before (the
+  # learning environment): area_reward_per_m2 x new m2 + step_reward x steps
+  # + cycle_reward. Paper's text as here; the authors' code: step_reward 0,
+  # cycle_reward -0.02.
+  step_reward: -0.015
+  area_reward_per_m2: 0.005 # lambda_c
+  cycle_reward: 0
 log:
   level: info               # trace, debug, info, warn, error, off

@@ -19,9 +19,13 @@ constexpr double kFloorGap = 0.01;
 // Two robots may not spawn closer than this beyond touching.
 constexpr double kSpawnClearance = 0.05;
 
+// The robots' world. The static scene's BVH, which is what costs to build,
+// lives outside it: a reset builds a fresh world around the same shape, so
+// nothing the last episode left in Bullet's caches (its pair cache, its
+// broadphase tree) can make the next one differ from a fresh simulator's.
 struct FleetSim::Physics {
-  explicit Physics(const Scene& scene)
-      : statics_shape(scene), dispatcher(&collision_config), world(&dispatcher, &broadphase, &solver, &collision_config) {
+  explicit Physics(BulletSceneShape& statics_shape)
+      : dispatcher(&collision_config), world(&dispatcher, &broadphase, &solver, &collision_config) {
     world.setGravity(btVector3(0, 0, 0));
     btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, statics_shape.shape.get());
     info.m_friction = 0.0;
@@ -30,7 +34,6 @@ struct FleetSim::Physics {
   }
   ~Physics() { world.removeRigidBody(statics.get()); }
 
-  BulletSceneShape statics_shape;
   btDefaultCollisionConfiguration collision_config;
   btCollisionDispatcher dispatcher;
   btDbvtBroadphase broadphase;
@@ -75,13 +78,25 @@ FleetSim::FleetSim(Scene scene, const Config& config)
       config_(config),
       camera_(CameraModel::from_config(config.camera)),
       rng_(config.seed),
-      physics_(std::make_unique<Physics>(scene_)),
+      statics_shape_(std::make_unique<BulletSceneShape>(scene_)),
+      physics_(std::make_unique<Physics>(*statics_shape_)),
       renderer_(make_renderer(config.sim.renderer, scene_, RendererOptions{config.sim.threads})) {
   body_free_ = body_free_centres(rasterize(scene_.boxes, scene_.grid, 0.0, config_.robot.height_m), config_.robot.radius_m);
 }
 
 FleetSim::~FleetSim() {
   for (auto& r : robots_) physics_->world.removeRigidBody(r->body.get());
+}
+
+void FleetSim::reset(std::uint64_t seed) {
+  for (auto& r : robots_) physics_->world.removeRigidBody(r->body.get());
+  robots_.clear();
+  physics_.reset();  // the old world goes before the new one takes the static body's shape
+  physics_ = std::make_unique<Physics>(*statics_shape_);
+  config_.seed = seed;
+  rng_ = Rng(seed);
+  robots_added_ = 0;
+  step_ = 0;
 }
 
 std::vector<RobotId> FleetSim::robot_ids() const {

@@ -19,24 +19,62 @@ mapping::Intrinsics intrinsics_of(const sim::CameraModel& c) { return {c.width, 
 
 Episode::Episode(Scene scene, const EpisodeOptions& options)
     : options_(options),
-      sim_(std::move(scene), options.config),
-      mapper_(sim_.scene().map_geometry(options.config.map.size_cells), options.config.mapping, options.config.robot),
-      planner_(options.planner_options()) {
-  max_steps_ = options_.max_steps > 0 ? options_.max_steps
-                                      : options_.config.episode.horizon_steps(sim_.scene().explorable_area_m2);
-  for (int i = 0; i < options_.config.episode.robots; ++i) add_robot().value();
-  observe_and_map();
-  coverage_curve_.push_back(coverage_pct());
+      policy_(options.planner ? options.planner : planning::make_global_planner(options.global_planner, options.config)),
+      sim_(std::make_unique<sim::FleetSim>(std::move(scene), options.config)) {
+  start();
 }
 
 Episode::~Episode() = default;
 
+void Episode::reset(std::uint64_t seed) {
+  options_.config.seed = seed;
+  sim_->reset(seed);
+  start();
+}
+
+void Episode::reset(Scene scene, std::uint64_t seed) {
+  options_.config.seed = seed;
+  sim_.reset();  // the old scene's physics and renderer go before the new ones are built
+  sim_ = std::make_unique<sim::FleetSim>(std::move(scene), options_.config);
+  start();
+}
+
+void Episode::start() {
+  const Config& c = options_.config;
+  mapper_.emplace(sim_->scene().map_geometry(c.map.size_cells), c.mapping, c.robot);
+  planner_ = std::make_unique<planning::FleetPlanner>(
+      planning::FleetPlannerOptions{c, options_.global_planner, options_.local_planner, policy_});
+  fleet_.clear();
+  robots_.clear();
+  departed_.clear();
+  coverage_curve_.clear();
+  step_ = 0;
+  max_steps_ = options_.max_steps > 0 ? options_.max_steps : c.episode.horizon_steps(sim_->scene().explorable_area_m2);
+  done_ = false;
+  terminated_by_.clear();
+  phase_ = Phase::kIdle;
+  decision_ = Decision{};
+  decision_pending_ = false;
+  closed_ = false;
+  reward_ = 0;
+  decisions_ = -1;  // the first decision opens the first period
+  time_ = TimeSplit{};
+
+  for (int i = 0; i < c.episode.robots; ++i) add_robot().value();
+  observe_and_map();
+  const auto cov = mapping::coverage(mapper_->map(), sim_->scene());
+  coverage_curve_.push_back(cov.percent);
+  explored_m2_ = cov.covered_m2;
+  period_start_step_ = 0;
+  period_start_m2_ = explored_m2_;
+}
+
 Result<RobotId> Episode::add_robot(const sim::SpawnRequest& request) {
-  auto id = sim_.add_robot(request);
+  auto id = sim_->add_robot(request);
   if (!id) return id.error();
-  const Pose2 pose = sim_.robot(*id)->pose;
-  if (auto ok = mapper_.add_robot(*id, pose); !ok) {
-    (void)sim_.remove_robot(*id);
+  const Pose2 pose = sim_->robot(*id)->pose;
+  if (auto ok = mapper_->add_robot(*id, pose); !ok) {
+    (void)sim_->remove_robot(*id);
     return ok.error();
   }
   robots_.push_back({*id, step_, -1, {pose}, {}, 0});
@@ -46,8 +84,8 @@ Result<RobotId> Episode::add_robot(const sim::SpawnRequest& request) {
 Result<void> Episode::remove_robot(const RobotId& id) {
   auto it = std::find_if(robots_.begin(), robots_.end(), [&](const RobotRecord& r) { return r.id == id; });
   if (it == robots_.end()) return make_error(ErrorCode::kNotFound, "episode: no robot '" + id.str() + "'");
-  (void)sim_.remove_robot(id);
-  (void)mapper_.remove_robot(id);
+  (void)sim_->remove_robot(id);
+  (void)mapper_->remove_robot(id);
   it->left_step = step_;
   departed_.push_back(std::move(*it));
   robots_.erase(it);  // the planner frees its goal at the next step
@@ -56,59 +94,132 @@ Result<void> Episode::remove_robot(const RobotId& id) {
 
 std::optional<Point2> Episode::goal_of(const RobotId& id) const {
   const bool here = std::any_of(robots_.begin(), robots_.end(), [&](const RobotRecord& r) { return r.id == id; });
-  return here ? planner_.goal_of(id) : std::nullopt;
+  return here ? planner_->goal_of(id) : std::nullopt;
 }
 
-double Episode::coverage_pct() const { return mapping::coverage(mapper_.map(), sim_.scene()).percent; }
+double Episode::coverage_pct() const { return mapping::coverage(mapper_->map(), sim_->scene()).percent; }
+
+TimeSplit Episode::time_split() const {
+  TimeSplit t = time_;
+  t.global_planning = planner_->stats().global_planning_s;
+  t.local_planning = planner_->stats().local_planning_s;
+  return t;
+}
 
 void Episode::observe_and_map() {
   auto t0 = Clock::now();
-  auto obs = sim_.observe();
+  auto obs = sim_->observe();
   time_.sim += seconds_since(t0);
   t0 = Clock::now();
   std::vector<mapping::DepthFrame> frames;
-  const auto k = intrinsics_of(sim_.camera());
+  const auto k = intrinsics_of(sim_->camera());
   for (auto& o : obs) frames.push_back({o.id, o.step, o.pose, o.camera.height_m, k, std::move(o.depth)});
-  mapper_.integrate_all(frames);
+  mapper_->integrate_all(frames);
   time_.mapping += seconds_since(t0);
 }
 
-void Episode::step() {
-  if (done_) return;
-  std::vector<planning::RobotStatus> fleet;
-  for (const RobotRecord& r : robots_) {
-    const auto state = sim_.robot(r.id);
-    fleet.push_back({r.id, state->pose, state->bumped});
+void Episode::close_period() {
+  decision_ = Decision{};
+  if (decisions_ >= 0) {
+    const auto& e = options_.config.episode;
+    decision_.steps = step_ - period_start_step_;
+    decision_.explored_m2_gained = explored_m2_ - period_start_m2_;
+    decision_.reward =
+        e.area_reward_per_m2 * decision_.explored_m2_gained + e.step_reward * decision_.steps + e.cycle_reward;
+    reward_ += decision_.reward;
   }
-  const auto before = planner_.stats();
-  const planning::FleetDecision decision = planner_.decide(mapper_.map(), fleet).value();
-  time_.global_planning += planner_.stats().global_planning_s - before.global_planning_s;
-  time_.local_planning += planner_.stats().local_planning_s - before.local_planning_s;
-  if (decision.done) {
-    done_ = true;
-    terminated_by_ = decision.reason;
+  ++decisions_;
+  period_start_step_ = step_;
+  period_start_m2_ = explored_m2_;
+}
+
+void Episode::end(const std::string& why) {
+  done_ = true;
+  terminated_by_ = why;
+  if (decisions_ >= 0) close_period();
+  else decision_ = Decision{};  // ended before its first plan: no period to reward
+  decision_.terminated = why == "no_reachable_frontier";
+  decision_.truncated = why == "horizon";
+}
+
+void Episode::begin_step() {
+  fleet_.clear();
+  for (const RobotRecord& r : robots_) {
+    const auto state = sim_->robot(r.id);
+    fleet_.push_back({r.id, state->pose, state->bumped});
+  }
+  auto start = planner_->begin_step(mapper_->map(), fleet_).value();
+  if (start.done) {
+    end("no_reachable_frontier");
     return;
   }
+  if (start.input) {
+    close_period();
+    decision_.input = std::move(start.input);
+    decision_pending_ = true;
+    phase_ = Phase::kPlanDue;
+    return;
+  }
+  phase_ = Phase::kPlanned;
+}
 
+Result<void> Episode::apply(const planning::Assignment& assignment) {
+  if (!decision_pending_) return make_error(ErrorCode::kFailedPrecondition, "episode: no decision is waiting for goals");
+  if (auto ok = planner_->assign(assignment); !ok) return ok.error();
+  decision_pending_ = false;
+  decision_.input.reset();  // a few MB a decision: freed, not kept until the next one
+  phase_ = Phase::kPlanned;
+  return {};
+}
+
+void Episode::finish_step() {
+  const std::vector<Action> actions = planner_->act(mapper_->map(), fleet_).value();
   auto t0 = Clock::now();
-  std::map<RobotId, Action> actions;
-  for (std::size_t i = 0; i < fleet.size(); ++i) actions[fleet[i].id] = decision.actions[i];
-  sim_.step(actions);
+  std::map<RobotId, Action> by_id;
+  for (std::size_t i = 0; i < fleet_.size(); ++i) by_id[fleet_[i].id] = actions[i];
+  sim_->step(by_id);
   time_.sim += seconds_since(t0);
   observe_and_map();
 
   t0 = Clock::now();
   ++step_;
   for (RobotRecord& r : robots_) {
-    const auto state = sim_.robot(r.id);
+    const auto state = sim_->robot(r.id);
     r.trajectory.push_back(state->pose);
     r.bumps += state->bumped;
   }
-  coverage_curve_.push_back(coverage_pct());
+  const auto cov = mapping::coverage(mapper_->map(), sim_->scene());
+  coverage_curve_.push_back(cov.percent);
+  explored_m2_ = cov.covered_m2;
   time_.bookkeeping += seconds_since(t0);
-  if (step_ >= max_steps_) {
-    done_ = true;
-    terminated_by_ = "horizon";
+  phase_ = Phase::kIdle;
+  if (step_ >= max_steps_) end("horizon");
+}
+
+void Episode::step() {
+  if (done_) return;
+  if (phase_ == Phase::kIdle) begin_step();
+  if (done_) return;
+  if (phase_ == Phase::kPlanDue) apply(policy_->plan(*decision_.input)).value();
+  finish_step();
+}
+
+const Decision& Episode::step_until_decision() {
+  for (;;) {
+    if (decision_pending_) return decision_;
+    if (done_) {
+      if (!closed_) {
+        closed_ = true;
+        return decision_;
+      }
+      const bool terminated = decision_.terminated, truncated = decision_.truncated;
+      decision_ = Decision{};
+      decision_.terminated = terminated;
+      decision_.truncated = truncated;
+      return decision_;
+    }
+    if (phase_ == Phase::kIdle) begin_step();
+    if (phase_ == Phase::kPlanned && !done_) finish_step();
   }
 }
 
@@ -122,23 +233,25 @@ EpisodeResult Episode::run(const std::function<void(int, double)>& progress) {
 
 EpisodeResult Episode::result() const {
   EpisodeResult r;
-  r.scene = sim_.scene().name;
-  r.scene_area_m2 = sim_.scene().explorable_area_m2;
-  r.planner = options_.global_planner;
+  r.scene = sim_->scene().name;
+  r.scene_area_m2 = sim_->scene().explorable_area_m2;
+  r.planner = policy_->name();
   r.seed = options_.config.seed;
   r.steps = step_;
-  const auto cov = mapping::coverage(mapper_.map(), sim_.scene());
+  const auto cov = mapping::coverage(mapper_->map(), sim_->scene());
   r.coverage_pct = cov.percent;
   r.explored_m2 = cov.covered_m2;
   r.terminated_by = done_ ? terminated_by_ : "running";
-  const auto& stats = planner_.stats();
+  r.reward = reward_;
+  r.decisions = std::max(decisions_, 0);
+  const auto& stats = planner_->stats();
   r.global_plan_ms_mean = stats.plans ? stats.plan_s * 1e3 / stats.plans : 0.0;
   r.global_plans = stats.plans;
   r.goals_given_up = stats.goals_given_up;
   r.coverage_curve = coverage_curve_;
   r.robot_records = departed_;
   r.robot_records.insert(r.robot_records.end(), robots_.begin(), robots_.end());
-  for (auto& rec : r.robot_records) rec.goals = planner_.goals_given(rec.id);
+  for (auto& rec : r.robot_records) rec.goals = planner_->goals_given(rec.id);
   std::sort(r.robot_records.begin(), r.robot_records.end(),
             [](const RobotRecord& a, const RobotRecord& b) { return a.joined_step < b.joined_step; });
   r.robots = static_cast<int>(r.robot_records.size());

@@ -105,8 +105,7 @@ double euclid(const PlanningInput& in, int a, int b) {
 class Nearest final : public GlobalPlanner {
  public:
   std::string name() const override { return "nearest"; }
-  PlannerTraits traits() const override { return {false}; }
-  Assignment plan(const PlanningInput& in) override {
+  Assignment plan(const PlanningInput& in) const override {
     const Matrix d = robot_node_distances(in);
     std::vector<int> node(in.robots.size(), -1);
     for (std::size_t r = 0; r < d.size(); ++r) node[r] = argmin(d[r]);
@@ -120,7 +119,7 @@ class Nearest final : public GlobalPlanner {
 class Greedy final : public GlobalPlanner {
  public:
   std::string name() const override { return "greedy"; }
-  Assignment plan(const PlanningInput& in) override {
+  Assignment plan(const PlanningInput& in) const override {
     const Matrix d = robot_node_distances(in);
     const std::size_t R = in.robots.size(), N = in.frontiers.nodes.size();
     std::vector<int> owner(N, -1);
@@ -149,7 +148,7 @@ class Greedy final : public GlobalPlanner {
 class VorSeg final : public GlobalPlanner {
  public:
   std::string name() const override { return "vorseg"; }
-  Assignment plan(const PlanningInput& in) override {
+  Assignment plan(const PlanningInput& in) const override {
     const Matrix d = robot_node_distances(in);
     const std::size_t R = in.robots.size(), C = in.frontiers.clusters.size();
     std::vector<std::vector<int>> members(C);
@@ -181,9 +180,8 @@ class VorSeg final : public GlobalPlanner {
 // ---- CoScan: k-means, optimal mass transport, shortest tours -----------------
 class CoScan final : public GlobalPlanner {
  public:
-  explicit CoScan(std::uint64_t seed) : seed_(seed) {}
   std::string name() const override { return "coscan"; }
-  Assignment plan(const PlanningInput& in) override {
+  Assignment plan(const PlanningInput& in) const override {
     const Matrix d = robot_node_distances(in);
     const std::size_t R = in.robots.size(), N = in.frontiers.nodes.size();
     std::vector<int> node(R, -1);
@@ -219,12 +217,12 @@ class CoScan final : public GlobalPlanner {
   }
 
  private:
-  /// k-means++ seeded from the planner's seed and the cycle; Lloyd iterations;
+  /// k-means++ seeded from the episode's seed and the cycle; Lloyd iterations;
   /// an emptied cluster is reseeded at the node farthest from its centre.
   std::vector<int> kmeans(const PlanningInput& in, std::size_t k) const {
     const auto& nodes = in.frontiers.nodes;
     const std::size_t N = nodes.size();
-    Rng rng = Rng(seed_).fork(static_cast<std::uint64_t>(in.cycle));
+    Rng rng = Rng(in.seed).fork(static_cast<std::uint64_t>(in.cycle));
     std::vector<Point2> centre{nodes[rng.uniform_int(0, static_cast<std::int64_t>(N) - 1)].position};
     std::vector<double> best(N);
     while (centre.size() < k) {
@@ -273,7 +271,6 @@ class CoScan final : public GlobalPlanner {
     return label;
   }
 
-  std::uint64_t seed_;
 };
 
 // ---- mTSP: tours over the frontier graph -------------------------------------
@@ -286,7 +283,7 @@ class CoScan final : public GlobalPlanner {
 class Mtsp final : public GlobalPlanner {
  public:
   std::string name() const override { return "mtsp"; }
-  Assignment plan(const PlanningInput& in) override {
+  Assignment plan(const PlanningInput& in) const override {
     const Matrix d = robot_node_distances(in);
     const std::size_t R = in.robots.size();
     // Stops: per segment the node nearest its centroid, for the largest
@@ -375,7 +372,7 @@ class Mtsp final : public GlobalPlanner {
  private:
   /// Geodesic distances between stops: fast marching from each stop on the
   /// body-passable map pooled 4 x 4 (a pooled cell is open if any of its cells is).
-  Matrix stop_distances(const PlanningInput& in, const std::vector<int>& stops) {
+  Matrix stop_distances(const PlanningInput& in, const std::vector<int>& stops) const {
     const std::size_t S = stops.size();
     Matrix out(S, std::vector<double>(S, detail::kForbidden));
     if (S == 0) return out;
@@ -388,20 +385,19 @@ class Mtsp final : public GlobalPlanner {
     for (int y = 0; y < g.height; ++y)
       for (int x = 0; x < g.width; ++x)
         if (passable(x, y)) pooled(x / kPool, y / kPool) = 1;
+    FastMarching fm;  // scratch of this call: the planner itself stays const and shareable
+    GridMap<float> field;
     for (std::size_t a = 0; a < S; ++a) {
       const Cell c = in.frontiers.nodes[stops[a]].cell;
-      fm_.solve(pooled, {{c.x / kPool, c.y / kPool}}, field_);
+      fm.solve(pooled, {{c.x / kPool, c.y / kPool}}, field);
       for (std::size_t b = 0; b < S; ++b) {
         const Cell e = in.frontiers.nodes[stops[b]].cell;
-        const float v = field_(e.x / kPool, e.y / kPool);
+        const float v = field(e.x / kPool, e.y / kPool);
         out[a][b] = a == b ? 0.0 : std::isfinite(v) ? v : euclid(in, stops[a], stops[b]) * 10.0;
       }
     }
     return out;
   }
-
-  FastMarching fm_;
-  GridMap<float> field_;
 };
 
 }  // namespace
@@ -410,6 +406,6 @@ std::unique_ptr<GlobalPlanner> make_nearest_planner() { return std::make_unique<
 std::unique_ptr<GlobalPlanner> make_greedy_planner() { return std::make_unique<Greedy>(); }
 std::unique_ptr<GlobalPlanner> make_vorseg_planner() { return std::make_unique<VorSeg>(); }
 std::unique_ptr<GlobalPlanner> make_mtsp_planner() { return std::make_unique<Mtsp>(); }
-std::unique_ptr<GlobalPlanner> make_coscan_planner(std::uint64_t seed) { return std::make_unique<CoScan>(seed); }
+std::unique_ptr<GlobalPlanner> make_coscan_planner() { return std::make_unique<CoScan>(); }
 
 }  // namespace comap::planning

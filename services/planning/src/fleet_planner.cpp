@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <set>
 
@@ -29,7 +30,8 @@ struct FleetPlanner::Robot {
 };
 
 FleetPlanner::FleetPlanner(const FleetPlannerOptions& options)
-    : options_(options), planner_(make_global_planner(options.global_planner, options.config.seed)) {
+    : options_(options),
+      planner_(options.planner ? options.planner : make_global_planner(options.global_planner, options.config)) {
   (void)make_local_planner(options_.local_planner, {});  // an unknown name fails here, before any robot
 }
 
@@ -84,12 +86,12 @@ void FleetPlanner::sync_fleet(const std::vector<RobotStatus>& robots) {
 void FleetPlanner::give_up_stalled_goals(const std::vector<RobotStatus>& robots) {
   for (const RobotStatus& s : robots) {
     Robot* r = find(s.id);
-    if (!r || !r->goal) continue;
+    if (!r || !r->goal || options_.config.planning.give_up_after_steps == 0) continue;
     const double d = (s.pose.translation() - *r->goal).norm();
     if (d < r->closest - 0.1) {
       r->closest = d;
       r->stalled = 0;
-    } else if (++r->stalled >= options_.give_up_after_steps) {
+    } else if (++r->stalled >= options_.config.planning.give_up_after_steps) {
       given_up_.push_back(*r->goal);
       ++stats_.goals_given_up;
       r->goal.reset();
@@ -98,8 +100,26 @@ void FleetPlanner::give_up_stalled_goals(const std::vector<RobotStatus>& robots)
   }
 }
 
-bool FleetPlanner::global_plan(const OccupancyMap& map, const std::vector<RobotStatus>& robots) {
-  const auto t0 = Clock::now();
+bool FleetPlanner::plan_due() const {
+  const auto& p = options_.config.planning;
+  const bool idle = p.replan_when_idle && std::any_of(robots_.begin(), robots_.end(), [](const auto& r) { return r->arrived; });
+  return !robots_.empty() && (plan_due_ || last_plan_step_ < 0 || step_ - last_plan_step_ >= p.global_period_steps || idle);
+}
+
+Result<StepStart> FleetPlanner::begin_step(const OccupancyMap& map, const std::vector<RobotStatus>& robots) {
+  if (phase_ != Phase::kIdle)
+    return make_error(ErrorCode::kFailedPrecondition, "fleet planner: begin_step called twice without act()");
+  std::set<RobotId> ids;
+  for (const RobotStatus& s : robots)
+    if (!ids.insert(s.id).second) return make_error(ErrorCode::kInvalidArgument, "fleet planner: robot '" + s.id.str() + "' listed twice");
+
+  if (step_ > 0) give_up_stalled_goals(robots);  // for where the last step took them
+  sync_fleet(robots);
+  phase_ = Phase::kPlanned;
+  StepStart start;
+  if (!plan_due()) return start;
+
+  plan_started_ = Clock::now();
   std::vector<RobotInput> inputs;
   for (const RobotStatus& s : robots) inputs.push_back({s.id, s.pose});
   PrepareOptions prep{options_.config.robot.radius_m, options_.config.mapping, given_up_};
@@ -107,14 +127,31 @@ bool FleetPlanner::global_plan(const OccupancyMap& map, const std::vector<RobotS
   for (std::size_t i = 0; i < robots_.size(); ++i) in.past_positions[i] = robots_[i]->past_positions;
   in.past_goals = past_goals_;
   in.cycle = cycle_;
+  in.seed = options_.config.seed;
   if (!in.any_frontier_reachable()) {
-    stats_.global_planning_s += seconds_since(t0);
-    return false;
+    stats_.global_planning_s += seconds_since(plan_started_);
+    phase_ = Phase::kIdle;
+    start.done = true;
+    return start;
   }
-  const Assignment a = planner_->plan(in);
+  plan_positions_.clear();
+  for (const RobotStatus& s : robots) plan_positions_.push_back(s.pose.translation());
+  phase_ = Phase::kPlanDue;
+  start.input = std::move(in);
+  return start;
+}
+
+Result<void> FleetPlanner::assign(const Assignment& a) {
+  if (phase_ != Phase::kPlanDue)
+    return make_error(ErrorCode::kFailedPrecondition, "fleet planner: an assignment came with no plan due");
+  if (a.goals.size() != robots_.size())
+    return make_error(ErrorCode::kInvalidArgument, "fleet planner: an assignment of " + std::to_string(a.goals.size()) +
+                                                       " goals for " + std::to_string(robots_.size()) + " robots");
+  for (const auto& g : a.goals)
+    if (g && !std::isfinite(g->x + g->y)) return make_error(ErrorCode::kInvalidArgument, "fleet planner: a goal is not finite");
   for (std::size_t i = 0; i < robots_.size(); ++i) {
     Robot& r = *robots_[i];
-    r.past_positions.push_back(inputs[i].pose.translation());
+    r.past_positions.push_back(plan_positions_[i]);
     // The progress count survives a plan that gives the same goal again.
     const bool same = r.goal && a.goals[i] && (*r.goal - *a.goals[i]).norm() < 0.5;
     r.goal = a.goals[i];
@@ -128,41 +165,27 @@ bool FleetPlanner::global_plan(const OccupancyMap& map, const std::vector<RobotS
       past_goals_.push_back(*r.goal);
     }
   }
-  const double s = seconds_since(t0);
+  const double s = seconds_since(plan_started_);
   stats_.global_planning_s += s;
   stats_.plan_s += s;
   ++stats_.plans;
   ++cycle_;
   last_plan_step_ = step_;
   plan_due_ = false;
-  return true;
+  phase_ = Phase::kPlanned;
+  return {};
 }
 
-Result<FleetDecision> FleetPlanner::decide(const OccupancyMap& map, const std::vector<RobotStatus>& robots) {
-  std::set<RobotId> ids;
-  for (const RobotStatus& s : robots)
-    if (!ids.insert(s.id).second) return make_error(ErrorCode::kInvalidArgument, "fleet planner: robot '" + s.id.str() + "' listed twice");
-
-  FleetDecision decision;
-  if (step_ > 0) give_up_stalled_goals(robots);  // for where the last step took them
-  sync_fleet(robots);
-
-  const int period = options_.config.planning.global_period_steps;
-  const bool idle =
-      options_.replan_when_idle && std::any_of(robots_.begin(), robots_.end(), [](const auto& r) { return r->arrived; });
-  if (!robots_.empty() && (plan_due_ || last_plan_step_ < 0 || step_ - last_plan_step_ >= period || idle)) {
-    decision.planned = true;
-    if (!global_plan(map, robots)) {
-      decision.done = true;
-      decision.reason = "no_reachable_frontier";
-      return decision;
-    }
-  }
-
+Result<std::vector<Action>> FleetPlanner::act(const OccupancyMap& map, const std::vector<RobotStatus>& robots) {
+  if (phase_ == Phase::kPlanDue) return make_error(ErrorCode::kFailedPrecondition, "fleet planner: a plan is due before act()");
+  if (phase_ == Phase::kIdle) return make_error(ErrorCode::kFailedPrecondition, "fleet planner: act() without begin_step()");
+  if (robots.size() != robots_.size())
+    return make_error(ErrorCode::kInvalidArgument, "fleet planner: act() for another fleet than begin_step()'s");
   const auto t0 = Clock::now();
+  std::vector<Action> actions;
   for (std::size_t i = 0; i < robots_.size(); ++i) {
     Robot& r = *robots_[i];
-    decision.actions.push_back(r.navigator.next_action(map, robots[i].pose, robots[i].bumped, r.goal, {}));
+    actions.push_back(r.navigator.next_action(map, robots[i].pose, robots[i].bumped, r.goal, {}));
     // Arriving at its goal (not being there) asks for an early plan, once.
     const bool was_there = r.at_goal;
     r.at_goal = r.navigator.at_goal();
@@ -170,6 +193,26 @@ Result<FleetDecision> FleetPlanner::decide(const OccupancyMap& map, const std::v
   }
   stats_.local_planning_s += seconds_since(t0);
   ++step_;
+  phase_ = Phase::kIdle;
+  return actions;
+}
+
+Result<FleetDecision> FleetPlanner::decide(const OccupancyMap& map, const std::vector<RobotStatus>& robots) {
+  auto start = begin_step(map, robots);
+  if (!start) return start.error();
+  FleetDecision decision;
+  if (start->done) {
+    decision.done = true;
+    decision.reason = "no_reachable_frontier";
+    return decision;
+  }
+  if (start->input) {
+    decision.planned = true;
+    if (auto ok = assign(planner_->plan(*start->input)); !ok) return ok.error();
+  }
+  auto actions = act(map, robots);
+  if (!actions) return actions.error();
+  decision.actions = std::move(*actions);
   return decision;
 }
 

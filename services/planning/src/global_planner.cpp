@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
 #include "comap/core/result.hpp"
 #include "comap/planning/fmm.hpp"
@@ -69,24 +70,93 @@ PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<Robo
   return in;
 }
 
+std::vector<Assignment> GlobalPlanner::plan_all(const std::vector<const PlanningInput*>& inputs) const {
+  std::vector<Assignment> out;
+  out.reserve(inputs.size());
+  for (const PlanningInput* in : inputs) out.push_back(plan(*in));
+  return out;
+}
+
 // The classic planners live in classic_planners.cpp.
 std::unique_ptr<GlobalPlanner> make_nearest_planner();
 std::unique_ptr<GlobalPlanner> make_greedy_planner();
 std::unique_ptr<GlobalPlanner> make_vorseg_planner();
 std::unique_ptr<GlobalPlanner> make_mtsp_planner();
-std::unique_ptr<GlobalPlanner> make_coscan_planner(std::uint64_t seed);
+std::unique_ptr<GlobalPlanner> make_coscan_planner();
 
-std::vector<std::string> global_planner_names() { return {"nearest", "greedy", "vorseg", "mtsp", "coscan"}; }
+namespace {
 
-std::unique_ptr<GlobalPlanner> make_global_planner(const std::string& name, std::uint64_t seed) {
-  if (name == "nearest") return make_nearest_planner();
-  if (name == "greedy") return make_greedy_planner();
-  if (name == "vorseg") return make_vorseg_planner();
-  if (name == "mtsp") return make_mtsp_planner();
-  if (name == "coscan") return make_coscan_planner(seed);
-  std::string valid;
-  for (const auto& n : global_planner_names()) valid += (valid.empty() ? "" : ", ") + n;
-  throw Exception(ErrorCode::kNotFound, "unknown global planner '" + name + "' (valid: " + valid + ")");
+struct Entry {
+  std::string name;
+  PlannerTraits traits;
+  GlobalPlannerFactory factory;
+};
+
+/// The registry, built on first use (so registering from another library's
+/// static initialiser cannot run before it exists). Guarded: environments on
+/// several threads may look planners up while a plugin registers one.
+struct Registry {
+  std::mutex mutex;
+  std::vector<Entry> entries;
+
+  Registry() {
+    const auto classic = [](std::unique_ptr<GlobalPlanner> (*make)()) {
+      return [make](const Config&) { return make(); };
+    };
+    entries.push_back({"nearest", {false, false, false}, classic(make_nearest_planner)});
+    entries.push_back({"greedy", {}, classic(make_greedy_planner)});
+    entries.push_back({"vorseg", {}, classic(make_vorseg_planner)});
+    entries.push_back({"mtsp", {}, classic(make_mtsp_planner)});
+    entries.push_back({"coscan", {true, false, true}, classic(make_coscan_planner)});
+  }
+
+  const Entry& find(const std::string& name) {
+    for (const Entry& e : entries)
+      if (e.name == name) return e;
+    std::string valid;
+    for (const Entry& e : entries) valid += (valid.empty() ? "" : ", ") + e.name;
+    throw Exception(ErrorCode::kNotFound, "unknown global planner '" + name + "' (valid: " + valid + ")");
+  }
+};
+
+Registry& registry() {
+  static Registry r;
+  return r;
+}
+
+}  // namespace
+
+void register_global_planner(const std::string& name, PlannerTraits traits, GlobalPlannerFactory factory) {
+  if (name.empty() || !factory) throw Exception(ErrorCode::kInvalidArgument, "a global planner needs a name and a factory");
+  Registry& r = registry();
+  std::lock_guard lock(r.mutex);
+  for (const Entry& e : r.entries)
+    if (e.name == name) throw Exception(ErrorCode::kAlreadyExists, "global planner '" + name + "' is registered already");
+  r.entries.push_back({name, traits, std::move(factory)});
+}
+
+std::vector<std::string> global_planner_names() {
+  Registry& r = registry();
+  std::lock_guard lock(r.mutex);
+  std::vector<std::string> names;
+  for (const Entry& e : r.entries) names.push_back(e.name);
+  return names;
+}
+
+PlannerTraits global_planner_traits(const std::string& name) {
+  Registry& r = registry();
+  std::lock_guard lock(r.mutex);
+  return r.find(name).traits;
+}
+
+std::unique_ptr<GlobalPlanner> make_global_planner(const std::string& name, const Config& config) {
+  Registry& r = registry();
+  GlobalPlannerFactory factory;
+  {
+    std::lock_guard lock(r.mutex);
+    factory = r.find(name).factory;
+  }
+  return factory(config);  // outside the lock: loading a model may take a while
 }
 
 }  // namespace comap::planning

@@ -26,14 +26,18 @@ EpisodeOptions options(const std::string& planner, std::uint64_t seed = 3) {
   return o;
 }
 
-class EveryClassicPlanner : public ::testing::TestWithParam<std::string> {};
+class EveryPlanner : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(EveryClassicPlanner, ExploresASmallSceneToAtLeast95Percent) {
+TEST_P(EveryPlanner, ExploresASmallSceneToAtLeast95Percent) {
   Episode ep(sim::generate_scene("gibson-small", 2), options(GetParam()));
   const EpisodeResult r = ep.run();
-  EXPECT_GE(r.coverage_pct, 95.0);
-  EXPECT_EQ(r.terminated_by, "no_reachable_frontier");
-  EXPECT_LT(r.steps, 5000);
+  // A learned planner is held to the episode's rules, not to exploring well:
+  // untrained, it may wander to the horizon.
+  if (!planning::global_planner_traits(GetParam()).needs_weights) {
+    EXPECT_GE(r.coverage_pct, 95.0);
+    EXPECT_EQ(r.terminated_by, "no_reachable_frontier");
+    EXPECT_LT(r.steps, 5000);
+  }
   EXPECT_EQ(r.robots, 3);
   EXPECT_GT(r.global_plans, 0);
   ASSERT_EQ(r.coverage_curve.size(), static_cast<std::size_t>(r.steps) + 1);
@@ -44,7 +48,7 @@ TEST_P(EveryClassicPlanner, ExploresASmallSceneToAtLeast95Percent) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Registry, EveryClassicPlanner, ::testing::ValuesIn(planning::global_planner_names()));
+INSTANTIATE_TEST_SUITE_P(Registry, EveryPlanner, ::testing::ValuesIn(planning::global_planner_names()));
 
 TEST(Episode, SameSeedGivesIdenticalResults) {
   const Scene scene = sim::generate_scene("gibson-middle", 2);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <set>
+#include <thread>
 
 #include "comap/core/result.hpp"
 #include "planning_fixture.hpp"
@@ -67,7 +68,7 @@ TEST_P(Conformance, EveryRobotGetsAReachableFrontier) {
 
 TEST_P(Conformance, NoTwoRobotsShareAGoalWhenThereAreEnoughFrontiers) {
   const auto planner = make_global_planner(GetParam().planner);
-  if (!planner->traits().coordinates) GTEST_SKIP() << GetParam().planner << " does not coordinate (by definition)";
+  if (!global_planner_traits(GetParam().planner).coordinates) GTEST_SKIP() << GetParam().planner << " does not coordinate (by definition)";
   const PlanningInput& in = input_for(GetParam().robots);
   if (in.frontiers.nodes.size() < in.robots.size()) GTEST_SKIP() << "fewer frontier nodes than robots";
   const auto a = planner->plan(in);
@@ -79,10 +80,33 @@ TEST_P(Conformance, NoTwoRobotsShareAGoalWhenThereAreEnoughFrontiers) {
 }
 
 TEST_P(Conformance, DeterministicBySeed) {
-  const PlanningInput& in = input_for(GetParam().robots);
-  const auto a = make_global_planner(GetParam().planner, 7)->plan(in);
-  const auto b = make_global_planner(GetParam().planner, 7)->plan(in);
+  PlanningInput in = input_for(GetParam().robots);
+  in.seed = 7;
+  const auto a = make_global_planner(GetParam().planner)->plan(in);
+  const auto b = make_global_planner(GetParam().planner)->plan(in);
   EXPECT_EQ(a.nodes, b.nodes);
+}
+
+TEST_P(Conformance, OneInstanceOnFourThreadsPlansAsFourInstancesDo) {
+  // A policy shared by many environments: the planner keeps nothing between
+  // plans, so who calls it when changes nothing.
+  const PlanningInput& base = input_for(GetParam().robots);
+  std::vector<PlanningInput> inputs(4, base);
+  for (std::size_t i = 0; i < inputs.size(); ++i) inputs[i].seed = 100 + i, inputs[i].cycle = static_cast<int>(i);
+  std::vector<Assignment> alone;
+  for (const auto& in : inputs) alone.push_back(make_global_planner(GetParam().planner)->plan(in));
+  const std::shared_ptr<const GlobalPlanner> shared = make_global_planner(GetParam().planner);
+  std::vector<Assignment> together(inputs.size());
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < inputs.size(); ++i)
+    threads.emplace_back([&, i] { together[i] = shared->plan(inputs[i]); });
+  for (auto& t : threads) t.join();
+  for (std::size_t i = 0; i < inputs.size(); ++i) EXPECT_EQ(together[i].nodes, alone[i].nodes) << "input " << i;
+  std::vector<const PlanningInput*> batch;
+  for (const auto& in : inputs) batch.push_back(&in);
+  const auto all = shared->plan_all(batch);
+  ASSERT_EQ(all.size(), inputs.size());
+  for (std::size_t i = 0; i < inputs.size(); ++i) EXPECT_EQ(all[i].nodes, alone[i].nodes) << "input " << i;
 }
 
 TEST_P(Conformance, ZeroFrontiersGiveNoGoalsWithAReason) {
@@ -103,6 +127,45 @@ INSTANTIATE_TEST_SUITE_P(Registry, Conformance, ::testing::ValuesIn(all_cases())
 TEST(GlobalPlannerRegistry, UnknownNameListsTheValidOnes) {
   EXPECT_THAT([] { make_global_planner("oracle"); },
               ::testing::ThrowsMessage<Exception>(::testing::HasSubstr("valid: nearest, greedy, vorseg, mtsp, coscan")));
+}
+
+/// A planner of the test's own: every robot to the frontier node the config's
+/// planning.global_period_steps names (mod the count), to see the config reach it.
+class NodeByConfig final : public GlobalPlanner {
+ public:
+  explicit NodeByConfig(int node) : node_(node) {}
+  std::string name() const override { return "node-by-config"; }
+  Assignment plan(const PlanningInput& in) const override {
+    Assignment a;
+    const int n = static_cast<int>(in.frontiers.nodes.size());
+    for (std::size_t r = 0; r < in.robots.size(); ++r) {
+      a.nodes.push_back(n ? node_ % n : -1);
+      a.goals.push_back(n ? std::optional<Point2>(in.frontiers.nodes[node_ % n].position) : std::nullopt);
+      a.reasons.push_back(n ? "" : "no frontier");
+    }
+    return a;
+  }
+
+ private:
+  int node_;
+};
+
+TEST(GlobalPlannerRegistry, APlannerRegisteredWithItsTraitsIsBuiltFromTheConfig) {
+  register_global_planner("node-by-config", {false, true, false},
+                          [](const Config& c) { return std::make_unique<NodeByConfig>(c.planning.global_period_steps); });
+  const auto names = global_planner_names();
+  EXPECT_EQ(names.back(), "node-by-config");
+  EXPECT_TRUE(global_planner_traits("node-by-config").needs_weights);
+  EXPECT_FALSE(global_planner_traits("node-by-config").coordinates);
+  EXPECT_FALSE(global_planner_traits("coscan").needs_weights);
+  Config c;
+  c.planning.global_period_steps = 3;
+  const auto a = make_global_planner("node-by-config", c)->plan(input_for(3));
+  EXPECT_EQ(a.nodes, (std::vector<int>{3, 3, 3}));
+  EXPECT_THAT([] { register_global_planner("coscan", {}, [](const Config&) { return make_global_planner("greedy"); }); },
+              ::testing::ThrowsMessage<Exception>(::testing::HasSubstr("'coscan' is registered already")));
+  EXPECT_THAT([] { global_planner_traits("oracle"); },
+              ::testing::ThrowsMessage<Exception>(::testing::HasSubstr("unknown global planner 'oracle'")));
 }
 
 TEST(PlanningInput, FieldsStartAtTheRobotsAndFrontiersAreReachable) {

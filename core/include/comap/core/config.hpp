@@ -161,6 +161,17 @@ struct PlanningConfig {
   double fmm_epsilon{0.001};         ///< ε of eq. 7
   double fmm_tau{4.0};               ///< τ of eq. 7
   double fmm_lambda_o{0.25};         ///< λ_o of eq. 7
+  /// Plan again before the period ends when a robot arrives at its goal
+  /// (comap's choice: the paper replans every 25 steps only, which leaves
+  /// such a robot idle until then).
+  bool replan_when_idle{true};
+  /// A robot that gets no closer to its goal than it has been for this many
+  /// steps gives it up: the goal's frontier is left out of every later plan
+  /// and of the termination test; 0: never (comap's choice: some frontier
+  /// cells border unknown pockets no camera can see, under low furniture or
+  /// behind it, and the paper's criterion alone would then run every episode
+  /// to the horizon). The paper's MDP: replan_when_idle false, this 0.
+  int give_up_after_steps{40};
   /// Not read yet: for the neural planner (not built), which masks frontier
   /// nodes farther than this geodesic distance (authors' code). No classic
   /// planner masks frontiers by distance, so setting it changes nothing today.
@@ -174,6 +185,8 @@ struct PlanningConfig {
     v.field("fmm_epsilon", fmm_epsilon, greater_than(0.0));
     v.field("fmm_tau", fmm_tau, greater_than(0.0));
     v.field("fmm_lambda_o", fmm_lambda_o, greater_than(0.0));
+    v.field("replan_when_idle", replan_when_idle);
+    v.field("give_up_after_steps", give_up_after_steps, at_least(0));
     v.field("frontier_max_distance_m", frontier_max_distance_m, greater_than(0.0));
   }
 };
@@ -185,11 +198,14 @@ struct EpisodeConfig {
   int max_steps{5000};              ///< horizon
   int max_steps_large{10000};       ///< horizon for scenes larger than large_scene_m2
   double large_scene_m2{300.0};
-  /// The reward (paper: per step, plus λ_c per new explored m²). Not read
-  /// yet: nothing computes a reward until the learning environment (issue
-  /// 13) does, so setting these changes nothing today.
+  /// The reward of a decision, for the period since the one before:
+  /// area_reward_per_m2 x the new explored m² + step_reward x the steps +
+  /// cycle_reward. The defaults are the paper's text (-0.015 a step, λ_c
+  /// 0.005); the authors' code gives 0.005 x (new m² - 4) a cycle, that is
+  /// step_reward 0 and cycle_reward -0.02.
   double step_reward{-0.015};
   double area_reward_per_m2{0.005};  ///< λ_c
+  double cycle_reward{0.0};
 
   /// The horizon on a scene of this explorable area (paper 5.1).
   int horizon_steps(double explorable_area_m2) const {
@@ -205,6 +221,7 @@ struct EpisodeConfig {
     v.field("large_scene_m2", large_scene_m2, greater_than(0.0));
     v.field("step_reward", step_reward);
     v.field("area_reward_per_m2", area_reward_per_m2);
+    v.field("cycle_reward", cycle_reward);
   }
 };
 

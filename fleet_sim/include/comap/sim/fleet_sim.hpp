@@ -25,6 +25,8 @@
 
 namespace comap::sim {
 
+struct BulletSceneShape;
+
 /// How to place a new robot. With neither pose nor near: the first robot goes
 /// to a random free pose, later ones within spawn_radius_m geodesic of every
 /// robot already there (paper: λ_r = 3 m), or, once the fleet is too large for
@@ -64,6 +66,11 @@ class FleetSim final {
   FleetSim(const FleetSim&) = delete;
   FleetSim& operator=(const FleetSim&) = delete;
 
+  /// Back to step 0 with no robots, as a simulator built anew with this seed
+  /// would be, keeping what is costly to build: the renderer's BVH, the
+  /// physics' scene shape, the rasterised free space.
+  void reset(std::uint64_t seed);
+
   const Scene& scene() const { return scene_; }
   const CameraModel& camera() const { return camera_; }
   int step_count() const { return step_; }
@@ -100,6 +107,7 @@ class FleetSim final {
   CameraModel camera_;
   Rng rng_;
   GridMap<std::uint8_t> body_free_;  ///< body-free centres (any region), for pose checks
+  std::unique_ptr<BulletSceneShape> statics_shape_;
   std::unique_ptr<Physics> physics_;
   std::unique_ptr<DepthRenderer> renderer_;
   std::vector<std::unique_ptr<Robot>> robots_;

@@ -7,6 +7,12 @@
 //
 // The same code is the training environment and, cut at the DDS topics, the
 // service deployment; the same seed gives the same episode.
+//
+// As a learning environment: step_until_decision() runs the robots until a
+// global plan is due and hands out the planner's input with the reward of
+// the period that ended; apply() takes the assignment back; reset() starts
+// the next episode on the same scene without building the simulator again.
+// run() and step() do the same with the planner the options name or hold.
 
 #include <chrono>
 #include <cstdint>
@@ -25,16 +31,28 @@
 namespace comap::episode {
 
 struct EpisodeOptions {
-  Config config;                      ///< seed, robots, horizon, ... (config.episode.robots are spawned at start)
+  Config config;                      ///< seed, robots, horizon, reward, ... (config.episode.robots are spawned at start)
   std::string global_planner{"coscan"};
+  /// A planner instance to use instead of building `global_planner` by name,
+  /// e.g. one policy shared by many environments.
+  std::shared_ptr<const planning::GlobalPlanner> planner{};
   std::string local_planner{"fmm"};
   int max_steps{0};                   ///< 0: the paper's horizon for the scene's size
-  bool replan_when_idle{true};        ///< see planning::FleetPlannerOptions
-  int give_up_after_steps{40};        ///< see planning::FleetPlannerOptions
+};
 
-  planning::FleetPlannerOptions planner_options() const {
-    return {config, global_planner, local_planner, replan_when_idle, give_up_after_steps};
-  }
+/// What a caller that plans for the fleet gets at each decision.
+struct Decision {
+  /// The global planner's input while the episode goes on; none once it is
+  /// over. The critic's privileged extra, the ground-truth explorable map, is
+  /// Episode::scene().explorable.
+  std::optional<planning::PlanningInput> input;
+  /// The period since the decision before (since the reset for the first one):
+  int steps{0};
+  double explored_m2_gained{0};
+  double reward{0};                   ///< under config.episode's reward; 0 at the first decision
+  bool terminated{false};             ///< no frontier is reachable: exploration is complete
+  bool truncated{false};              ///< the horizon ended it
+  bool done() const { return terminated || truncated; }
 };
 
 struct RobotRecord {
@@ -56,6 +74,8 @@ struct EpisodeResult {
   double coverage_pct{0};
   double explored_m2{0};
   std::string terminated_by;          ///< "no_reachable_frontier" or "horizon"
+  double reward{0};                   ///< summed over the decisions (config.episode's reward)
+  int decisions{0};                   ///< periods rewarded: the global plans, and the end
   double global_plan_ms_mean{0};      ///< preparing the input plus the planner, per cycle
   int global_plans{0};
   int bumps{0};
@@ -78,6 +98,13 @@ class Episode final {
   Episode(const Episode&) = delete;
   Episode& operator=(const Episode&) = delete;
 
+  /// The next episode on the same scene with this seed: the same episode as
+  /// a fresh Episode with that seed, without building the scene's physics
+  /// and renderer again.
+  void reset(std::uint64_t seed);
+  /// The next episode on another scene.
+  void reset(Scene scene, std::uint64_t seed);
+
   /// Robots join and leave between steps; the planners take them in at the next cycle.
   Result<RobotId> add_robot(const sim::SpawnRequest& request = {});
   Result<void> remove_robot(const RobotId& id);
@@ -85,33 +112,65 @@ class Episode final {
   bool done() const { return done_; }
   int step_count() const { return step_; }
   int max_steps() const { return max_steps_; }
-  /// One environment step (a global plan first when one is due).
+  /// One environment step, with a plan by the episode's planner when one is due.
   void step();
   /// Steps until done; `progress(step, coverage %)` is called every 25 steps.
   EpisodeResult run(const std::function<void(int, double)>& progress = nullptr);
 
+  /// Steps until a global plan is due or the episode ends. With an input,
+  /// hand the plan to apply(); called again before that, it returns the same
+  /// decision. Once the episode is over: a decision without an input, with
+  /// the last period's reward the first time and none after. The reference
+  /// holds until the next call on this episode.
+  const Decision& step_until_decision();
+  /// The goals for the decision step_until_decision() handed out, one per
+  /// robot in the order of its input.
+  Result<void> apply(const planning::Assignment& assignment);
+
   EpisodeResult result() const;
-  const OccupancyMap& map() const { return mapper_.map(); }
-  const Scene& scene() const { return sim_.scene(); }
-  const sim::FleetSim& sim() const { return sim_; }
+  const OccupancyMap& map() const { return mapper_->map(); }
+  const Scene& scene() const { return sim_->scene(); }
+  const sim::FleetSim& sim() const { return *sim_; }
+  const Config& config() const { return options_.config; }
   std::optional<Point2> goal_of(const RobotId& id) const;
   double coverage_pct() const;
-  const TimeSplit& time_split() const { return time_; }
+  TimeSplit time_split() const;
 
  private:
+  enum class Phase { kIdle, kPlanDue, kPlanned };
+
+  void start();
   void observe_and_map();
+  /// Gives up stalled goals, takes in the fleet, asks for a plan when one is due.
+  void begin_step();
+  /// The robots act, the simulator steps, the mapper integrates.
+  void finish_step();
+  /// The reward of the period that ends now; starts the next period.
+  void close_period();
+  void end(const std::string& why);
 
   EpisodeOptions options_;
-  sim::FleetSim sim_;
-  mapping::Mapper mapper_;
-  planning::FleetPlanner planner_;
+  std::shared_ptr<const planning::GlobalPlanner> policy_;  ///< what step() and run() plan with
+  std::unique_ptr<sim::FleetSim> sim_;
+  std::optional<mapping::Mapper> mapper_;
+  std::unique_ptr<planning::FleetPlanner> planner_;
+  std::vector<planning::RobotStatus> fleet_;  ///< the fleet as the step in progress began
   std::vector<RobotRecord> robots_;    ///< in the fleet now, in the simulator's order
   std::vector<RobotRecord> departed_;
   std::vector<double> coverage_curve_;
+  double explored_m2_{0};
   int step_{0};
   int max_steps_{0};
   bool done_{false};
   std::string terminated_by_;
+  Phase phase_{Phase::kIdle};
+  Decision decision_;                  ///< the last one handed out
+  bool decision_pending_{false};       ///< handed out, not yet applied
+  bool closed_{false};                 ///< the end's decision was handed out
+  int period_start_step_{0};
+  double period_start_m2_{0};
+  double reward_{0};
+  int decisions_{0};
   TimeSplit time_;
 };
 

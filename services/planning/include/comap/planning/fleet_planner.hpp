@@ -9,6 +9,7 @@
 // this class, step for step on the same inputs, which is what makes a
 // seeded run over DDS repeat the in-process one.
 
+#include <chrono>
 #include <memory>
 #include <optional>
 #include <string>
@@ -26,19 +27,12 @@
 namespace comap::planning {
 
 struct FleetPlannerOptions {
-  Config config;
+  Config config;  ///< planning.replan_when_idle and planning.give_up_after_steps among it
   std::string global_planner{"coscan"};
   std::string local_planner{"fmm"};
-  /// Plan again before the cycle ends when a robot arrives at its goal
-  /// (comap's choice: the paper replans every 25 steps only, which leaves
-  /// such a robot idle until then).
-  bool replan_when_idle{true};
-  /// A robot that gets no closer to its goal than it has been for this many
-  /// steps gives it up: the goal's frontier is left out of every later plan
-  /// and of the termination test (comap's choice: some frontier cells border
-  /// unknown pockets no camera can see, under low furniture or behind it, and
-  /// the paper's criterion alone would then run every episode to the horizon).
-  int give_up_after_steps{40};
+  /// A planner instance to use instead of building `global_planner` by name:
+  /// one policy shared by many environments (planners are const and thread-safe).
+  std::shared_ptr<const GlobalPlanner> planner{};
 };
 
 /// A robot as the planner sees it at one step.
@@ -54,6 +48,12 @@ struct FleetDecision {
   std::string reason;        ///< "no_reachable_frontier" when done
   bool planned{false};       ///< a global plan ran at this step
   std::vector<Action> actions;  ///< one per robot, in the order of the robots passed in
+};
+
+/// What the first half of a step found (FleetPlanner::begin_step).
+struct StepStart {
+  bool done{false};                      ///< no frontier is reachable: the episode is over
+  std::optional<PlanningInput> input;    ///< a global plan is due: what the planner needs
 };
 
 /// Where the planner's time went, and how often it planned.
@@ -73,18 +73,29 @@ class FleetPlanner final {
   FleetPlanner(const FleetPlanner&) = delete;
   FleetPlanner& operator=(const FleetPlanner&) = delete;
 
-  /// One step: first the goals of the robots that stopped getting closer are
-  /// given up (from the second call on), then a global plan when one is due,
-  /// then each robot's action. `robots` lists every robot in the fleet now:
-  /// one that is new joins (and a plan is due), one missing has left (its
-  /// goal is free at the next plan). Ids must be distinct.
+  /// One step with the planner it holds: begin_step(), the plan when one
+  /// is due, assign(), act().
   Result<FleetDecision> decide(const OccupancyMap& map, const std::vector<RobotStatus>& robots);
+
+  /// A step in three calls, for a caller that plans itself (one batched
+  /// policy for many environments). First the goals of the robots that
+  /// stopped getting closer are given up (from the second step on), then the
+  /// fleet is taken as it is now: `robots` lists every robot in it, one that
+  /// is new joins (and a plan is due), one missing has left (its goal is free
+  /// at the next plan). Ids must be distinct. When a plan is due, the input
+  /// comes back: hand its assignment to assign() before act().
+  Result<StepStart> begin_step(const OccupancyMap& map, const std::vector<RobotStatus>& robots);
+  /// The goals of the plan begin_step asked for, one per robot in its order.
+  Result<void> assign(const Assignment& assignment);
+  /// Each robot's action toward its goal, in the order begin_step was given.
+  Result<std::vector<Action>> act(const OccupancyMap& map, const std::vector<RobotStatus>& robots);
 
   /// The goal a robot follows now, if any.
   std::optional<Point2> goal_of(const RobotId& id) const;
   /// Every goal this robot was given, in order.
   std::vector<Point2> goals_given(const RobotId& id) const;
   int cycle() const { return cycle_; }
+  const GlobalPlanner& global_planner() const { return *planner_; }
   const FleetPlannerStats& stats() const { return stats_; }
 
  private:
@@ -93,11 +104,12 @@ class FleetPlanner final {
   const Robot* find(const RobotId& id) const;
   void sync_fleet(const std::vector<RobotStatus>& robots);
   void give_up_stalled_goals(const std::vector<RobotStatus>& robots);
-  /// False when no frontier is reachable.
-  bool global_plan(const OccupancyMap& map, const std::vector<RobotStatus>& robots);
+  bool plan_due() const;
+
+  enum class Phase { kIdle, kPlanDue, kPlanned };
 
   FleetPlannerOptions options_;
-  std::unique_ptr<GlobalPlanner> planner_;
+  std::shared_ptr<const GlobalPlanner> planner_;
   std::vector<std::unique_ptr<Robot>> robots_;  // in the order of the last decide() call
   std::vector<std::unique_ptr<Robot>> departed_;
   std::vector<Point2> past_goals_;
@@ -106,6 +118,9 @@ class FleetPlanner final {
   int cycle_{0};
   int last_plan_step_{-1};
   bool plan_due_{true};
+  Phase phase_{Phase::kIdle};
+  std::vector<Point2> plan_positions_;  // the robots' positions when the pending plan was prepared
+  std::chrono::steady_clock::time_point plan_started_;
   FleetPlannerStats stats_;
 };
 

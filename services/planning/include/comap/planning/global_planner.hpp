@@ -1,8 +1,13 @@
 #pragma once
 // Global planning: every global_period_steps steps, each robot is given a
 // frontier to go to (paper 4.2, 5.2). Every planner, classic or learned,
-// implements GlobalPlanner and is created by name from the registry; one
-// conformance suite runs over all of them (tests/unit/planning).
+// implements GlobalPlanner and registers a factory by name; one conformance
+// suite runs over all of them (tests/unit/planning).
+//
+// A planner is const and keeps no state between plans: its randomness comes
+// from the input (the episode's seed and the cycle), so one instance, a
+// policy being trained say, can serve many environments on many threads and
+// give each the results it would get from a planner of its own.
 //
 // The input carries what the learned planner needs as well (NEURAL.md): the
 // map, the robots, their positions at earlier planning cycles and the earlier
@@ -11,6 +16,7 @@
 // consumer.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -43,6 +49,7 @@ struct PlanningInput {
   std::vector<GridMap<float>> robot_fields;
   double robot_radius_m{0.18};
   int cycle{0};
+  std::uint64_t seed{1};                  ///< the episode's: with `cycle`, the source of a planner's randomness
 
   /// Geodesic distance from robot r to frontier node n (kUnreachable if none).
   float distance(std::size_t r, std::size_t n) const;
@@ -72,24 +79,40 @@ struct Assignment {
   std::vector<std::string> reasons;  ///< empty for robots with a goal
 };
 
-/// What a planner promises, so the conformance suite knows what to check.
+/// What a planner promises, so the conformance suite and the episode tests
+/// know what to check.
 struct PlannerTraits {
   bool coordinates{true};  ///< distinct goals whenever there are at least as many frontier nodes as robots
+  bool needs_weights{false};  ///< its quality comes from a trained model: untrained, it need not explore well
+  bool stochastic{false};     ///< draws at random (from the input's seed and cycle)
 };
 
 class GlobalPlanner {
  public:
   virtual ~GlobalPlanner() = default;
   virtual std::string name() const = 0;
-  virtual PlannerTraits traits() const { return {}; }
   /// A goal for every robot that can reach a frontier node. Deterministic for
-  /// a given input and seed. Zero frontier nodes give no goals, each with its reason.
-  virtual Assignment plan(const PlanningInput& input) = 0;
+  /// a given input (its seed and cycle included). Zero frontier nodes give no
+  /// goals, each with its reason. Safe to call from several threads at once.
+  virtual Assignment plan(const PlanningInput& input) const = 0;
+  /// One plan per input, in order: a learned planner overrides it to serve
+  /// every waiting environment with one batched forward pass.
+  virtual std::vector<Assignment> plan_all(const std::vector<const PlanningInput*>& inputs) const;
 };
 
-/// "nearest", "greedy", "vorseg", "mtsp", "coscan" (and, once trained, "neural").
+/// Builds a planner from the run's config (its planning section, its seed).
+using GlobalPlannerFactory = std::function<std::unique_ptr<GlobalPlanner>(const Config&)>;
+
+/// Adds a planner to the registry; a name registered twice is an error
+/// (comap::Exception). The classic planners are there from the start.
+void register_global_planner(const std::string& name, PlannerTraits traits, GlobalPlannerFactory factory);
+/// Every registered name, in the order registered ("nearest", "greedy",
+/// "vorseg", "mtsp", "coscan", then the others).
 std::vector<std::string> global_planner_names();
+/// What the planner registered under this name promises. Throws
+/// comap::Exception listing the valid names for an unknown one.
+PlannerTraits global_planner_traits(const std::string& name);
 /// Throws comap::Exception listing the valid names for an unknown one.
-std::unique_ptr<GlobalPlanner> make_global_planner(const std::string& name, std::uint64_t seed = 1);
+std::unique_ptr<GlobalPlanner> make_global_planner(const std::string& name, const Config& config = {});
 
 }  // namespace comap::planning
