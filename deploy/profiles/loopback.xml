@@ -1,10 +1,17 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  comap's default Fast DDS profile: every byte stays on this machine.
-  UDPv4 bound to 127.0.0.1 only, plus shared memory between local processes;
-  discovery by unicast to 127.0.0.1 (no multicast at all), so nothing is ever
-  sent to another address. Every test and every local run uses it; containers
-  use udp-only.xml instead (shared memory needs a shared IPC namespace).
+  comap's default Fast DDS profile: every byte stays on this machine. UDPv4
+  bound to 127.0.0.1 only; discovery by unicast to 127.0.0.1 (no multicast at
+  all), so nothing is ever sent to another address. Every test and every
+  local run uses it, and so can containers on the host network.
+
+  No shared memory, on purpose: with Fast DDS 2.9's shared-memory transport a
+  process killed with SIGKILL while it is inside a port can leave the others
+  unable to receive from anyone, the restarted process included
+  (eProsima/Fast-DDS#5469, open); comap's services are built to survive a
+  crash, and over UDP a restarted process simply binds its ports again.
+  shm.xml adds shared memory for runs that want the last fraction of a
+  millisecond per step and can afford that risk.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -19,16 +26,11 @@
              for every service, standby and CLI call of one run. -->
         <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
-      <transport_descriptor>
-        <transport_id>comap_shm</transport_id>
-        <type>SHM</type>
-      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="comap" is_default_profile="true">
       <rtps>
         <userTransports>
-          <transport_id>comap_shm</transport_id>
           <transport_id>comap_loopback_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

@@ -1,9 +1,12 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  The loopback profile without shared memory: UDPv4 on 127.0.0.1 only. For
-  processes that share the network namespace but not IPC (containers on the
-  host network without a shared IPC namespace, where shared memory lets
-  participants discover each other but no data flows).
+  loopback.xml plus shared memory between local processes (pass it with
+  --profile or COMAP_DDS_PROFILE). Faster per message, but not crash-safe
+  with Fast DDS 2.9: a process killed with SIGKILL inside a shared-memory
+  port can leave the others unable to receive (eProsima/Fast-DDS#5469), which
+  is why it is not the default. Shared memory also needs a shared IPC
+  namespace: containers that do not share one discover each other but
+  exchange no data.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -18,11 +21,16 @@
              for every service, standby and CLI call of one run. -->
         <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>comap_shm</transport_id>
+        <type>SHM</type>
+      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="comap" is_default_profile="true">
       <rtps>
         <userTransports>
+          <transport_id>comap_shm</transport_id>
           <transport_id>comap_loopback_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
