@@ -43,3 +43,7 @@ comap_warnings(bench_services)
 add_executable(bench_dds_handoff bench_dds_handoff.cpp)
 target_link_libraries(bench_dds_handoff PRIVATE comap::dds CLI11::CLI11)
 comap_warnings(bench_dds_handoff)
+
+add_executable(bench_environments bench_environments.cpp)
+target_link_libraries(bench_environments PRIVATE comap::episode CLI11::CLI11)
+comap_warnings(bench_environments)
