@@ -157,6 +157,25 @@ TEST(Environment, OnePlannerSharedByTwoEpisodesPlansAsTwoBuiltByName) {
   expect_same_episode(eb.result(), Episode(small_scene(), b).run());
 }
 
+TEST(Environment, ARobotThatLeftKeepsItsHistoryInTheNextInputs) {
+  Episode ep(small_scene(), options("greedy", 9, 400));
+  const auto planner = planning::make_global_planner("greedy");
+  for (int k = 0; k < 3; ++k) {
+    const Decision& d = ep.step_until_decision();
+    ASSERT_TRUE(d.input);
+    ep.apply(planner->plan(*d.input)).value();
+  }
+  const RobotId leaving = ep.sim().robot_ids()[1];
+  ep.step();  // a step into the cycle, so that the leaving robot's three positions are all there were
+  ASSERT_TRUE(ep.remove_robot(leaving));
+  const Decision& d = ep.step_until_decision();  // a robot left: a plan is due at once
+  ASSERT_TRUE(d.input);
+  ASSERT_EQ(d.input->robots.size(), 2u);
+  EXPECT_EQ(d.input->departed_positions.size(), 3u);
+  for (const auto& p : d.input->past_positions) EXPECT_EQ(p.size(), 3u);
+  EXPECT_EQ(d.steps, 1);
+}
+
 TEST(Environment, AnAssignmentForTheWrongFleetIsRefusedAndTheDecisionStays) {
   Episode ep(small_scene(), options("coscan", 8, 100));
   const Decision& d = ep.step_until_decision();

@@ -39,6 +39,7 @@ struct PlanningInput {
   OccupancyMap static_map;                ///< the same with the robots' cells open
   std::vector<RobotInput> robots;
   std::vector<std::vector<Point2>> past_positions;  ///< per robot, at earlier cycles (oldest first)
+  std::vector<Point2> departed_positions; ///< of the robots that left, at the cycles they were in
   std::vector<Point2> past_goals;         ///< every goal chosen so far this episode
   mapping::Frontiers frontiers;           ///< from static_map
   GridMap<std::uint8_t> passable;         ///< where a body's centre may go in static_map (unknown passable
