@@ -241,6 +241,7 @@ std::string write_results(const EvalSpec& spec, const EvalResult& result, const 
                              {"coverage_pct", r.coverage_pct},
                              {"steps", r.steps},
                              {"terminated_by", r.terminated_by},
+                             {"reward", r.reward},  // under the config's episode.*_reward, written beside
                              {"global_plan_ms_mean", r.global_plan_ms_mean},
                              {"bumps", r.bumps},
                              {"coverage_curve", rounded_curve(r.coverage_curve)}});
