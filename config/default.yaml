@@ -58,5 +58,17 @@ episode:
   step_reward: -0.015
   area_reward_per_m2: 0.005 # lambda_c
   cycle_reward: 0
+training:                   # PPO, the authors' numbers
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip: 0.2                 # of the ratio, and of the value around its old estimate
+  epochs: 4
+  minibatches: 12
+  value_coef: 3
+  entropy_coef: 0.0001
+  actor_lr: 0.0005
+  critic_lr: 0.000025
+  adam_eps: 0.00001
+  max_grad_norm: 0.5        # actor and critic each
 log:
   level: info               # trace, debug, info, warn, error, off

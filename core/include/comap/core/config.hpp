@@ -225,6 +225,36 @@ struct EpisodeConfig {
   }
 };
 
+/// PPO, with the authors' numbers (NEURAL.md, "PPO").
+struct TrainingConfig {
+  double gamma{0.99};
+  double gae_lambda{0.95};
+  double clip{0.2};               ///< of the ratio, and of the value around its old estimate
+  int epochs{4};
+  int minibatches{12};
+  double value_coef{3.0};
+  double entropy_coef{1e-4};
+  double actor_lr{5e-4};
+  double critic_lr{2.5e-5};
+  double adam_eps{1e-5};
+  double max_grad_norm{0.5};      ///< for the actor and the critic, each on its own
+
+  template <class V>
+  void visit(V& v) {
+    v.field("gamma", gamma, in_range(0.0, 1.0));
+    v.field("gae_lambda", gae_lambda, in_range(0.0, 1.0));
+    v.field("clip", clip, greater_than(0.0));
+    v.field("epochs", epochs, in_range(1, 1000));
+    v.field("minibatches", minibatches, in_range(1, 100000));
+    v.field("value_coef", value_coef, at_least(0.0));
+    v.field("entropy_coef", entropy_coef, at_least(0.0));
+    v.field("actor_lr", actor_lr, greater_than(0.0));
+    v.field("critic_lr", critic_lr, greater_than(0.0));
+    v.field("adam_eps", adam_eps, greater_than(0.0));
+    v.field("max_grad_norm", max_grad_norm, greater_than(0.0));
+  }
+};
+
 struct LogConfig {
   std::string level{"info"};
 
@@ -244,6 +274,7 @@ struct Config {
   MappingConfig mapping;
   PlanningConfig planning;
   EpisodeConfig episode;
+  TrainingConfig training;
   LogConfig log;
 
   template <class V>
@@ -256,6 +287,7 @@ struct Config {
     v.section("mapping", mapping);
     v.section("planning", planning);
     v.section("episode", episode);
+    v.section("training", training);
     v.section("log", log);
   }
 };

@@ -1,0 +1,146 @@
+// PPO's arithmetic: GAE against its definition, the clipped losses, the
+// minibatches, and the loss falling on a fixed synthetic batch.
+#include "comap/training/ppo.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "comap/core/result.hpp"
+
+namespace comap::training {
+namespace {
+
+/// A_k = sum over l of (γλ)^l δ_{k+l}, straight from the definition.
+std::vector<double> gae_by_definition(const std::vector<float>& r, const std::vector<float>& v, double next_after_last,
+                                      double g, double l) {
+  const std::size_t n = r.size();
+  std::vector<double> delta(n), a(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) delta[k] = r[k] + g * (k + 1 < n ? v[k + 1] : next_after_last) - v[k];
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t j = k; j < n; ++j) a[k] += std::pow(g * l, static_cast<double>(j - k)) * delta[j];
+  return a;
+}
+
+TEST(Gae, MatchesItsDefinitionTerminatedAndBootstrappedAtTheHorizon) {
+  const std::vector<float> rewards{1.0f, 0.0f, -0.5f, 2.0f}, values{0.5f, 0.4f, 0.3f, 0.2f};
+  const double g = 0.9, l = 0.8;
+  const auto done = gae(rewards, values, 7.0f, true, g, l);
+  const auto cut = gae(rewards, values, 7.0f, false, g, l);
+  const auto want_done = gae_by_definition(rewards, values, 0.0, g, l);
+  const auto want_cut = gae_by_definition(rewards, values, 7.0, g, l);
+  for (std::size_t k = 0; k < rewards.size(); ++k) {
+    EXPECT_NEAR(done.advantages[k], want_done[k], 1e-5) << k;
+    EXPECT_NEAR(cut.advantages[k], want_cut[k], 1e-5) << k;
+    EXPECT_NEAR(done.returns[k], want_done[k] + values[k], 1e-5) << k;
+  }
+  EXPECT_GT(cut.advantages[0], done.advantages[0]) << "the horizon's bootstrap of 7 reached the first decision";
+  EXPECT_THROW(gae({1.0f}, {}, 0.0f, true, g, l), Exception);
+}
+
+TEST(Ppo, AdvantagesAreNormalisedOverTheValidSamplesOnly) {
+  const auto a = torch::tensor({1.0f, 2.0f, 3.0f, 100.0f});
+  const auto valid = torch::tensor({true, true, true, false});
+  const auto n = normalise_advantages(a, valid);
+  EXPECT_NEAR(n.slice(0, 0, 3).mean().item<float>(), 0.0f, 1e-5);
+  EXPECT_NEAR(n.slice(0, 0, 3).pow(2).mean().item<float>(), 1.0f, 1e-3);
+  EXPECT_EQ(n[3].item<float>(), 0.0f);
+}
+
+TEST(Ppo, TheLossClipsTheRatioAndTheValue) {
+  TrainingConfig c;
+  Minibatch b;
+  // Sample 0: ratio e^0.5 > 1.2 with a positive advantage: clipped, no gradient.
+  // Sample 1: ratio 1 exactly: the plain surrogate.
+  b.log_prob = torch::tensor({0.5f, 0.0f}).requires_grad_(true);
+  b.old_log_prob = torch::tensor({0.0f, 0.0f});
+  b.advantages = torch::tensor({1.0f, -2.0f});
+  b.entropy = torch::tensor({1.0f, 3.0f});
+  b.value = torch::tensor({1.0f, 0.0f}).requires_grad_(true);
+  b.old_value = torch::tensor({0.0f, 0.0f});
+  b.returns = torch::tensor({0.0f, 0.0f});
+  const PpoLoss loss = ppo_loss(b, c);
+  EXPECT_NEAR(loss.policy.item<float>(), -(1.2f * 1.0f + 1.0f * -2.0f) / 2, 1e-6);
+  // The value moved by 1 from its old 0; clipped it would be 0.2: the larger error, 1, counts.
+  EXPECT_NEAR(loss.value.item<float>(), 0.5f * (1.0f + 0.0f) / 2, 1e-6);
+  EXPECT_NEAR(loss.entropy.item<float>(), 2.0f, 1e-6);
+  EXPECT_NEAR(loss.clip_fraction, 0.5, 1e-9);
+  EXPECT_NEAR(loss.approx_kl, -0.25, 1e-6);
+  EXPECT_NEAR(loss.total.item<float>(),
+              c.value_coef * loss.value.item<float>() + loss.policy.item<float>() - c.entropy_coef * 2.0f, 1e-6);
+  loss.total.backward();
+  EXPECT_EQ(b.log_prob.grad()[0].item<float>(), 0.0f) << "a clipped ratio passes no gradient";
+  EXPECT_NE(b.log_prob.grad()[1].item<float>(), 0.0f);
+}
+
+TEST(Ppo, MinibatchesPartitionTheSamplesTheSameWayForTheSameSeed) {
+  Rng a(5), b(5), c(6);
+  const auto x = minibatches(100, 12, a), y = minibatches(100, 12, b), z = minibatches(100, 12, c);
+  ASSERT_EQ(x.size(), 12u);
+  std::set<std::int64_t> seen;
+  for (const auto& m : x) {
+    EXPECT_GE(m.size(), 8u);
+    EXPECT_LE(m.size(), 9u);
+    for (auto i : m) EXPECT_TRUE(seen.insert(i).second) << i << " twice";
+  }
+  EXPECT_EQ(seen.size(), 100u);
+  EXPECT_EQ(x, y);
+  EXPECT_NE(x, z);
+  Rng d(1);
+  EXPECT_EQ(minibatches(5, 12, d).size(), 5u) << "never an empty minibatch";
+}
+
+TEST(Ppo, TheLossFallsOnAFixedSyntheticBatch) {
+  // A tiny actor-critic over 4 features and 5 actions; the advantages say
+  // action (feature argmax) is good, the returns are a linear function.
+  torch::manual_seed(3);
+  torch::nn::Linear actor(4, 5), critic(4, 1);
+  const std::int64_t n = 240;
+  const auto features = torch::randn({n, 4});
+  const auto actions = torch::randint(0, 5, {n});
+  const auto good = (actions == features.argmax(1) % 5).to(torch::kFloat);
+  const auto advantages_raw = good * 2.0 - 1.0;
+  const auto returns = features.matmul(torch::tensor({0.5f, -1.0f, 0.25f, 2.0f}));
+  torch::Tensor old_log_prob, old_value;
+  {
+    torch::NoGradGuard no_grad;
+    old_log_prob = torch::log_softmax(actor->forward(features), 1).gather(1, actions.unsqueeze(1)).squeeze(1);
+    old_value = critic->forward(features).squeeze(1);
+  }
+  const auto advantages = normalise_advantages(advantages_raw, torch::ones({n}, torch::kBool));
+  TrainingConfig c;
+  torch::optim::Adam actor_opt(actor->parameters(), torch::optim::AdamOptions(c.actor_lr * 20).eps(c.adam_eps));
+  torch::optim::Adam critic_opt(critic->parameters(), torch::optim::AdamOptions(c.critic_lr * 400).eps(c.adam_eps));
+  auto evaluate = [&](const torch::Tensor& idx) {
+    Minibatch b;
+    const auto logits = actor->forward(features.index_select(0, idx));
+    const auto logp = torch::log_softmax(logits, 1);
+    b.log_prob = logp.gather(1, actions.index_select(0, idx).unsqueeze(1)).squeeze(1);
+    b.entropy = -(logp.exp() * logp).sum(1);
+    b.old_log_prob = old_log_prob.index_select(0, idx);
+    b.value = critic->forward(features.index_select(0, idx)).squeeze(1);
+    b.old_value = old_value.index_select(0, idx);
+    b.returns = returns.index_select(0, idx);
+    b.advantages = advantages.index_select(0, idx);
+    return ppo_loss(b, c);
+  };
+  const auto all = torch::arange(n);
+  const double before_policy = evaluate(all).policy.item<double>(), before_value = evaluate(all).value.item<double>();
+  Rng rng(1);
+  for (int epoch = 0; epoch < c.epochs; ++epoch)
+    for (const auto& m : minibatches(n, c.minibatches, rng)) {
+      const PpoLoss loss = evaluate(torch::tensor(m));
+      actor_opt.zero_grad(), critic_opt.zero_grad();
+      loss.total.backward();
+      torch::nn::utils::clip_grad_norm_(actor->parameters(), c.max_grad_norm);
+      torch::nn::utils::clip_grad_norm_(critic->parameters(), c.max_grad_norm);
+      actor_opt.step(), critic_opt.step();
+    }
+  const PpoLoss after = evaluate(all);
+  EXPECT_LT(after.policy.item<double>(), before_policy - 0.05) << "the surrogate did not improve";
+  EXPECT_LT(after.value.item<double>(), before_value) << "the critic did not get closer to the returns";
+}
+
+}  // namespace
+}  // namespace comap::training

@@ -1,0 +1,61 @@
+#pragma once
+// PPO's arithmetic, apart from any network: advantages by GAE over one
+// episode's decisions, the clipped losses of a minibatch, the minibatches.
+// The numbers are the authors' (NEURAL.md, config `training:`); the loss is
+// the one of the PPO they build on (ikostrikov's pytorch-a2c-ppo-acktr):
+//   value_coef x 0.5 max((v - R)², (v_clipped - R)²) + clipped surrogate - entropy_coef x H.
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "comap/core/config.hpp"
+#include "comap/core/rng.hpp"
+
+namespace comap::training {
+
+struct Advantages {
+  std::vector<float> advantages;  ///< one per decision
+  std::vector<float> returns;     ///< advantage + value: the critic's target
+};
+
+/// GAE over the decisions k = 0..N-1 of one episode: rewards[k] is what the
+/// action at decision k earned (the reward of the next decision), values[k]
+/// the critic's estimate at k. `terminated`: exploration finished, nothing
+/// follows; otherwise (the horizon, or a rollout cut short) the return is
+/// bootstrapped from `bootstrap`, the estimate after the last action, since
+/// the horizon is not part of the task (the authors: done only when
+/// exploration finishes).
+Advantages gae(const std::vector<float>& rewards, const std::vector<float>& values, float bootstrap, bool terminated,
+               double gamma, double lambda);
+
+/// Normalised to zero mean and unit deviation over the samples where `valid`
+/// is true; the others come out 0.
+torch::Tensor normalise_advantages(const torch::Tensor& advantages, const torch::Tensor& valid);
+
+/// One minibatch's samples: what the policy and the critic give now, and what
+/// they gave when the samples were collected. All 1-D over the same samples.
+struct Minibatch {
+  torch::Tensor log_prob, old_log_prob;  ///< of the action taken (summed over robots)
+  torch::Tensor entropy;                 ///< of the policy at each sample
+  torch::Tensor value, old_value, returns;
+  torch::Tensor advantages;              ///< normalised
+};
+
+struct PpoLoss {
+  torch::Tensor total;        ///< what backward() runs on
+  torch::Tensor policy;       ///< the clipped surrogate (to minimise)
+  torch::Tensor value;        ///< 0.5 x the clipped squared error
+  torch::Tensor entropy;      ///< the mean entropy
+  double approx_kl{0};        ///< mean(old - new log-probability)
+  double clip_fraction{0};    ///< share of samples whose ratio left [1 - clip, 1 + clip]
+};
+
+PpoLoss ppo_loss(const Minibatch& batch, const TrainingConfig& config);
+
+/// A seeded permutation of [0, samples) cut into `count` minibatches of
+/// nearly equal size (never an empty one: fewer when there are fewer samples).
+std::vector<std::vector<std::int64_t>> minibatches(std::int64_t samples, int count, Rng& rng);
+
+}  // namespace comap::training

@@ -1,0 +1,70 @@
+#include "comap/training/ppo.hpp"
+
+#include <algorithm>
+#include <numeric>
+
+#include "comap/core/result.hpp"
+
+namespace comap::training {
+
+Advantages gae(const std::vector<float>& rewards, const std::vector<float>& values, float bootstrap, bool terminated,
+               double gamma, double lambda) {
+  if (rewards.size() != values.size())
+    throw Exception(ErrorCode::kInvalidArgument, "gae: " + std::to_string(rewards.size()) + " rewards for " +
+                                                     std::to_string(values.size()) + " values");
+  const std::size_t n = rewards.size();
+  Advantages out;
+  out.advantages.assign(n, 0.0f);
+  out.returns.assign(n, 0.0f);
+  double next_value = terminated ? 0.0 : bootstrap;
+  double running = 0.0;
+  for (std::size_t k = n; k-- > 0;) {
+    const double delta = rewards[k] + gamma * next_value - values[k];
+    running = delta + gamma * lambda * running;
+    out.advantages[k] = static_cast<float>(running);
+    out.returns[k] = static_cast<float>(running + values[k]);
+    next_value = values[k];
+  }
+  return out;
+}
+
+torch::Tensor normalise_advantages(const torch::Tensor& advantages, const torch::Tensor& valid) {
+  const torch::Tensor mask = valid.to(advantages.dtype());
+  const torch::Tensor count = mask.sum().clamp_min(1.0);
+  const torch::Tensor mean = (advantages * mask).sum() / count;
+  const torch::Tensor var = ((advantages - mean).pow(2) * mask).sum() / count;
+  return (advantages - mean) / (var.sqrt() + 1e-5) * mask;
+}
+
+PpoLoss ppo_loss(const Minibatch& b, const TrainingConfig& config) {
+  const double clip = config.clip;
+  const torch::Tensor ratio = (b.log_prob - b.old_log_prob).exp();
+  const torch::Tensor unclipped = ratio * b.advantages;
+  const torch::Tensor clipped = ratio.clamp(1.0 - clip, 1.0 + clip) * b.advantages;
+  PpoLoss loss;
+  loss.policy = -torch::min(unclipped, clipped).mean();
+  const torch::Tensor value_clipped = b.old_value + (b.value - b.old_value).clamp(-clip, clip);
+  loss.value = 0.5 * torch::max((b.value - b.returns).pow(2), (value_clipped - b.returns).pow(2)).mean();
+  loss.entropy = b.entropy.mean();
+  loss.total = config.value_coef * loss.value + loss.policy - config.entropy_coef * loss.entropy;
+  torch::NoGradGuard no_grad;
+  loss.approx_kl = (b.old_log_prob - b.log_prob).mean().item<double>();
+  loss.clip_fraction = ((ratio - 1.0).abs() > clip).to(torch::kFloat).mean().item<double>();
+  return loss;
+}
+
+std::vector<std::vector<std::int64_t>> minibatches(std::int64_t samples, int count, Rng& rng) {
+  if (samples < 0 || count < 1)
+    throw Exception(ErrorCode::kInvalidArgument, "minibatches: " + std::to_string(samples) + " samples in " +
+                                                     std::to_string(count) + " minibatches");
+  std::vector<std::int64_t> order(static_cast<std::size_t>(samples));
+  std::iota(order.begin(), order.end(), 0);
+  for (std::size_t i = order.size(); i > 1; --i)  // Fisher-Yates on comap's own RNG: the same on every machine
+    std::swap(order[i - 1], order[static_cast<std::size_t>(rng.uniform_int(0, static_cast<std::int64_t>(i) - 1))]);
+  const std::int64_t k = std::min<std::int64_t>(count, samples);
+  std::vector<std::vector<std::int64_t>> out(static_cast<std::size_t>(k));
+  for (std::int64_t i = 0; i < samples; ++i) out[static_cast<std::size_t>(i % k)].push_back(order[static_cast<std::size_t>(i)]);
+  return out;
+}
+
+}  // namespace comap::training
