@@ -175,11 +175,8 @@ TEST(FleetSim, BadSpawnsAndRemovalsAreClearErrors) {
   EXPECT_TRUE(sim.robot(a).has_value());
 }
 
-/// Runs 150 random steps with 3 robots and returns every pose and the last depth images.
-std::pair<std::vector<Pose2>, std::vector<DepthImage>> seeded_run(std::uint64_t seed) {
-  Config c;
-  c.seed = seed;
-  FleetSim sim(generate_scene("gibson-middle", 4), c);
+/// 150 random steps with 3 robots on `sim` from its current state: every pose and the last depth images.
+std::pair<std::vector<Pose2>, std::vector<DepthImage>> seeded_steps(FleetSim& sim, std::uint64_t seed) {
   for (int i = 0; i < 3; ++i) sim.add_robot().value();
   Rng actions(seed + 100);
   std::vector<Pose2> poses;
@@ -194,11 +191,33 @@ std::pair<std::vector<Pose2>, std::vector<DepthImage>> seeded_run(std::uint64_t 
   return {poses, depth};
 }
 
+std::pair<std::vector<Pose2>, std::vector<DepthImage>> seeded_run(std::uint64_t seed) {
+  Config c;
+  c.seed = seed;
+  FleetSim sim(generate_scene("gibson-middle", 4), c);
+  return seeded_steps(sim, seed);
+}
+
 TEST(FleetSim, SameSeedGivesIdenticalRuns) {
   const auto a = seeded_run(3), b = seeded_run(3), c = seeded_run(4);
   EXPECT_EQ(a.first, b.first);
   EXPECT_EQ(a.second, b.second);
   EXPECT_NE(a.first, c.first);
+}
+
+TEST(FleetSim, AResetSimulatorRunsAsAFreshOneWithThatSeed) {
+  Config c;
+  c.seed = 9;
+  FleetSim sim(generate_scene("gibson-middle", 4), c);
+  (void)seeded_steps(sim, 9);  // an episode that leaves robots, contacts and caches behind
+  sim.reset(3);
+  EXPECT_EQ(sim.robot_count(), 0u);
+  EXPECT_EQ(sim.step_count(), 0);
+  const auto again = seeded_steps(sim, 3);
+  const auto fresh = seeded_run(3);
+  EXPECT_EQ(again.first, fresh.first);
+  EXPECT_EQ(again.second, fresh.second);
+  EXPECT_EQ(sim.robot_ids()[0], RobotId("robot_0")) << "names start again from robot_0";
 }
 
 }  // namespace
