@@ -10,7 +10,7 @@ comap_warnings(bench_sim_step)
 
 find_package(octomap REQUIRED)
 add_executable(bench_mapping bench_mapping.cpp)
-target_link_libraries(bench_mapping PRIVATE comap::mapping comap::sim ${OCTOMAP_LIBRARIES})
+target_link_libraries(bench_mapping PRIVATE comap::mapping comap::referee comap::sim ${OCTOMAP_LIBRARIES})
 target_include_directories(bench_mapping SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_definitions(bench_mapping PRIVATE COMAP_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 comap_warnings(bench_mapping)
@@ -21,7 +21,7 @@ target_compile_definitions(bench_fmm PRIVATE COMAP_BENCH_DIR="${CMAKE_CURRENT_SO
 comap_warnings(bench_fmm)
 
 add_executable(bench_planning bench_planning.cpp)
-target_link_libraries(bench_planning PRIVATE comap::planning comap::sim)
+target_link_libraries(bench_planning PRIVATE comap::planning comap::referee comap::sim)
 comap_warnings(bench_planning)
 
 add_executable(bench_map_size bench_map_size.cpp)

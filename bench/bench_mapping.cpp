@@ -18,6 +18,7 @@
 #include "bench_util.hpp"
 #include "comap/core/rng.hpp"
 #include "comap/mapping/frontiers.hpp"
+#include "comap/referee/coverage.hpp"
 #include "comap/mapping/map_image.hpp"
 #include "comap/core/map_codec.hpp"
 #include "comap/mapping/mapper.hpp"
@@ -271,7 +272,7 @@ int main(int argc, char** argv) {
   mapping::Frontiers fr;
   const double t_frontier =
       bench::median_cpu_seconds(51, [&] { fr = mapping::extract_frontiers(map, config.mapping); });
-  const auto cov = mapping::coverage(final_mapper.map(), scene);
+  const auto cov = referee::coverage(final_mapper.map(), scene);
   std::printf(
       "frontier extraction on the %dx%d map after the run (%.1f %% covered): %.3f CPU ms, %zu clusters, %zu nodes\n\n",
       geometry.width, geometry.height, cov.percent, t_frontier * 1e3, fr.clusters.size(), fr.nodes.size());

@@ -12,6 +12,7 @@
 #include "../tests/unit/planning/planning_fixture.hpp"
 #include "bench_util.hpp"
 #include "comap/mapping/frontiers.hpp"
+#include "comap/referee/coverage.hpp"
 #include "comap/planning/global_planner.hpp"
 
 using namespace comap;
@@ -38,10 +39,10 @@ int main(int argc, char** argv) {
     auto fixture = planning::testing::make_fixture(preset, seed, robots, radius);
     for (; radius < 40; radius += 0.5) {
       fixture.map = planning::testing::explored_disc(scene, fixture.robots[0].pose.translation(), radius);
-      if (mapping::coverage(fixture.map, scene).percent >= 50) break;
+      if (referee::coverage(fixture.map, scene).percent >= 50) break;
     }
     fixture = planning::testing::make_fixture(preset, seed, robots, radius);
-    const double explored = mapping::coverage(fixture.map, scene).percent;
+    const double explored = referee::coverage(fixture.map, scene).percent;
     // Each run prepares the input and plans on it, timed apart, the planners
     // taking turns so that a slow spell of this shared machine hits them all
     // alike: a planner's figure is the median of its runs' sums, the

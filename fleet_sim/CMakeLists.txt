@@ -19,5 +19,7 @@ comap_add_library(sim
 
 find_package(CLI11 REQUIRED)
 comap_add_program(comap-scene SOURCES tools/scene_preview.cpp DEPS comap::sim CLI11::CLI11)
-comap_add_program(comap-sim SOURCES node/comap_sim.cpp DEPS comap::sim comap::mapping comap::dds CLI11::CLI11)
+# The simulator referees the episode with comap::referee (coverage included),
+# so it needs no part of the mapping library.
+comap_add_program(comap-sim SOURCES node/comap_sim.cpp DEPS comap::sim comap::referee comap::dds CLI11::CLI11)
 comap_add_program(comap-robot SOURCES node/comap_robot.cpp DEPS comap::sim comap::dds CLI11::CLI11)

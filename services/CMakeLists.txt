@@ -1,4 +1,5 @@
 add_subdirectory(dds)
+add_subdirectory(referee)
 add_subdirectory(mapping)
 add_subdirectory(planning)
 add_subdirectory(plot)

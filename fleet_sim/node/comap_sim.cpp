@@ -7,11 +7,15 @@
 // announces on fleet/robots, for as long as that process lives; keeps a copy of the map from map/updates to publish the
 // coverage on sim/episode.
 //
-// Lockstep (the default): after step t's observations the simulator waits
-// for the map of step t and, from the planner, plan/status and an action for
-// every robot; a robot without an action after --lockstep-timeout stops for
-// that step. Real time (--mode realtime): a step every 1/--rate-hz seconds
-// with each robot's latest action.
+// The episode's rules are comap::referee's, the same the in-process episode
+// runs by: the horizon, how an episode ends, the coverage, episode k of
+// --episodes with seed + k, and the lockstep barrier. Lockstep (the default):
+// after step t's observations the simulator waits for the map of step t and,
+// from the planner, plan/status and an action for every robot; a robot
+// without an action after --lockstep-timeout stops for that step. Real time
+// (--mode realtime): a step every 1/--rate-hz seconds with each robot's
+// latest action. This file feeds the referee what comes in over DDS and does
+// what it says.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -27,12 +31,14 @@
 #include "comap/dds/node.hpp"
 #include "comap/dds/roster.hpp"
 #include "comap/dds/topics.hpp"
-#include "comap/mapping/frontiers.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/mapPubSubTypes.h"
 #include "comap/msg/planPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
+#include "comap/referee/coverage.hpp"
+#include "comap/referee/rules.hpp"
+#include "comap/referee/step_barrier.hpp"
 #include "comap/sim/fleet_sim.hpp"
 #include "comap/sim/scene_generator.hpp"
 #include "comap/sim/scene_source.hpp"
@@ -64,7 +70,8 @@ class SimService {
         config_(std::move(config)),
         participant_(args.node.domain, "comap-sim", args.node.profile),
         health_(participant_, "sim", "sim", args.node.health_every, &rejected_),
-        realtime_(args.mode == "realtime") {
+        realtime_(args.mode == "realtime"),
+        series_{config_.seed, args.episode, args.episodes} {
     namespace t = dds::topics;
     const dds::EndpointQos stream = t::stream(), steps = t::steps();
     robots_w_ = std::make_unique<dds::Writer<msg::RobotInfoPubSubType>>(participant_, t::kRobots, t::presence());
@@ -82,23 +89,24 @@ class SimService {
 
   int run() {
     for (int k = 0;; ++k) {
-      begin_episode(k);
+      begin_episode(series_.episode(k));
       publish_status(false, "");  // the map frame, for the services
       if (k == 0 && !wait_for_services()) return 1;
-      const std::string reason = run_episode();
-      if (reason == "stopped" || (args_.episodes > 0 && k + 1 >= args_.episodes)) return finish(reason);
-      publish_status(true, reason);
-      spdlog::info("episode {} over at step {}: {}", episode_, step_, reason);
+      const referee::Outcome outcome = run_episode();
+      if (!series_.continues_after(k, outcome)) return finish(outcome.reason);
+      publish_status(true, outcome.reason);
+      spdlog::info("episode {} over at step {}: {} ({})", episode_, step_, outcome.reason,
+                   referee::to_string(outcome.ending));
     }
   }
 
  private:
-  /// Episode k: the scene again, spawns and noise from seed + k, the initial
-  /// robots; robots that joined (through fleet/spawn, or announced by
-  /// processes of their own) stay in the fleet.
-  void begin_episode(int k) {
-    config_.seed = base_seed_ + static_cast<std::uint64_t>(k);
-    episode_ = args_.episode + static_cast<std::uint32_t>(k);
+  /// Episode k of the series: the scene again, spawns and noise from its
+  /// seed, the initial robots; robots that joined (through fleet/spawn, or
+  /// announced by processes of their own) stay in the fleet.
+  void begin_episode(const referee::EpisodeSeries::Entry& e) {
+    config_.seed = e.seed;
+    episode_ = e.number;
     std::set<RobotId> before;
     if (sim_)
       for (const RobotId& id : sim_->robot_ids()) before.insert(id);
@@ -113,11 +121,7 @@ class SimService {
     waiter_->add(*status_r_);
     map_->watch_with(*waiter_);
     step_ = 0;
-    planner_step_ = -1;
-    planner_done_ = false;
-    planner_reason_.clear();
-    latest_action_.clear();
-    max_steps_ = args_.max_steps > 0 ? args_.max_steps : config_.episode.horizon_steps(sim_->scene().explorable_area_m2);
+    rules_ = referee::EpisodeRules::for_scene(config_.episode, sim_->scene().explorable_area_m2, args_.max_steps);
     const int robots = args_.robots >= 0 ? args_.robots : config_.episode.robots;
     for (int i = 0; i < robots; ++i) {
       auto id = sim_->add_robot();
@@ -146,20 +150,24 @@ class SimService {
       info.robot_id(id.str());
       robots_w_->dispose(info);
     }
+    barrier_.emplace(episode_, realtime_ ? referee::StepBarrier::Mode::kRealtime : referee::StepBarrier::Mode::kLockstep,
+                     std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(args_.lockstep_timeout_s)),
+                     sim_->robot_ids());
     spdlog::info("episode {}: scene {}, {:.1f} m² explorable, horizon {} steps, {} robots, seed {}, {} mode", episode_,
-                 sim_->scene().name, sim_->scene().explorable_area_m2, max_steps_, sim_->robot_count(), config_.seed,
-                 args_.mode);
+                 sim_->scene().name, sim_->scene().explorable_area_m2, rules_.horizon, sim_->robot_count(),
+                 config_.seed, args_.mode);
   }
 
-  /// Steps until the horizon, the planner's end, or a stop; returns why it ended.
-  std::string run_episode() {
+  /// Steps until the horizon, the planner's end, or a stop; returns how it ended.
+  referee::Outcome run_episode() {
     auto next_tick = Clock::now();
     for (;;) {
-      if (dds::stop_requested()) return "stopped";
+      if (dds::stop_requested()) return {referee::Ending::kStopped, referee::kStoppedReason};
       handle_fleet_requests();
       handle_roster();
-      const bool last = step_ >= max_steps_;
+      const bool last = rules_.last_step(step_);
       guarded_step("observing", [&] { publish_observations(last); });
+      barrier_->observations_published(step_, last, Clock::now());
       if (realtime_) {
         next_tick += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / args_.rate_hz));
         if (Clock::now() > next_tick) ++missed_;
@@ -170,17 +178,11 @@ class SimService {
         drain_inputs();
         publish_status(false, "");
       } else {
-        wait_lockstep(last);
+        wait_lockstep();
       }
-      if (last) return "horizon";
-      if (planner_done_) return planner_reason_;
-      std::map<RobotId, Action> actions;
-      for (const RobotId& id : sim_->robot_ids()) {
-        auto it = latest_action_.find(id);
-        const bool fresh = it != latest_action_.end() && (realtime_ || it->second.first == step_);
-        actions[id] = fresh ? it->second.second : Action::kStop;
-      }
-      guarded_step("stepping", [&] { sim_->step(actions); });
+      if (const referee::Outcome outcome = rules_.judge(step_, barrier_->planner_report()); outcome.over())
+        return outcome;
+      guarded_step("stepping", [&] { sim_->step(barrier_->actions()); });
       ++step_;
     }
   }
@@ -261,6 +263,7 @@ class SimService {
       if (r.has_pose()) req.pose = Pose2(r.pose().x(), r.pose().y(), r.pose().theta());
       Result<RobotId> id = guarded<RobotId>("fleet/spawn", [&] { return sim_->add_robot(req); });
       if (id) {
+        barrier_->robot_joined(*id);
         answer(r.request_id(), id->str(), {});
         announce(*id);
         spdlog::info("step {}: robot '{}' joined", step_, id->str());
@@ -288,7 +291,7 @@ class SimService {
         msg::RobotInfo info;
         info.robot_id(id.str());
         robots_w_->dispose(info);
-        latest_action_.erase(id);
+        barrier_->robot_left(id);
         spdlog::info("step {}: robot '{}' left", step_, id.str());
       } else {
         rejected_.reject(dds::reason::kRefused, "fleet/remove '" + r.request_id() + "': " + ok.error().message,
@@ -342,6 +345,7 @@ class SimService {
         auto id = guarded<RobotId>("fleet/robots", [&] { return sim_->add_robot(req); });
         reply.ok(id.ok());
         if (id) {
+          barrier_->robot_joined(e.id);
           external_.insert(e.id);
           spdlog::info("step {}: robot '{}' joined, announced by its own process (source '{}')", step_, e.id.str(),
                        e.info.source());
@@ -352,7 +356,7 @@ class SimService {
         reply_w_->write(reply);
       } else if (external_.erase(e.id)) {
         (void)sim_->remove_robot(e.id);
-        latest_action_.erase(e.id);
+        barrier_->robot_left(e.id);
         spdlog::info("step {}: robot '{}' {}", step_, e.id.str(),
                      e.kind == Kind::kLeft ? "left" : "lost: the liveliness of its process lapsed");
       }
@@ -391,75 +395,41 @@ class SimService {
   }
 
   /// Takes whatever came in: actions, the planner's status, map patches.
-  /// Only the planner followed (planner_) is heard, and only about the
-  /// episode and the step in play: an action for a step that is over would
-  /// replace the robot's action of this step, one for a step to come cannot
-  /// be an answer.
+  /// Only the planner followed (planner_) is heard; what it says goes to the
+  /// referee's barrier, which takes only answers about the episode and the
+  /// step in play.
   void drain_inputs() {
     while (auto s = dds::take_checked_sample(*actions_r_, rejected_)) {
       const msg::ActionCommand& a = *s->data;
       const std::string what = "control/actions for '" + a.robot_id() + "' step " + std::to_string(a.step());
-      const std::string sender = dds::sender_of(s->info);
       if (!planner_.admit(s->info, rejected_, what)) continue;
-      if (a.episode() != episode_) {
-        // a late answer to an episode that is over is no fault; one from the future is
-        if (a.episode() > episode_) rejected_.reject(dds::reason::kFuture, what + ": episode " + std::to_string(a.episode()), sender);
-        continue;
-      }
-      const RobotId id(a.robot_id());
-      if (!sim_->robot(id)) {
-        rejected_.reject(dds::reason::kUnknownRobot, what + ": no such robot", sender);
-        continue;
-      }
-      const int step = static_cast<int>(a.step());
-      if (step > step_) {
-        rejected_.reject(dds::reason::kFuture, what + ": the simulator is at step " + std::to_string(step_), sender);
-        continue;
-      }
-      if (auto it = latest_action_.find(id); it != latest_action_.end() && step < it->second.first) {
-        rejected_.reject(dds::reason::kStale,
-                         what + ": an action for step " + std::to_string(it->second.first) + " came first", sender);
-        continue;
-      }
-      latest_action_[id] = {step, *dds::from_msg(a.action(), what)};
+      const Action action = *dds::from_msg(a.action(), what);  // checked on the way in
+      count_refusal(barrier_->action(a.episode(), RobotId(a.robot_id()), static_cast<int>(a.step()), action), what,
+                    s->info);
     }
     while (auto s = dds::take_checked_sample(*status_r_, rejected_)) {
       const msg::PlannerStatus& st = *s->data;
       const std::string what = "plan/status step " + std::to_string(st.step());
       if (!planner_.admit(s->info, rejected_, what)) continue;
-      if (st.episode() != episode_) {
-        if (st.episode() > episode_)
-          rejected_.reject(dds::reason::kFuture, what + ": episode " + std::to_string(st.episode()), dds::sender_of(s->info));
-        continue;
-      }
-      if (static_cast<int>(st.step()) > step_) {
-        rejected_.reject(dds::reason::kFuture, what + ": the simulator is at step " + std::to_string(step_),
-                         dds::sender_of(s->info));
-        continue;
-      }
-      planner_step_ = std::max(planner_step_, static_cast<int>(st.step()));
-      if (st.done() && static_cast<int>(st.step()) == step_) {
-        planner_done_ = true;
-        planner_reason_ = st.reason();
-      }
+      count_refusal(barrier_->planner_status(st.episode(), static_cast<int>(st.step()), {st.done(), st.reason()}),
+                    what, s->info);
     }
     map_->poll(rejected_);
+    barrier_->map_received(map_->replica().step());
   }
 
-  bool step_complete(bool last) const {
-    if (map_->replica().step() < step_) return false;
-    if (last) return true;
-    if (planner_step_ < step_) return false;
-    if (planner_done_) return true;
-    for (const RobotId& id : sim_->robot_ids()) {
-      auto it = latest_action_.find(id);
-      if (it == latest_action_.end() || it->second.first != step_) return false;
-    }
-    return true;
+  /// A late answer to an episode that is over is no fault; the rest of what
+  /// the barrier refuses is counted under the sender.
+  void count_refusal(const referee::Verdict& v, const std::string& what, const eprosima::fastdds::dds::SampleInfo& info) {
+    using referee::Admission;
+    if (v.taken() || v.admission == Admission::kPastEpisode) return;
+    const char* reason = v.admission == Admission::kStale          ? dds::reason::kStale
+                         : v.admission == Admission::kUnknownRobot ? dds::reason::kUnknownRobot
+                                                                   : dds::reason::kFuture;
+    rejected_.reject(reason, what + ": " + v.why, dds::sender_of(info));
   }
 
-  void wait_lockstep(bool last) {
-    const auto deadline = Clock::now() + std::chrono::duration<double>(args_.lockstep_timeout_s);
+  void wait_lockstep() {
     map_->expect(step_);
     bool published = false;
     for (;;) {
@@ -467,30 +437,33 @@ class SimService {
       // The step's coverage is known once its map is in: computed and sent
       // while the planner decides, not after it (in process it is one more
       // thing done in turn, here it is off the step's critical path).
-      if (!published && map_->replica().step() >= step_) {
+      if (!published && barrier_->map_in()) {
         publish_status(false, "");
         published = true;
       }
-      if (step_complete(last) || dds::stop_requested()) break;
-      if (Clock::now() > deadline) {
-        ++timeouts_;
-        spdlog::warn("step {}: no {} after {:.1f} s; robots without an action stop", step_,
-                     map_->replica().step() < step_ ? "map" : "planner answer", args_.lockstep_timeout_s);
-        break;
-      }
+      barrier_->time_now(Clock::now());
+      if (barrier_->may_proceed() || dds::stop_requested()) break;
       waiter_->wait(5ms);
+    }
+    if (barrier_->phase() == referee::StepBarrier::Phase::kTimedOut) {
+      ++timeouts_;
+      std::string stopping;
+      for (const RobotId& id : barrier_->without_action()) stopping += (stopping.empty() ? "" : ", ") + id.str();
+      spdlog::warn("step {}: no {} after {:.1f} s; robots without an action stop ({})", step_,
+                   barrier_->missing() == referee::StepBarrier::Missing::kMap ? "map" : "planner answer",
+                   args_.lockstep_timeout_s, stopping.empty() ? "none" : stopping);
     }
     if (!published) publish_status(false, "");
   }
 
   void publish_status(bool done, const std::string& reason) {
-    const auto cov = mapping::coverage(map_->replica().map(), sim_->scene());
+    const auto cov = referee::coverage(map_->replica().map(), sim_->scene());
     msg::EpisodeStatus s;
     s.episode(episode_);
     s.scene(sim_->scene().name);
     s.map_frame(dds::to_msg(map_->replica().map().geometry()));
     s.scene_area_m2(sim_->scene().explorable_area_m2);
-    s.max_steps(static_cast<std::uint32_t>(max_steps_));
+    s.max_steps(static_cast<std::uint32_t>(rules_.horizon));
     s.step(static_cast<std::uint32_t>(step_));
     s.explored_m2(cov.covered_m2);
     s.coverage_pct(cov.percent);
@@ -550,17 +523,14 @@ class SimService {
   std::optional<sim::FleetSim> sim_;
   std::optional<dds::MapFollower> map_;
   std::optional<dds::Waiter> waiter_;  // planner status, map
-  std::uint64_t base_seed_{config_.seed};
+  referee::EpisodeSeries series_;
+  referee::EpisodeRules rules_;
+  std::optional<referee::StepBarrier> barrier_;  // the episode's; its fleet is sim_'s
   std::uint32_t episode_{0};
   dds::FleetRoster roster_{participant_};
   dds::Authority planner_{participant_, "planner"};  // whose actions and status are heard
   std::set<RobotId> external_;  // robots whose own process announces them
-  std::map<RobotId, std::pair<int, Action>> latest_action_;  // step it was for, action
   int step_{0};
-  int max_steps_{0};
-  int planner_step_{-1};
-  bool planner_done_{false};
-  std::string planner_reason_;
   int timeouts_{0};
   int missed_{0};
 };

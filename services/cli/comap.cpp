@@ -242,7 +242,11 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
 
   episode::EpisodeOptions o;
   o.config = spec.config;
-  o.config.seed = episode::episode_seed(seed, 0, 0);
+  // The seed as given, as comap up and comap-sim take it (their episode k has
+  // seed + k, referee::EpisodeSeries): `comap demo --seed S` is the episode
+  // `comap up --seed S --mode lockstep` starts with. comap eval draws its
+  // episodes' seeds from its run's seed instead (episode::episode_seed).
+  o.config.seed = seed;
   o.global_planner = planner;
   o.max_steps = max_steps;
   std::printf("comap demo: %d robots explore %s with the %s planner (seed %llu)%s\n", o.config.episode.robots,

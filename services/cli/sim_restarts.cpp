@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "comap/dds/topics.hpp"
+#include "comap/referee/rules.hpp"
 
 namespace comap::cli {
 
@@ -29,11 +30,13 @@ std::vector<std::string> SimulatorRestarts::args() {
     started_ = true;
     return service_args(s, "sim");
   }
-  if (episode_seen_) {
-    s.first_episode = *episode_seen_ + 1;
-    const std::uint32_t skipped = s.first_episode - spec_.first_episode;
-    s.seed = spec_.seed + skipped;
-    if (spec_.episodes > 0) s.episodes = std::max(1, spec_.episodes - static_cast<int>(skipped));
+  // An episode older than the first is another run's (a stale writer on the domain): nothing to resume from.
+  if (episode_seen_ && *episode_seen_ >= spec_.first_episode) {
+    const referee::EpisodeSeries rest =
+        referee::EpisodeSeries{spec_.seed, spec_.first_episode, spec_.episodes}.resumed_at(*episode_seen_ + 1);
+    s.first_episode = rest.first_number;
+    s.seed = rest.base_seed;
+    s.episodes = rest.count;
     log_("episode " + std::to_string(*episode_seen_) + " was lost with the simulator (its world lives only in its "
          "process); the restarted simulator starts episode " + std::to_string(s.first_episode));
   }

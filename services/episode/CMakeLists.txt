@@ -6,4 +6,4 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 comap_add_library(episode
   SOURCES src/episode.cpp src/eval.cpp src/figures.cpp
   PUBLIC_DEPS comap::sim comap::mapping comap::planning
-  PRIVATE_DEPS comap::plot nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  PRIVATE_DEPS comap::referee comap::plot nlohmann_json::nlohmann_json ${OpenCV_LIBS})

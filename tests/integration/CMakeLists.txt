@@ -40,3 +40,13 @@ comap_add_test(supervision_test
 target_include_directories(supervision_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
 target_compile_definitions(supervision_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(supervision_test comap comap-sim comap-mapping comap-planner comap-robot)
+
+# `comap demo` and `comap up --mode lockstep` give the same episode for the same scene, seed and planner.
+find_package(nlohmann_json REQUIRED)
+comap_add_test(up_demo_test
+  SOURCES up_demo_test.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp
+  DEPS comap::dds nlohmann_json::nlohmann_json
+  LABELS integration)
+target_include_directories(up_demo_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
+target_compile_definitions(up_demo_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(up_demo_test comap comap-sim comap-mapping comap-planner)

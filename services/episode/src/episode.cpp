@@ -4,7 +4,8 @@
 #include <limits>
 #include <map>
 
-#include "comap/mapping/frontiers.hpp"
+#include "comap/referee/coverage.hpp"
+#include "comap/referee/rules.hpp"
 
 namespace comap::episode {
 namespace {
@@ -22,8 +23,7 @@ Episode::Episode(Scene scene, const EpisodeOptions& options)
       sim_(std::move(scene), options.config),
       mapper_(sim_.scene().map_geometry(options.config.map.size_cells), options.config.mapping, options.config.robot),
       planner_(options.planner_options()) {
-  max_steps_ = options_.max_steps > 0 ? options_.max_steps
-                                      : options_.config.episode.horizon_steps(sim_.scene().explorable_area_m2);
+  max_steps_ = referee::horizon_steps(options_.config.episode, sim_.scene().explorable_area_m2, options_.max_steps);
   for (int i = 0; i < options_.config.episode.robots; ++i) add_robot().value();
   observe_and_map();
   coverage_curve_.push_back(coverage_pct());
@@ -59,7 +59,7 @@ std::optional<Point2> Episode::goal_of(const RobotId& id) const {
   return here ? planner_.goal_of(id) : std::nullopt;
 }
 
-double Episode::coverage_pct() const { return mapping::coverage(mapper_.map(), sim_.scene()).percent; }
+double Episode::coverage_pct() const { return referee::coverage(mapper_.map(), sim_.scene()).percent; }
 
 void Episode::observe_and_map() {
   auto t0 = Clock::now();
@@ -84,9 +84,9 @@ void Episode::step() {
   const planning::FleetDecision decision = planner_.decide(mapper_.map(), fleet).value();
   time_.global_planning += planner_.stats().global_planning_s - before.global_planning_s;
   time_.local_planning += planner_.stats().local_planning_s - before.local_planning_s;
-  if (decision.done) {
+  if (const auto end = referee::EpisodeRules{max_steps_}.judge(step_, {decision.done, decision.reason}); end.over()) {
     done_ = true;
-    terminated_by_ = decision.reason;
+    terminated_by_ = end.reason;
     return;
   }
 
@@ -106,9 +106,9 @@ void Episode::step() {
   }
   coverage_curve_.push_back(coverage_pct());
   time_.bookkeeping += seconds_since(t0);
-  if (step_ >= max_steps_) {
+  if (const auto end = referee::EpisodeRules{max_steps_}.judge(step_); end.over()) {
     done_ = true;
-    terminated_by_ = "horizon";
+    terminated_by_ = end.reason;
   }
 }
 
@@ -127,7 +127,7 @@ EpisodeResult Episode::result() const {
   r.planner = options_.global_planner;
   r.seed = options_.config.seed;
   r.steps = step_;
-  const auto cov = mapping::coverage(mapper_.map(), sim_.scene());
+  const auto cov = referee::coverage(mapper_.map(), sim_.scene());
   r.coverage_pct = cov.percent;
   r.explored_m2 = cov.covered_m2;
   r.terminated_by = done_ ? terminated_by_ : "running";

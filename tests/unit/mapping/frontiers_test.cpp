@@ -2,9 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include "comap/core/result.hpp"
-#include "comap/sim/scene_analysis.hpp"
-
 namespace comap::mapping {
 namespace {
 
@@ -67,27 +64,6 @@ TEST(Frontiers, EmptyAndFullyKnownMapsHaveNone) {
   const Frontiers f = extract_frontiers(m);
   EXPECT_TRUE(f.clusters.empty());
   EXPECT_TRUE(f.nodes.empty());
-}
-
-TEST(Coverage, CountsTheExploredShareOfTheExplorableFloor) {
-  const Scene room = sim::scene_from_boxes("room", {{-2.1, -2.1, 0, 2.1, -2.0, 2.5},
-                                                    {-2.1, 2.0, 0, 2.1, 2.1, 2.5},
-                                                    {-2.1, -2.0, 0, -2.0, 2.0, 2.5},
-                                                    {2.0, -2.0, 0, 2.1, 2.0, 2.5}});
-  OccupancyMap m(room.map_geometry(480));
-  EXPECT_EQ(coverage(m, room).percent, 0.0);
-  EXPECT_NEAR(coverage(m, room).explorable_m2, 16.0, 1e-9);  // the 4 x 4 m room
-  // Explore the left half of the room.
-  const auto& g = m.geometry();
-  for (int y = 0; y < g.height; ++y)
-    for (int x = 0; x < g.width; ++x)
-      if (g.cell_center({x, y}).x < 0.0) m.set({x, y}, CellState::kFree);
-  const Coverage c = coverage(m, room);
-  EXPECT_NEAR(c.percent, 50.0, 1e-9);
-  EXPECT_NEAR(c.covered_m2, 8.0, 1e-9);
-  EXPECT_GT(c.explored_m2, c.covered_m2);  // explored cells outside the room do not count
-  OccupancyMap misaligned(GridGeometry{480, 480, 0.1, {0.05, 0.0}});
-  EXPECT_THROW(coverage(misaligned, room), Exception);
 }
 
 }  // namespace

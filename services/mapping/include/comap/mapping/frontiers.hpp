@@ -12,7 +12,6 @@
 
 #include "comap/core/config.hpp"
 #include "comap/core/occupancy_map.hpp"
-#include "comap/core/scene.hpp"
 
 namespace comap::mapping {
 
@@ -38,16 +37,5 @@ struct Frontiers {
 
 /// Extracts frontiers from `map` (use the mapper's static map: robots are not walls).
 Frontiers extract_frontiers(const OccupancyMap& map, const MappingConfig& config = {});
-
-/// Explored area in m² and coverage: the explored share of the scene's explorable
-/// floor, in percent (paper 5.1). `map` must be aligned with scene.grid
-/// (Scene::map_geometry makes such a map).
-struct Coverage {
-  double explored_m2{0};      ///< every explored cell of the map
-  double explorable_m2{0};    ///< the scene's ground truth
-  double covered_m2{0};       ///< explored cells of the explorable floor
-  double percent{0};
-};
-Coverage coverage(const OccupancyMap& map, const Scene& scene);
 
 }  // namespace comap::mapping
