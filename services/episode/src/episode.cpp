@@ -4,7 +4,7 @@
 #include <limits>
 #include <map>
 
-#include "comap/mapping/frontiers.hpp"
+#include "comap/referee/coverage.hpp"
 
 namespace comap::episode {
 namespace {
@@ -49,7 +49,7 @@ void Episode::start() {
   departed_.clear();
   coverage_curve_.clear();
   step_ = 0;
-  max_steps_ = options_.max_steps > 0 ? options_.max_steps : c.episode.horizon_steps(sim_->scene().explorable_area_m2);
+  max_steps_ = referee::horizon_steps(c.episode, sim_->scene().explorable_area_m2, options_.max_steps);
   done_ = false;
   terminated_by_.clear();
   phase_ = Phase::kIdle;
@@ -62,7 +62,7 @@ void Episode::start() {
 
   for (int i = 0; i < c.episode.robots; ++i) add_robot().value();
   observe_and_map();
-  const auto cov = mapping::coverage(mapper_->map(), sim_->scene());
+  const auto cov = referee::coverage(mapper_->map(), sim_->scene());
   coverage_curve_.push_back(cov.percent);
   explored_m2_ = cov.covered_m2;
   period_start_step_ = 0;
@@ -97,7 +97,7 @@ std::optional<Point2> Episode::goal_of(const RobotId& id) const {
   return here ? planner_->goal_of(id) : std::nullopt;
 }
 
-double Episode::coverage_pct() const { return mapping::coverage(mapper_->map(), sim_->scene()).percent; }
+double Episode::coverage_pct() const { return referee::coverage(mapper_->map(), sim_->scene()).percent; }
 
 TimeSplit Episode::time_split() const {
   TimeSplit t = time_;
@@ -133,13 +133,13 @@ void Episode::close_period() {
   period_start_m2_ = explored_m2_;
 }
 
-void Episode::end(const std::string& why) {
+void Episode::end(const referee::Outcome& outcome) {
   done_ = true;
-  terminated_by_ = why;
+  terminated_by_ = outcome.reason;
   if (decisions_ >= 0) close_period();
   else decision_ = Decision{};  // ended before its first plan: no period to reward
-  decision_.terminated = why == "no_reachable_frontier";
-  decision_.truncated = why == "horizon";
+  decision_.terminated = outcome.terminated();
+  decision_.truncated = outcome.truncated();
 }
 
 void Episode::begin_step() {
@@ -149,8 +149,9 @@ void Episode::begin_step() {
     fleet_.push_back({r.id, state->pose, state->bumped});
   }
   auto start = planner_->begin_step(mapper_->map(), fleet_).value();
-  if (start.done) {
-    end("no_reachable_frontier");
+  const referee::PlannerReport planner{start.done, referee::kNoReachableFrontierReason};
+  if (const auto outcome = referee::EpisodeRules{max_steps_}.judge(step_, planner); outcome.over()) {
+    end(outcome);
     return;
   }
   if (start.input) {
@@ -188,12 +189,12 @@ void Episode::finish_step() {
     r.trajectory.push_back(state->pose);
     r.bumps += state->bumped;
   }
-  const auto cov = mapping::coverage(mapper_->map(), sim_->scene());
+  const auto cov = referee::coverage(mapper_->map(), sim_->scene());
   coverage_curve_.push_back(cov.percent);
   explored_m2_ = cov.covered_m2;
   time_.bookkeeping += seconds_since(t0);
   phase_ = Phase::kIdle;
-  if (step_ >= max_steps_) end("horizon");
+  if (const auto outcome = referee::EpisodeRules{max_steps_}.judge(step_); outcome.over()) end(outcome);
 }
 
 void Episode::step() {
@@ -238,7 +239,7 @@ EpisodeResult Episode::result() const {
   r.planner = policy_->name();
   r.seed = options_.config.seed;
   r.steps = step_;
-  const auto cov = mapping::coverage(mapper_->map(), sim_->scene());
+  const auto cov = referee::coverage(mapper_->map(), sim_->scene());
   r.coverage_pct = cov.percent;
   r.explored_m2 = cov.covered_m2;
   r.terminated_by = done_ ? terminated_by_ : "running";

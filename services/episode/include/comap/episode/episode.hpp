@@ -26,6 +26,7 @@
 #include "comap/core/scene.hpp"
 #include "comap/mapping/mapper.hpp"
 #include "comap/planning/fleet_planner.hpp"
+#include "comap/referee/rules.hpp"
 #include "comap/sim/fleet_sim.hpp"
 
 namespace comap::episode {
@@ -147,7 +148,7 @@ class Episode final {
   void finish_step();
   /// The reward of the period that ends now; starts the next period.
   void close_period();
-  void end(const std::string& why);
+  void end(const referee::Outcome& outcome);
 
   EpisodeOptions options_;
   std::shared_ptr<const planning::GlobalPlanner> policy_;  ///< what step() and run() plan with
