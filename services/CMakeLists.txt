@@ -1,6 +1,7 @@
 add_subdirectory(dds)
 add_subdirectory(mapping)
 add_subdirectory(planning)
+add_subdirectory(neural)
 add_subdirectory(plot)
 add_subdirectory(episode)
 add_subdirectory(cli)

@@ -1,4 +1,4 @@
-#include "assignment.hpp"
+#include "comap/planning/assignment.hpp"
 
 #include <lemon/list_graph.h>
 #include <lemon/network_simplex.h>
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
-namespace comap::planning::detail {
+namespace comap::planning {
 
 std::vector<int> min_cost_assignment(const std::vector<std::vector<double>>& cost, const std::vector<int>& capacity) {
   const int robots = static_cast<int>(cost.size());
@@ -54,4 +54,4 @@ std::vector<int> min_cost_assignment(const std::vector<std::vector<double>>& cos
   return out;
 }
 
-}  // namespace comap::planning::detail
+}  // namespace comap::planning

@@ -6,7 +6,7 @@
 #include <functional>
 #include <numeric>
 
-#include "assignment.hpp"
+#include "comap/planning/assignment.hpp"
 #include "comap/core/rng.hpp"
 #include "comap/planning/fmm.hpp"
 #include "comap/planning/global_planner.hpp"

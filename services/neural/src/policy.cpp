@@ -1,0 +1,84 @@
+#include "comap/neural/policy.hpp"
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include <algorithm>
+#include <limits>
+#include <string>
+
+#include "comap/core/result.hpp"
+#include "comap/planning/assignment.hpp"
+
+namespace comap::neural {
+
+at::Generator make_generator(std::uint64_t seed) { return at::make_generator<at::CPUGeneratorImpl>(seed); }
+
+namespace {
+
+void expect_logits(const torch::Tensor& logits, const torch::Tensor& robot_mask, const char* where) {
+  if (logits.dim() != 3 || robot_mask.dim() != 2 || robot_mask.size(0) != logits.size(0) ||
+      robot_mask.size(1) != logits.size(1))
+    throw Exception(ErrorCode::kInvalidArgument, std::string(where) + ": logits must be [B, R, F] and robot_mask [B, R], got " +
+                                                     std::to_string(logits.dim()) + "-d logits and " +
+                                                     std::to_string(robot_mask.dim()) + "-d mask of other sizes");
+}
+
+}  // namespace
+
+torch::Tensor log_prob(const torch::Tensor& logits, const torch::Tensor& actions, const torch::Tensor& robot_mask) {
+  expect_logits(logits, robot_mask, "log_prob");
+  const auto safe_actions = actions.masked_fill(~robot_mask, 0).unsqueeze(-1);
+  const auto per_robot = logits.log_softmax(-1).gather(-1, safe_actions).squeeze(-1);  // [B, R]
+  return per_robot.masked_fill(~robot_mask, 0).sum(1);
+}
+
+torch::Tensor entropy(const torch::Tensor& logits, const torch::Tensor& robot_mask) {
+  expect_logits(logits, robot_mask, "entropy");
+  // Masked logits are finite (kMaskedScore), so p * log p is 0 * finite = 0.
+  const auto log_p = logits.log_softmax(-1);
+  const auto per_robot = -(log_p.exp() * log_p).sum(-1);
+  return per_robot.masked_fill(~robot_mask, 0).sum(1);
+}
+
+torch::Tensor sample(const torch::Tensor& logits, const torch::Tensor& robot_mask, at::Generator& generator) {
+  expect_logits(logits, robot_mask, "sample");
+  const int64_t B = logits.size(0), R = logits.size(1), F = logits.size(2);
+  const auto probs = logits.detach().softmax(-1).reshape({B * R, F});
+  const auto drawn = at::multinomial(probs, 1, false, generator).view({B, R});
+  return drawn.masked_fill(~robot_mask, 0);
+}
+
+std::vector<std::vector<int>> choose_deterministic(const torch::Tensor& logits, const GraphBatch& batch) {
+  expect_logits(logits, batch.robot_mask, "choose_deterministic");
+  const auto scores = logits.detach().to(torch::kCPU, torch::kFloat64).contiguous();
+  const auto allowed = (~batch.unreachable & ~batch.outside_window).contiguous();
+  const auto sa = scores.accessor<double, 3>();
+  const auto aa = allowed.accessor<bool, 3>();
+  const auto rc = batch.robot_counts.accessor<int64_t, 1>();
+  const auto fc = batch.frontier_counts.accessor<int64_t, 1>();
+  std::vector<std::vector<int>> out(static_cast<std::size_t>(logits.size(0)));
+  for (int64_t b = 0; b < logits.size(0); ++b) {
+    const int R = static_cast<int>(rc[b]), F = static_cast<int>(fc[b]);
+    // Costs >= 0 (what min_cost_assignment expects): best allowed score - score.
+    double best = -std::numeric_limits<double>::infinity();
+    for (int r = 0; r < R; ++r)
+      for (int f = 0; f < F; ++f)
+        if (aa[b][r][f]) best = std::max(best, sa[b][r][f]);
+    std::vector<std::vector<double>> cost(static_cast<std::size_t>(R), std::vector<double>(F, planning::kForbidden));
+    for (int r = 0; r < R; ++r)
+      for (int f = 0; f < F; ++f)
+        if (aa[b][r][f]) cost[r][f] = best - sa[b][r][f];
+    std::vector<int> choice = planning::min_cost_assignment(cost);
+    for (int r = 0; r < R; ++r) {
+      if (choice[r] >= 0) continue;
+      int arg = 0;
+      for (int f = 1; f < F; ++f)
+        if (sa[b][r][f] > sa[b][r][arg]) arg = f;
+      choice[r] = arg;
+    }
+    out[static_cast<std::size_t>(b)] = std::move(choice);
+  }
+  return out;
+}
+
+}  // namespace comap::neural
