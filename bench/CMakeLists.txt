@@ -47,3 +47,7 @@ comap_warnings(bench_dds_handoff)
 add_executable(bench_environments bench_environments.cpp)
 target_link_libraries(bench_environments PRIVATE comap::episode CLI11::CLI11)
 comap_warnings(bench_environments)
+
+add_executable(bench_neural bench_neural.cpp)
+target_link_libraries(bench_neural PRIVATE comap::neural comap::sim ${CMAKE_DL_LIBS})
+comap_warnings(bench_neural)

@@ -158,22 +158,27 @@ CrossPropagationImpl::CrossPropagationImpl()
       logit_out_(register_module("logit_out", torch::nn::Linear(kDim, 1))),
       update_(register_module("update", make_mlp({2 * kDim, 2 * kDim, kDim}, true))) {}
 
-CrossPropagationImpl::Output CrossPropagationImpl::forward(const torch::Tensor& desc, const torch::Tensor& source,
-                                                           const torch::Tensor& edge,
-                                                           const torch::Tensor& source_mask) {
+torch::Tensor CrossPropagationImpl::logits(const torch::Tensor& desc, const torch::Tensor& source,
+                                           const torch::Tensor& edge) {
   // The first layer of MLP_96-32-1 on cat(q_i, k_j, e_ij) is W_q q_i + W_k k_j
   // + W_e e_ij + b: project each part once instead of building the N x M x 96
   // concatenation (the same function, far fewer operations).
   const auto& w = logit_hidden_->weight;  // [32, 96]: query, key, edge columns
-  const auto hq = torch::matmul(desc, w.narrow(1, 0, kDim).t());          // [B, N, 32]
-  const auto hk = torch::matmul(source, w.narrow(1, kDim, kDim).t());     // [B, M, 32]
-  const auto he = torch::matmul(edge, w.narrow(1, 2 * kDim, kDim).t());   // [B, N, M, 32]
+  const auto hq = torch::matmul(desc, w.narrow(1, 0, kDim).t());         // [B, N, 32]
+  const auto hk = torch::matmul(source, w.narrow(1, kDim, kDim).t());    // [B, M, 32]
+  const auto he = torch::matmul(edge, w.narrow(1, 2 * kDim, kDim).t());  // [B, N, M, 32]
   const auto hidden = torch::relu(he + hq.unsqueeze(2) + hk.unsqueeze(1) + logit_hidden_->bias);
-  auto logits = logit_out_(hidden).squeeze(-1);  // [B, N, M]
-  const auto prob = logits.masked_fill(~source_mask.unsqueeze(1), kMaskedScore).softmax(-1);
+  return logit_out_(hidden).squeeze(-1);  // [B, N, M]
+}
+
+CrossPropagationImpl::Output CrossPropagationImpl::forward(const torch::Tensor& desc, const torch::Tensor& source,
+                                                           const torch::Tensor& edge,
+                                                           const torch::Tensor& source_mask) {
+  auto raw = logits(desc, source, edge);
+  const auto prob = raw.masked_fill(~source_mask.unsqueeze(1), kMaskedScore).softmax(-1);
   // The message is the weighted sum of the key descriptors themselves.
   const auto message = torch::matmul(prob, source);
-  return {update_->forward(torch::cat({desc, message}, -1)), logits};
+  return {update_->forward(torch::cat({desc, message}, -1)), raw};
 }
 
 // ---------------------------------------------------------------- Sinkhorn
@@ -268,16 +273,24 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
       auto& layer = self_layers_[l / 2];
       d_frontiers = layer(frontiers, frontiers, batch.frontier_mask);
       d_robots = layer(robots, robots, batch.robot_mask);
-      if (with_robot_history)
+      // History nodes updated here reach an output only through a cross
+      // layer before the last.
+      const bool history_is_read = l + 2 < kLayers;
+      if (with_robot_history && history_is_read)
         d_history_robots = history_robot_layers_[l](history_robots, history_robots, batch.history_robot_mask);
-      if (with_goal_history)
+      if (with_goal_history && history_is_read)
         d_history_goals = history_goal_layers_[l](history_goals, history_goals, batch.history_goal_mask);
+    } else if (l == kLayers - 1) {
+      // The affinity is all the last layer gives: its updates (and the
+      // history updates of layers 4 and 5) reach no output, so they are not
+      // computed. The authors' model has these parameters too; they never
+      // get a gradient.
+      affinity = cross_layers_.back()->logits(robots, frontiers, edge);
+      break;
     } else {
       auto& layer = cross_layers_[l / 2];
       d_frontiers = layer(frontiers, robots, edge_t, batch.robot_mask).update;
-      auto to_frontiers = layer(robots, frontiers, edge, batch.frontier_mask);
-      d_robots = to_frontiers.update;
-      affinity = to_frontiers.logits;  // the last cross layer's stays
+      d_robots = layer(robots, frontiers, edge, batch.frontier_mask).update;
       if (with_robot_history) {
         d_history_robots = history_robot_layers_[l](history_robots, robots, batch.robot_mask);
         d_robots = d_robots + has_robot_history * history_robot_layers_[l](robots, history_robots, batch.history_robot_mask);
@@ -290,8 +303,8 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
     }
     frontiers = frontiers + d_frontiers;
     robots = robots + d_robots;
-    if (with_robot_history) history_robots = history_robots + d_history_robots;
-    if (with_goal_history) history_goals = history_goals + d_history_goals;
+    if (d_history_robots.defined()) history_robots = history_robots + d_history_robots;
+    if (d_history_goals.defined()) history_goals = history_goals + d_history_goals;
   }
 
   // Log-softmax over the robot axis (padded robots excluded), then Sinkhorn.

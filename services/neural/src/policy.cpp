@@ -71,9 +71,13 @@ std::vector<std::vector<int>> choose_deterministic(const torch::Tensor& logits, 
     std::vector<int> choice = planning::min_cost_assignment(cost);
     for (int r = 0; r < R; ++r) {
       if (choice[r] >= 0) continue;
-      int arg = 0;
-      for (int f = 1; f < F; ++f)
-        if (sa[b][r][f] > sa[b][r][arg]) arg = f;
+      // The best allowed frontier of its row if it has one, else the best of the row.
+      int arg = -1;
+      for (int f = 0; f < F; ++f) {
+        const bool better = arg < 0 || (aa[b][r][f] && !aa[b][r][arg]) ||
+                            (aa[b][r][f] == aa[b][r][arg] && sa[b][r][f] > sa[b][r][arg]);
+        if (better) arg = f;
+      }
       choice[r] = arg;
     }
     out[static_cast<std::size_t>(b)] = std::move(choice);

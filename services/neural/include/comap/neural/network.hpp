@@ -109,6 +109,8 @@ class CrossPropagationImpl : public torch::nn::Module {
   /// desc [B, N, 32], source [B, M, 32], edge [B, N, M, 32], source_mask [B, M].
   Output forward(const torch::Tensor& desc, const torch::Tensor& source, const torch::Tensor& edge,
                  const torch::Tensor& source_mask);
+  /// Only the raw logits [B, N, M] (what the last cross layer contributes).
+  torch::Tensor logits(const torch::Tensor& desc, const torch::Tensor& source, const torch::Tensor& edge);
 
  private:
   torch::nn::Linear logit_hidden_{nullptr}, logit_out_{nullptr};
@@ -132,7 +134,10 @@ struct ActorOutput {
 /// encoder 1-32-32, six propagation layers (self, cross, self, cross, self,
 /// cross), history sets exchanging plain attention with robots / frontiers,
 /// affinity, robot-axis log-softmax, log-domain Sinkhorn with a learnable
-/// dustbin (init 1.0), masks and x15.
+/// dustbin (init 1.0), masks and x15. As in the authors' model, the last
+/// cross layer's update MLP and the history layers 4 and 5 reach no output
+/// (the affinity comes from the descriptors entering the last layer): they
+/// are kept, so the parameter count matches, but never computed.
 class ActorImpl : public torch::nn::Module {
  public:
   explicit ActorImpl(ActorConfig config = {});

@@ -32,8 +32,8 @@ torch::Tensor sample(const torch::Tensor& logits, const torch::Tensor& robot_mas
 /// (comap::planning::min_cost_assignment, LEMON) maximising the summed logits
 /// over the pairs that are reachable and inside the robot's window, so robots
 /// get distinct frontiers while there are enough of those. A robot left out
-/// (fewer allowed frontiers than robots) takes the best of its row, shared if
-/// need be, which is an allowed frontier whenever it has one.
+/// (fewer allowed frontiers than robots) takes the best allowed frontier of
+/// its row, shared if need be, or the best of its row when none is allowed.
 std::vector<std::vector<int>> choose_deterministic(const torch::Tensor& logits, const GraphBatch& batch);
 
 }  // namespace comap::neural
