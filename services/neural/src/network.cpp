@@ -138,8 +138,9 @@ torch::Tensor MultiHeadAttentionImpl::forward(const torch::Tensor& query, const 
   // (the authors' view(1, dim, heads, N)); then heads first.
   auto split = [&](const torch::Tensor& x, int64_t n) { return x.view({B, n, kHeadDim, kHeads}).permute({0, 3, 1, 2}); };
   const auto q = split(query_(query), N), k = split(key_(source), M), v = split(value_(source), M);
-  auto scores = torch::matmul(q, k.transpose(-1, -2)) / std::sqrt(static_cast<double>(kHeadDim));  // [B, 4, N, M]
-  scores = scores.masked_fill(~source_mask.view({B, 1, 1, M}), kMaskedScore);
+  // 1/sqrt(8) applied to the queries: the same scores, on N x 32 values instead of 4 x N x M.
+  auto scores = torch::matmul(q * (1 / std::sqrt(static_cast<double>(kHeadDim))), k.transpose(-1, -2));  // [B, 4, N, M]
+  if (source_mask.defined()) scores = scores.masked_fill(~source_mask.view({B, 1, 1, M}), kMaskedScore);
   const auto message = torch::matmul(scores.softmax(-1), v);  // [B, 4, N, 8]
   return merge_(message.permute({0, 2, 3, 1}).reshape({B, N, kDim}));
 }
@@ -175,7 +176,7 @@ CrossPropagationImpl::Output CrossPropagationImpl::forward(const torch::Tensor& 
                                                            const torch::Tensor& edge,
                                                            const torch::Tensor& source_mask) {
   auto raw = logits(desc, source, edge);
-  const auto prob = raw.masked_fill(~source_mask.unsqueeze(1), kMaskedScore).softmax(-1);
+  const auto prob = (source_mask.defined() ? raw.masked_fill(~source_mask.unsqueeze(1), kMaskedScore) : raw).softmax(-1);
   // The message is the weighted sum of the key descriptors themselves.
   const auto message = torch::matmul(prob, source);
   return {update_->forward(torch::cat({desc, message}, -1)), raw};
@@ -247,8 +248,12 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
   expect_shape(batch.history_goal_mask, "history_goal_mask", {B, batch.history_goals.size(1)});
   const auto dtype = batch.robots.scalar_type();
 
-  auto frontiers = node_encoder_->forward(batch.frontiers);
-  auto robots = node_encoder_->forward(batch.robots);
+  // Every node set through the shared encoder in one call.
+  const int64_t P = batch.history_robots.size(1), G = batch.history_goals.size(1);
+  std::vector<torch::Tensor> inputs = {batch.frontiers, batch.robots};
+  if (config_.use_history) inputs.insert(inputs.end(), {batch.history_robots, batch.history_goals});
+  const auto encoded = node_encoder_->forward(torch::cat(inputs, 1));
+  auto frontiers = encoded.narrow(1, 0, F), robots = encoded.narrow(1, F, R);
   const auto edge = edge_encoder_->forward(batch.distance.unsqueeze(-1));  // [B, R, F, 32]
   const auto edge_t = edge.transpose(1, 2);                                 // [B, F, R, 32]
   // An empty history set is skipped: per graph, through a 0/1 factor on what
@@ -257,13 +262,18 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
   const bool with_goal_history = config_.use_history && batch.history_goals.size(1) > 0;
   torch::Tensor history_robots, history_goals, has_robot_history, has_goal_history;
   if (with_robot_history) {
-    history_robots = node_encoder_->forward(batch.history_robots);
+    history_robots = encoded.narrow(1, F + R, P);
     has_robot_history = batch.history_robot_mask.any(1).to(dtype).view({B, 1, 1});
   }
   if (with_goal_history) {
-    history_goals = node_encoder_->forward(batch.history_goals);
+    history_goals = encoded.narrow(1, F + R + P, G);
     has_goal_history = batch.history_goal_mask.any(1).to(dtype).view({B, 1, 1});
   }
+  // Attention masks only where there is padding (a lone graph has none).
+  auto padding = [](const torch::Tensor& mask) { return mask.all().item<bool>() ? torch::Tensor() : mask; };
+  const auto frontier_keys = padding(batch.frontier_mask), robot_keys = padding(batch.robot_mask);
+  const auto history_robot_keys = with_robot_history ? padding(batch.history_robot_mask) : torch::Tensor();
+  const auto history_goal_keys = with_goal_history ? padding(batch.history_goal_mask) : torch::Tensor();
 
   torch::Tensor affinity;
   for (int l = 0; l < kLayers; ++l) {
@@ -271,15 +281,15 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
     torch::Tensor d_frontiers, d_robots, d_history_robots, d_history_goals;
     if (l % 2 == 0) {
       auto& layer = self_layers_[l / 2];
-      d_frontiers = layer(frontiers, frontiers, batch.frontier_mask);
-      d_robots = layer(robots, robots, batch.robot_mask);
+      d_frontiers = layer(frontiers, frontiers, frontier_keys);
+      d_robots = layer(robots, robots, robot_keys);
       // History nodes updated here reach an output only through a cross
       // layer before the last.
       const bool history_is_read = l + 2 < kLayers;
       if (with_robot_history && history_is_read)
-        d_history_robots = history_robot_layers_[l](history_robots, history_robots, batch.history_robot_mask);
+        d_history_robots = history_robot_layers_[l](history_robots, history_robots, history_robot_keys);
       if (with_goal_history && history_is_read)
-        d_history_goals = history_goal_layers_[l](history_goals, history_goals, batch.history_goal_mask);
+        d_history_goals = history_goal_layers_[l](history_goals, history_goals, history_goal_keys);
     } else if (l == kLayers - 1) {
       // The affinity is all the last layer gives: its updates (and the
       // history updates of layers 4 and 5) reach no output, so they are not
@@ -289,16 +299,16 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
       break;
     } else {
       auto& layer = cross_layers_[l / 2];
-      d_frontiers = layer(frontiers, robots, edge_t, batch.robot_mask).update;
-      d_robots = layer(robots, frontiers, edge, batch.frontier_mask).update;
+      d_frontiers = layer(frontiers, robots, edge_t, robot_keys).update;
+      d_robots = layer(robots, frontiers, edge, frontier_keys).update;
       if (with_robot_history) {
-        d_history_robots = history_robot_layers_[l](history_robots, robots, batch.robot_mask);
-        d_robots = d_robots + has_robot_history * history_robot_layers_[l](robots, history_robots, batch.history_robot_mask);
+        d_history_robots = history_robot_layers_[l](history_robots, robots, robot_keys);
+        d_robots = d_robots + has_robot_history * history_robot_layers_[l](robots, history_robots, history_robot_keys);
       }
       if (with_goal_history) {
-        d_history_goals = history_goal_layers_[l](history_goals, frontiers, batch.frontier_mask);
+        d_history_goals = history_goal_layers_[l](history_goals, frontiers, frontier_keys);
         d_frontiers =
-            d_frontiers + has_goal_history * history_goal_layers_[l](frontiers, history_goals, batch.history_goal_mask);
+            d_frontiers + has_goal_history * history_goal_layers_[l](frontiers, history_goals, history_goal_keys);
       }
     }
     frontiers = frontiers + d_frontiers;

@@ -74,7 +74,8 @@ torch::nn::Sequential make_mlp(const std::vector<int64_t>& channels, bool zero_l
 class MultiHeadAttentionImpl : public torch::nn::Module {
  public:
   MultiHeadAttentionImpl();
-  /// query [B, N, 32], source [B, M, 32], source_mask [B, M] -> [B, N, 32].
+  /// query [B, N, 32], source [B, M, 32], source_mask [B, M] (undefined:
+  /// no padding) -> [B, N, 32].
   torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& source, const torch::Tensor& source_mask);
 
  private:
@@ -106,7 +107,8 @@ class CrossPropagationImpl : public torch::nn::Module {
     torch::Tensor update;  ///< [B, N, 32]
     torch::Tensor logits;  ///< [B, N, M] raw, before the key mask
   };
-  /// desc [B, N, 32], source [B, M, 32], edge [B, N, M, 32], source_mask [B, M].
+  /// desc [B, N, 32], source [B, M, 32], edge [B, N, M, 32], source_mask
+  /// [B, M] (undefined: no padding).
   Output forward(const torch::Tensor& desc, const torch::Tensor& source, const torch::Tensor& edge,
                  const torch::Tensor& source_mask);
   /// Only the raw logits [B, N, M] (what the last cross layer contributes).
