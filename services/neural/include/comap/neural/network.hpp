@@ -7,8 +7,12 @@
 // would get alone.
 //
 // Threads: libtorch's intra-op pool is process-wide; set
-// torch::set_num_threads deliberately (1 in a rollout thread). Grad mode is
-// thread-local: wrap inference in torch::NoGradGuard or c10::InferenceMode.
+// torch::set_num_threads deliberately (1 in a rollout thread; with OpenBLAS
+// also its own pool, which torch's count does not reach: see
+// bench/bench_neural.cpp). Grad mode is thread-local: wrap inference in
+// torch::NoGradGuard or c10::InferenceMode. forward() only reads the weights
+// (no buffers, no dropout), so threads may share one module for inference
+// while nobody trains it.
 
 #include <torch/nn/module.h>
 #include <torch/nn/modules/container/sequential.h>
