@@ -61,6 +61,9 @@ int main(int argc, char** argv) {
   torch::manual_seed(0);
   Actor actor;
   actor->eval();
+  torch::manual_seed(0);
+  Actor no_history(ActorConfig{.use_history = false});  // the ablation, to show what the history sets cost
+  no_history->eval();
   Critic authors_critic(CriticKind::kAuthors), light_critic(CriticKind::kLight);
   std::printf("actor parameters %lld (%s); critic parameters: authors %lld, light %lld; threads 1 (OpenBLAS pinned: %s)\n\n",
               static_cast<long long>(parameter_count(*actor)), actor->config().architecture().c_str(),
@@ -93,6 +96,7 @@ int main(int argc, char** argv) {
       row("actor forward + deterministic choice (LEMON), " + name, time_it(repeats, [&] {
             (void)choose_deterministic(actor->forward(batch).logits, batch);
           }));
+      row("actor without the history sets (ablation), " + name, time_it(repeats, [&] { (void)no_history->forward(batch); }));
     }
     row("actor forward with autograd + backward, " + name, time_it(repeats / 5 + 1, [&] {
           actor->zero_grad();
