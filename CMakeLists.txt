@@ -13,6 +13,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(ComapHelpers)
+include(ComapTorch)
 
 enable_testing()
 find_package(GTest REQUIRED)

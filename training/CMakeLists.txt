@@ -1,5 +1,5 @@
-# comap::training: PPO for the learned global planner (libtorch, CPU). No DDS.
-find_package(Torch REQUIRED)
+# comap::training: PPO for the learned global planner (libtorch, CPU, found in
+# the root: cmake/ComapTorch.cmake). No DDS.
 
 comap_add_library(training
   SOURCES src/ppo.cpp
