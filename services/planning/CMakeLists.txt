@@ -6,7 +6,7 @@ find_package(lemon REQUIRED)
 
 comap_add_library(planning
   SOURCES src/fmm.cpp src/local_planner.cpp src/global_planner.cpp src/classic_planners.cpp src/assignment.cpp
-          src/fleet_planner.cpp
+          src/fleet_planner.cpp src/observation.cpp
   PUBLIC_DEPS comap::core comap::mapping
   PRIVATE_DEPS ${OpenCV_LIBS} ${OMPL_LIBRARIES} ${LEMON_LIBRARY})
 target_include_directories(comap_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS} ${LEMON_INCLUDE_DIRS})

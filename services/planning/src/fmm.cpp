@@ -50,6 +50,16 @@ inline float solve_quadratic(Axis a, Axis b) {
 
 void FastMarching::solve(const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources, GridMap<float>& out,
                          float max_distance_m) {
+  march(passable, sources, out, max_distance_m, nullptr);
+}
+
+bool FastMarching::solve_until(const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources,
+                               const std::vector<Cell>& targets, GridMap<float>& out) {
+  return march(passable, sources, out, kUnreachable, &targets);
+}
+
+bool FastMarching::march(const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources, GridMap<float>& out,
+                         float max_distance_m, const std::vector<Cell>* targets) {
   const auto& g = passable.geometry();
   const std::uint8_t* pass = passable.data().data();
   // March only over the bounding box of the passable cells (and the sources):
@@ -71,7 +81,7 @@ void FastMarching::solve(const GridMap<std::uint8_t>& passable, const std::vecto
     if (g.contains(s)) x0 = std::min(x0, s.x), x1 = std::max(x1, s.x), y0 = std::min(y0, s.y), y1 = std::max(y1, s.y);
   if (out.geometry() != g) out = GridMap<float>(g, kUnreachable);
   else out.fill(kUnreachable);
-  if (x1 < 0) return;  // nothing passable and no source
+  if (x1 < 0) return true;  // nothing passable and no source
 
   // Two arrays carry the whole state: key holds the bucket key of a cell
   // waiting in the queue (kUnreachable before it is queued, kClosed once it
@@ -133,6 +143,23 @@ void FastMarching::solve(const GridMap<std::uint8_t>& passable, const std::vecto
     value[i] = 0.0f;
     seeds.push_back(i);
   }
+  // The targets still to freeze: open cells of the box not yet frozen (the
+  // sources are). A blocked target is never frozen, so it is not waited for.
+  std::size_t waiting = 0;
+  if (targets) {
+    target_.assign(n, 0);
+    for (const Cell& t : *targets) {
+      if (t.x < x0 || t.x > x1 || t.y < y0 || t.y > y1) continue;
+      const std::size_t i = static_cast<std::size_t>(t.y - y0 + kPad) * pw + t.x - x0 + kPad;
+      if (key[i] == kClosed || target_[i]) continue;
+      target_[i] = 1;
+      ++waiting;
+    }
+    if (waiting == 0) {
+      write_out(out, value, x0, y0, w, h, pw, max_distance_m);
+      return false;
+    }
+  }
   for (const std::size_t i : seeds) freeze(i, 0.0f);
 
   // Freeze bucket by bucket; within a bucket, in the order cells arrived.
@@ -149,10 +176,23 @@ void FastMarching::solve(const GridMap<std::uint8_t>& passable, const std::vecto
       const std::size_t i = bucket.slots[q];
       if (key[i] == kClosed) continue;  // frozen through an earlier entry
       freeze(i, solve_quadratic(axis(value, i, 1), axis(value, i, pw)));
+      // Stopping here changes no frozen value: each was computed from cells
+      // frozen before it, and the rest of the march only freezes others.
+      if (waiting && target_[i] && --waiting == 0) {
+        write_out(out, value, x0, y0, w, h, pw, max_distance_m);
+        return false;
+      }
     }
     bucket.size = 0;
   }
 
+  write_out(out, value, x0, y0, w, h, pw, max_distance_m);
+  return true;
+}
+
+void FastMarching::write_out(GridMap<float>& out, const float* value, int x0, int y0, int w, int h, int pw,
+                             float max_distance_m) const {
+  const auto& g = out.geometry();
   float* o = out.data().data();
   const float res = static_cast<float>(g.resolution);
   for (int y = 0; y < h; ++y) {
@@ -160,8 +200,8 @@ void FastMarching::solve(const GridMap<std::uint8_t>& passable, const std::vecto
     float* dst = o + static_cast<std::size_t>(y + y0) * g.width + x0;
     for (int x = 0; x < w; ++x) dst[x] = src[x] * res;  // unreached and blocked stay infinite
   }
-  if (std::isfinite(max_cells)) {
-    const float max_m = max_cells * res * 1.0001f;  // the second-order update's rounding stays inside
+  if (std::isfinite(max_distance_m)) {
+    const float max_m = max_distance_m / res * res * 1.0001f;  // the second-order update's rounding stays inside
     for (std::size_t i = 0; i < g.cell_count(); ++i)
       if (o[i] > max_m) o[i] = kUnreachable;
   }

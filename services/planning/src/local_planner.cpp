@@ -79,10 +79,61 @@ Result<void> check_request(const LocalPlanRequest& r) {
   return {};
 }
 
+/// A goal's field over one crop, kept for the next steps. The march stops
+/// once the cells a step reads (the robot's cell and its lookahead window)
+/// are frozen; its support is every cell the march read: the frozen cells
+/// and their axis neighbours out to two (the second-order stencil). A later
+/// step with the same sources and the same passable cells over that support
+/// (whatever the crop) would march the same way, freeze the same cells with
+/// the same values in the same order; if those include every open cell it
+/// reads (or the march ran to its end, so that the rest is unreachable), the
+/// kept field answers it bit for bit.
+struct KeptField {
+  bool valid{false};
+  int x0{0}, y0{0};                 // the crop's offset in the full map
+  GridMap<std::uint8_t> passable;   // over the crop
+  GridMap<float> values;            // over the crop; kUnreachable where not frozen
+  std::vector<Cell> sources;        // full-map cells
+  bool complete{false};             // the march ran to its end
+  int sx0{0}, sy0{0}, sw{0}, sh{0};  // the support's box in crop cells (may reach 2 cells past the crop)
+  std::vector<std::uint8_t> support;
+
+  float at_full(int x, int y) const {
+    const Cell c{x - x0, y - y0};
+    return values.contains(c) ? values[c] : kUnreachable;
+  }
+  bool open_full(int x, int y) const {
+    const Cell c{x - x0, y - y0};
+    return passable.contains(c) && passable[c];
+  }
+
+  void find_support() {
+    const int w = values.width(), h = values.height();
+    int bx0 = w, bx1 = -1, by0 = h, by1 = -1;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (std::isfinite(values(x, y))) bx0 = std::min(bx0, x), bx1 = std::max(bx1, x), by0 = std::min(by0, y), by1 = std::max(by1, y);
+    if (bx1 < 0) {
+      sw = sh = 0;
+      support.clear();
+      return;
+    }
+    sx0 = bx0 - 2, sy0 = by0 - 2, sw = bx1 - bx0 + 5, sh = by1 - by0 + 5;
+    support.assign(static_cast<std::size_t>(sw) * sh, 0);
+    for (int y = by0; y <= by1; ++y)
+      for (int x = bx0; x <= bx1; ++x) {
+        if (!std::isfinite(values(x, y))) continue;
+        std::uint8_t* s = support.data() + static_cast<std::size_t>(y - sy0) * sw + (x - sx0);
+        for (int k = -2; k <= 2; ++k) s[k] = 1, s[static_cast<std::ptrdiff_t>(k) * sw] = 1;
+      }
+  }
+};
+
 class FmmLocalPlanner final : public LocalPlanner {
  public:
   explicit FmmLocalPlanner(const LocalPlannerOptions& o) : o_(o) {}
   std::string name() const override { return "fmm"; }
+  LocalPlannerStats stats() const override { return stats_; }
 
   Result<LocalPlan> plan(const LocalPlanRequest& r) override {
     if (auto ok = check_request(r); !ok) return ok.error();
@@ -98,6 +149,57 @@ class FmmLocalPlanner final : public LocalPlanner {
   }
 
  private:
+  /// Whether kept_ answers a step on this crop (see KeptField).
+  bool kept_answers(const Crop& crop, const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources,
+                    const std::vector<Cell>& reads) const {
+    const KeptField& k = kept_;
+    if (!k.valid || k.values.geometry().resolution != passable.geometry().resolution) return false;
+    if (sources.size() != k.sources.size()) return false;
+    for (std::size_t i = 0; i < sources.size(); ++i)
+      if (!(Cell{sources[i].x + crop.x0, sources[i].y + crop.y0} == k.sources[i])) return false;
+    for (const Cell& c : reads)
+      if (passable.contains(c) && passable[c] && !k.complete && !std::isfinite(k.at_full(c.x + crop.x0, c.y + crop.y0)))
+        return false;
+    const int dx = k.x0 - crop.x0, dy = k.y0 - crop.y0;  // kept crop cell + (dx, dy) = this crop's cell
+    for (int y = 0; y < k.sh; ++y) {
+      const std::uint8_t* s = k.support.data() + static_cast<std::size_t>(y) * k.sw;
+      const int ky = y + k.sy0;
+      for (int x = 0; x < k.sw; ++x) {
+        if (!s[x]) continue;
+        const int kx = x + k.sx0;
+        const bool was = k.passable.contains({kx, ky}) && k.passable(kx, ky);
+        const Cell here{kx + dx, ky + dy};
+        const bool is = passable.contains(here) && passable[here];
+        if (was != is) return false;
+      }
+    }
+    return true;
+  }
+
+  /// The goal's field at the cells `reads` (this crop's cells): the kept one
+  /// when it answers, else a march that stops once they are frozen.
+  void field_for(const Crop& crop, const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources,
+                 const std::vector<Cell>& reads) {
+    ++stats_.fields;
+    if (o_.reuse_fields && kept_answers(crop, passable, sources, reads)) {
+      ++stats_.fields_reused;
+      return;
+    }
+    KeptField& k = kept_;
+    if (o_.reuse_fields) {
+      k.complete = fm_.solve_until(passable, sources, reads, k.values);
+    } else {
+      fm_.solve(passable, sources, k.values);
+      k.complete = true;
+    }
+    k.valid = true;
+    k.x0 = crop.x0, k.y0 = crop.y0;
+    k.passable = passable;
+    k.sources.clear();
+    for (const Cell& c : sources) k.sources.push_back({c.x + crop.x0, c.y + crop.y0});
+    if (o_.reuse_fields) k.find_support();
+  }
+
   std::optional<LocalPlan> plan_in(const Crop& crop, const LocalPlanRequest& r) {
     const auto& g = crop.map.geometry();
     const GridMap<std::uint8_t> passable = passable_cells(crop.map, {o_.robot_radius_m, true});
@@ -109,23 +211,30 @@ class FmmLocalPlanner final : public LocalPlanner {
         const Cell c{gc.x + dx, gc.y + dy};
         if (dx * dx + dy * dy <= 4 && g.contains(c) && passable[c]) sources.push_back(c);
       }
-    fm_.solve(passable, sources, field_);
     // The waypoint: within the lookahead, the lowest value of the field with
     // eq. 7 applied. Eq. 7 only matters where a waypoint is chosen, so D_o
     // (capped at tau cells) is taken there only.
     const Cell rc = g.world_to_cell(r.robot.translation());
     const int reach = static_cast<int>(std::ceil(o_.lookahead_m / g.resolution));
+    // The field is read at the robot's cell and in the window only.
+    std::vector<Cell> reads{rc};
+    for (int dy = -reach; dy <= reach; ++dy)
+      for (int dx = -reach; dx <= reach; ++dx)
+        if (dx * dx + dy * dy <= reach * reach && g.contains({rc.x + dx, rc.y + dy})) reads.push_back({rc.x + dx, rc.y + dy});
+    field_for(crop, passable, sources, reads);
+    const int fx = crop.x0, fy = crop.y0;
+    auto field = [&](Cell c) { return kept_.at_full(c.x + fx, c.y + fy); };
     auto resisted = [&](Cell c) {
-      if (!o_.obstacle_resistance) return field_[c];
+      if (!o_.obstacle_resistance) return field(c);
       const double d_o = obstacle_distance_at(crop.map, c, o_.tau);
-      return static_cast<float>(obstacle_resistance(field_[c], d_o, o_.epsilon, o_.tau, o_.lambda_o));
+      return static_cast<float>(obstacle_resistance(field(c), d_o, o_.epsilon, o_.tau, o_.lambda_o));
     };
     // Candidates: passable cells of the window at least two cells out, on
     // which the plain field has dropped by at least half their distance from
     // the robot (real progress toward the goal). Eq. 7 then picks among them;
     // without that, its division can make a cell next to the robot the
     // lowest, and the robot turns on the spot.
-    const float here = field_[rc];
+    const float here = field(rc);
     for (const bool with_resistance : {true, false}) {
       std::optional<Cell> best;
       float best_v = std::numeric_limits<float>::infinity();
@@ -133,20 +242,21 @@ class FmmLocalPlanner final : public LocalPlanner {
         for (int dx = -reach; dx <= reach; ++dx) {
           const Cell c{rc.x + dx, rc.y + dy};
           const int d2 = dx * dx + dy * dy;
-          if (!g.contains(c) || d2 > reach * reach || !passable[c] || !std::isfinite(field_[c])) continue;
-          if (with_resistance && (d2 < 4 || !(field_[c] <= here - 0.5f * std::sqrt(static_cast<float>(d2)) * g.resolution)))
+          if (!g.contains(c) || d2 > reach * reach || !passable[c] || !std::isfinite(field(c))) continue;
+          if (with_resistance && (d2 < 4 || !(field(c) <= here - 0.5f * std::sqrt(static_cast<float>(d2)) * g.resolution)))
             continue;
-          const float v = with_resistance ? resisted(c) : field_[c];
+          const float v = with_resistance ? resisted(c) : field(c);
           if (v < best_v) best_v = v, best = c;
         }
-      if (best && (with_resistance || field_[*best] < here || !std::isfinite(here))) return LocalPlan{g.cell_center(*best), false};
+      if (best && (with_resistance || field(*best) < here || !std::isfinite(here))) return LocalPlan{g.cell_center(*best), false};
     }
     return std::nullopt;
   }
 
   LocalPlannerOptions o_;
   FastMarching fm_;
-  GridMap<float> field_;
+  KeptField kept_;
+  LocalPlannerStats stats_;
 };
 
 class OmplLocalPlanner final : public LocalPlanner {

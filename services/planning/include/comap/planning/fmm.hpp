@@ -40,7 +40,24 @@ class FastMarching {
     return out;
   }
 
+  /// solve() that stops as soon as every target the march can freeze (a
+  /// passable cell or a source) is frozen. Every cell it froze holds solve()'s
+  /// value bit for bit: a cell's value is computed from cells frozen before
+  /// it, in the same order, and stopping only leaves later cells out; those
+  /// read kUnreachable. Returns true when the march ran out of cells first:
+  /// then `out` equals solve()'s everywhere, and a cell it left unreachable
+  /// is unreachable. Targets off the grid or on blocked cells are not waited
+  /// for (a target no path reaches makes the march run to its end).
+  bool solve_until(const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources,
+                   const std::vector<Cell>& targets, GridMap<float>& out);
+
  private:
+  bool march(const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources, GridMap<float>& out,
+             float max_distance_m, const std::vector<Cell>* targets);
+  void write_out(GridMap<float>& out, const float* value, int x0, int y0, int w, int h, int pw,
+                 float max_distance_m) const;
+
+  std::vector<std::uint8_t> target_;  // over the same padded box: 1 on targets not yet frozen
   std::vector<float> key_, value_;  // queue keys and frozen distances over the bounding box, padded by blocked cells
   struct Bucket {
     std::vector<std::uint32_t> slots;  // grown, never shrunk: the first `size` are queued cells

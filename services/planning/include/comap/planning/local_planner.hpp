@@ -39,8 +39,19 @@ struct LocalPlannerOptions {
   bool obstacle_resistance{true};
   double epsilon{0.001}, tau{4.0}, lambda_o{0.25};
   double ompl_time_limit_s{0.02};
+  /// "fmm": march a goal's field only until the cells a step reads are
+  /// frozen, and answer a later step from it while the map has not changed
+  /// where it was marched. The same waypoints bit for bit either way; false
+  /// marches every step's field in full (to measure what this saves).
+  bool reuse_fields{true};
 
   static LocalPlannerOptions from(const Config& c);
+};
+
+/// How often a planner built a goal's field, and how often an earlier one answered.
+struct LocalPlannerStats {
+  long fields{0};         ///< fields a step needed (up to two a plan: the crop, then the whole map)
+  long fields_reused{0};  ///< of those, answered by the field of an earlier step
 };
 
 /// One interface, two planners: "fmm" (the paper's, with eq. 7) and "ompl"
@@ -51,6 +62,7 @@ class LocalPlanner {
   /// An error (a value) for a goal outside the map, a missing map, or no path.
   virtual Result<LocalPlan> plan(const LocalPlanRequest& request) = 0;
   virtual std::string name() const = 0;
+  virtual LocalPlannerStats stats() const { return {}; }
 };
 
 /// Throws comap::Exception listing the valid names for an unknown one.
