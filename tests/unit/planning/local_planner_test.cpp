@@ -3,7 +3,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <map>
+
 #include "comap/core/result.hpp"
+#include "comap/mapping/mapper.hpp"
+#include "comap/planning/fleet_planner.hpp"
 #include "planning_fixture.hpp"
 
 namespace comap::planning {
@@ -76,6 +82,73 @@ TEST(ObstacleResistance, KeepsWaypointsOffWalls) {
   const auto with = make_local_planner("fmm", on)->plan(req), without = make_local_planner("fmm", off)->plan(req);
   ASSERT_TRUE(with.ok() && without.ok());
   EXPECT_GT(with->waypoint.y, without->waypoint.y + 0.05);  // pulled toward the corridor's middle (1.5 m)
+}
+
+// The fmm planner's kept fields must change nothing: over an exploration
+// with a real mapper (walls appear, the other robots' bodies move through
+// the fused map, goals change), a planner that keeps fields and one that
+// marches every field in full give the same answer to every request.
+TEST(FmmFieldReuse, SameWaypointsAsMarchingEveryStepInFull) {
+  Config config;
+  config.seed = 5;
+  const Scene scene = sim::generate_scene("gibson-middle", 2);
+  sim::FleetSim fleet(scene, config);
+  mapping::Mapper mapper(scene.map_geometry(config.map.size_cells), config.mapping, config.robot);
+  FleetPlannerOptions fo;
+  fo.config = config;
+  fo.global_planner = "greedy";
+  FleetPlanner planner(fo);
+  std::vector<RobotId> ids;
+  for (int i = 0; i < 3; ++i) {
+    ids.push_back(fleet.add_robot().value());
+    ASSERT_TRUE(mapper.add_robot(ids.back(), fleet.robot(ids.back())->pose).ok());
+  }
+  auto observe = [&] {
+    std::vector<mapping::DepthFrame> frames;
+    const auto& c = fleet.camera();
+    for (auto& o : fleet.observe())
+      frames.push_back({o.id, o.step, o.pose, o.camera.height_m, {c.width, c.height, c.fx, c.fy, c.cx, c.cy}, std::move(o.depth)});
+    mapper.integrate_all(frames);
+  };
+  observe();
+  LocalPlannerOptions keep = LocalPlannerOptions::from(config), full = keep;
+  full.reuse_fields = false;
+  std::vector<std::unique_ptr<LocalPlanner>> kept, marched;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    kept.push_back(make_local_planner("fmm", keep));
+    marched.push_back(make_local_planner("fmm", full));
+  }
+  int compared = 0;
+  for (int step = 0; step < 150; ++step) {
+    std::vector<RobotStatus> status;
+    for (const auto& id : ids) status.push_back({id, fleet.robot(id)->pose, fleet.robot(id)->bumped});
+    const auto decision = planner.decide(mapper.map(), status).value();
+    if (decision.done) break;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      const auto goal = planner.goal_of(ids[i]);
+      if (!goal) continue;
+      const LocalPlanRequest req{&mapper.map(), status[i].pose, *goal, {}};
+      const auto a = kept[i]->plan(req), b = marched[i]->plan(req);
+      ASSERT_EQ(a.ok(), b.ok()) << "step " << step << ", robot " << i;
+      ++compared;
+      if (!a.ok()) continue;
+      ASSERT_EQ(a->reached, b->reached) << "step " << step << ", robot " << i;
+      ASSERT_EQ(a->waypoint.x, b->waypoint.x) << "step " << step << ", robot " << i;
+      ASSERT_EQ(a->waypoint.y, b->waypoint.y) << "step " << step << ", robot " << i;
+    }
+    std::map<RobotId, Action> actions;
+    for (std::size_t i = 0; i < ids.size(); ++i) actions[ids[i]] = decision.actions[i];
+    fleet.step(actions);
+    observe();
+  }
+  long fields = 0, reused = 0;
+  for (const auto& p : kept) fields += p->stats().fields, reused += p->stats().fields_reused;
+  EXPECT_GT(compared, 200);
+  // Both paths ran: some fields were kept, others marched again.
+  EXPECT_GT(reused, 0);
+  EXPECT_LT(reused, fields);
+  for (const auto& p : marched) EXPECT_EQ(p->stats().fields_reused, 0);
+  std::printf("fields %ld, reused %ld (%.0f %%)\n", fields, reused, 100.0 * reused / std::max(1L, fields));
 }
 
 TEST(Navigator, DrivesASimulatedRobotToItsGoal) {
