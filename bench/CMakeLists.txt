@@ -47,3 +47,8 @@ comap_warnings(bench_dds_handoff)
 add_executable(bench_environments bench_environments.cpp)
 target_link_libraries(bench_environments PRIVATE comap::episode CLI11::CLI11)
 comap_warnings(bench_environments)
+
+find_package(benchmark REQUIRED)
+add_executable(bench_prepare bench_prepare.cpp)
+target_link_libraries(bench_prepare PRIVATE comap::planning comap::sim benchmark::benchmark)
+comap_warnings(bench_prepare)

@@ -20,6 +20,31 @@ bool PlanningInput::any_frontier_reachable() const {
   return false;
 }
 
+namespace {
+
+/// The bounding box of the explored cells, [x0, x1] x [y0, y1]; x1 < 0 when none.
+struct Box {
+  int x0, x1, y0, y1;
+};
+Box explored_box(const OccupancyMap& map) {
+  const auto& g = map.geometry();
+  Box b{g.width, -1, g.height, -1};
+  const std::uint8_t* e = map.explored().data().data();
+  for (int y = 0; y < g.height; ++y) {
+    const std::uint8_t* row = e + static_cast<std::size_t>(y) * g.width;
+    std::uint8_t any = 0;  // an OR over the row (vectorised) skips unknown rows fast
+    for (int x = 0; x < g.width; ++x) any |= row[x];
+    if (!any) continue;
+    int first = 0, last = g.width - 1;
+    while (!row[first]) ++first;
+    while (!row[last]) --last;
+    b.x0 = std::min(b.x0, first), b.x1 = std::max(b.x1, last), b.y0 = std::min(b.y0, y), b.y1 = std::max(b.y1, y);
+  }
+  return b;
+}
+
+}  // namespace
+
 PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<RobotInput> robots,
                                      const PrepareOptions& options) {
   PlanningInput in;
@@ -48,14 +73,17 @@ PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<Robo
   // a frontier has no reason to wander far into the unknown, and the fields
   // stay small while the map is.
   constexpr double kUnknownMargin = 2.0;
-  int x0 = g.width, x1 = -1, y0 = g.height, y1 = -1;
-  for (int y = 0; y < g.height; ++y)
-    for (int x = 0; x < g.width; ++x)
-      if (in.static_map.explored()(x, y)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  const Box b = explored_box(in.static_map);
   const int m = static_cast<int>(std::ceil(kUnknownMargin / g.resolution));
-  for (int y = 0; y < g.height; ++y)
-    for (int x = 0; x < g.width; ++x)
-      if (x < x0 - m || x > x1 + m || y < y0 - m || y > y1 + m) in.passable(x, y) = 0;
+  for (int y = 0; y < g.height; ++y) {
+    std::uint8_t* row = in.passable.data().data() + static_cast<std::size_t>(y) * g.width;
+    if (y < b.y0 - m || y > b.y1 + m) {
+      std::fill_n(row, g.width, 0);
+      continue;
+    }
+    std::fill(row, row + std::clamp(b.x0 - m, 0, g.width), 0);
+    std::fill(row + std::clamp(b.x1 + m + 1, 0, g.width), row + g.width, 0);
+  }
   // The other robots are no obstacles here: they move on, and a robot
   // standing in a corridor would otherwise cut the fleet off from everything
   // behind it (and end the episode early). The local planner keeps bodies apart.
