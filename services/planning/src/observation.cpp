@@ -157,9 +157,12 @@ Observation make_observation(const PlanningInput& in, const ObservationExtras& e
     ob.robot_nodes.push_back(make_node(NodeKind::kRobot, *c));
   }
   ob.history_robots = GridMap<float>(pg, 0.0f);
+  auto add_history = [&](Point2 p) {
+    if (const auto c = pooled_cell_of(g, p, pool); c && ob.robots[*c] == 0.0f) ob.history_robots[*c] = 1.0f;
+  };
   for (const auto& positions : in.past_positions)
-    for (const Point2& p : positions)
-      if (const auto c = pooled_cell_of(g, p, pool); c && ob.robots[*c] == 0.0f) ob.history_robots[*c] = 1.0f;
+    for (const Point2& p : positions) add_history(p);
+  for (const Point2& p : in.departed_positions) add_history(p);  // kept for robots that left
   ob.history_goals = GridMap<float>(pg, 0.0f);
   for (const Point2& p : in.past_goals)
     if (const auto c = pooled_cell_of(g, p, pool)) ob.history_goals[*c] = 1.0f;

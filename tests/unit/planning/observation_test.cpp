@@ -52,6 +52,7 @@ TEST(Observation, ChannelsOnAHandMadeMap) {
   const HalfMap h;
   PlanningInput in = prepare_planning_input(h.map, {robot_at(h.g(), {5, 5})});
   in.past_positions[0] = {h.g().cell_center({1, 1}), h.g().cell_center({4, 4})};  // the second is where it stands now
+  in.departed_positions = {h.g().cell_center({9, 13}), h.g().cell_center({5, 6})};  // a robot that left; (5, 6) is under r0 now
   in.past_goals = {h.g().cell_center({10, 20})};
   ObservationExtras extras;
   extras.trajectory = GridMap<std::uint8_t>(h.g(), 0);
@@ -79,8 +80,8 @@ TEST(Observation, ChannelsOnAHandMadeMap) {
   EXPECT_THAT(set_cells(ob.robots), ElementsAre(std::pair{1, 1}));
   EXPECT_THAT(set_cells(ob.trajectory), ElementsAre(std::pair{0, 0}, std::pair{1, 0}));
   EXPECT_THAT(set_cells(ob.explorable), ElementsAre(std::pair{0, 2}));
-  // The earlier position in the robot's current cell is left out.
-  EXPECT_THAT(set_cells(ob.history_robots), ElementsAre(std::pair{0, 0}));
+  // Earlier positions in the robot's current cell are left out; the departed robot's other one stays.
+  EXPECT_THAT(set_cells(ob.history_robots), ElementsAre(std::pair{0, 0}, std::pair{2, 3}));
   EXPECT_THAT(set_cells(ob.history_goals), ElementsAre(std::pair{2, 5}));
 }
 

@@ -85,7 +85,7 @@ struct Observation {
   GridMap<float> trajectory;     ///< ObservationExtras::trajectory, max-pooled
   GridMap<float> explored;       ///< explored cells, max-pooled
   GridMap<float> explorable;     ///< ground truth for the critic (zeros without ObservationExtras::explorable)
-  GridMap<float> history_robots; ///< robot cells at earlier cycles, minus the cells of `robots`
+  GridMap<float> history_robots; ///< robot cells at earlier cycles (robots that left included), minus the cells of `robots`
   GridMap<float> history_goals;  ///< every goal chosen so far this episode
 
   // The graph, in the order stated above.
