@@ -52,3 +52,7 @@ find_package(benchmark REQUIRED)
 add_executable(bench_prepare bench_prepare.cpp)
 target_link_libraries(bench_prepare PRIVATE comap::planning comap::sim benchmark::benchmark)
 comap_warnings(bench_prepare)
+
+add_executable(bench_local_planner bench_local_planner.cpp)
+target_link_libraries(bench_local_planner PRIVATE comap::planning comap::sim benchmark::benchmark)
+comap_warnings(bench_local_planner)

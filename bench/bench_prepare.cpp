@@ -73,6 +73,11 @@ void Stage_field_full(benchmark::State& state) {
   GridMap<float> field;
   const Cell start = g.world_to_cell(in.robots[0].pose.translation());
   for (auto _ : state) fm.solve(in.passable, {start}, field);
+  std::size_t reached = 0;
+  for (const float v : field.data()) reached += std::isfinite(v);
+  state.counters["cells"] = static_cast<double>(reached);
+  state.counters["ns_per_cell"] = benchmark::Counter(static_cast<double>(reached) * 1e-9,
+                                                     benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(Stage_field_full)->Unit(benchmark::kMillisecond);
 
