@@ -102,10 +102,6 @@ struct KeptField {
     const Cell c{x - x0, y - y0};
     return values.contains(c) ? values[c] : kUnreachable;
   }
-  bool open_full(int x, int y) const {
-    const Cell c{x - x0, y - y0};
-    return passable.contains(c) && passable[c];
-  }
 
   void find_support() {
     const int w = values.width(), h = values.height();
