@@ -50,7 +50,7 @@ comap_warnings(bench_environments)
 
 find_package(benchmark REQUIRED)
 add_executable(bench_prepare bench_prepare.cpp)
-target_link_libraries(bench_prepare PRIVATE comap::planning comap::sim benchmark::benchmark)
+target_link_libraries(bench_prepare PRIVATE comap::planning comap::sim comap::referee benchmark::benchmark)
 comap_warnings(bench_prepare)
 
 add_executable(bench_local_planner bench_local_planner.cpp)

@@ -9,6 +9,7 @@
 
 #include "../tests/unit/planning/planning_fixture.hpp"
 #include "comap/mapping/frontiers.hpp"
+#include "comap/referee/coverage.hpp"
 #include "comap/planning/fmm.hpp"
 #include "comap/planning/global_planner.hpp"
 #include "comap/planning/observation.hpp"
@@ -27,7 +28,7 @@ const planning::testing::Fixture& half_explored(int robots) {
   auto f = planning::testing::make_fixture("mp3d-large", 3, robots, radius);
   for (; radius < 40; radius += 0.5) {
     f.map = planning::testing::explored_disc(scene, f.robots[0].pose.translation(), radius);
-    if (mapping::coverage(f.map, scene).percent >= 50) break;
+    if (referee::coverage(f.map, scene).percent >= 50) break;
   }
   return cache.emplace(robots, planning::testing::make_fixture("mp3d-large", 3, robots, radius)).first->second;
 }
