@@ -51,3 +51,12 @@ comap_warnings(bench_environments)
 add_executable(bench_neural bench_neural.cpp)
 target_link_libraries(bench_neural PRIVATE comap::neural comap::sim ${CMAKE_DL_LIBS})
 comap_warnings(bench_neural)
+
+find_package(benchmark REQUIRED)
+add_executable(bench_prepare bench_prepare.cpp)
+target_link_libraries(bench_prepare PRIVATE comap::planning comap::sim comap::referee benchmark::benchmark)
+comap_warnings(bench_prepare)
+
+add_executable(bench_local_planner bench_local_planner.cpp)
+target_link_libraries(bench_local_planner PRIVATE comap::planning comap::sim benchmark::benchmark)
+comap_warnings(bench_local_planner)
