@@ -43,8 +43,9 @@ planning:
   fmm_lambda_o: 0.25
   replan_when_idle: true    # comap: plan early when a robot arrives (paper: false)
   give_up_after_steps: 40   # comap: give up a goal not approached for 40 steps (paper: 0, never)
-  frontier_max_distance_m: 10     # code: farther frontiers masked; NOT READ YET: for the
-                                  # neural planner (not built); no classic planner uses it
+  frontier_max_distance_m: 10     # code: the neural planner masks farther frontiers; no classic planner does
+  neural_model: ""          # the neural planner's model file; "": the shipped models/neuralcomapping.pt
+  neural_sample: false      # sample the policy (the authors' evaluation) instead of the linear assignment
 episode:
   robots: 3
   spawn_radius_m: 3         # lambda_r
@@ -70,5 +71,13 @@ training:                   # PPO, the authors' numbers
   critic_lr: 0.000025
   adam_eps: 0.00001
   max_grad_norm: 0.5        # actor and critic each
+  # comap's: what a training run does (comap train)
+  scenes: "gibson-small:1001,gibson-small:1002,gibson-small:1003,gibson-middle:1001,gibson-middle:1002,gibson-middle:1003,gibson-large:1001,gibson-large:1002,gibson-large:1003"
+  environments: 4           # episodes side by side per update
+  max_steps: 1500           # a training episode's horizon (0: the paper's); cut episodes bootstrap from the critic
+  critic: light             # light (152k parameters) or authors (3.0M, the privileged CNN)
+  updates: 1000             # a run (or a resumed one) stops after this many updates
+  checkpoint_every: 5       # updates between checkpoints
+  torch_threads: 0          # libtorch's threads in the update; 0: one per core
 log:
   level: info               # trace, debug, info, warn, error, off

@@ -8,6 +8,7 @@
 //   comap robot remove ID
 //   comap status                                     services, episode, robots on the domain
 //   comap plot RESULTS.json... [--out DIR]           the figures of evaluations, drawn again
+//   comap train [--out DIR | --resume DIR] [--init MODEL.pt]  PPO for the neural planner
 // Every subcommand that talks DDS takes --domain and --profile (default: the
 // loopback profile, which keeps all traffic on 127.0.0.1). demo, eval and up
 // take --config, --set and --crop (a floor plan larger than 48 m keeps its centre).
@@ -39,6 +40,7 @@
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
 #include "comap/episode/figures.hpp"
+#include "comap/neural/planner.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"
@@ -48,6 +50,7 @@
 #include "recorder.hpp"
 #include "services.hpp"
 #include "sim_restarts.hpp"
+#include "train.hpp"
 
 namespace fs = std::filesystem;
 using namespace comap;
@@ -540,6 +543,7 @@ int run_status(const DdsOptions& o, double wait_s) {
 
 int main(int argc, char** argv) {
   comap::keep_freed_memory();  // as the services do: the in-process episode plans as fast as theirs
+  comap::neural::register_neural_planner();
   CLI::App app{"comap: multi-robot active mapping (NeuralCoMapping, CVPR 2022) on DDS"};
   app.require_subcommand(1);
   // Every option's default in --help (subcommands inherit it); set before the options are added.
@@ -661,6 +665,16 @@ int main(int argc, char** argv) {
   plot_cmd->add_option("files", plot_files, "results.json files that comap eval wrote")->required();
   plot_cmd->add_option("--out", plot_out, "folder for the figures (PNG and SVG)");
 
+  Common train_common;
+  cli::TrainRequest train;
+  train.out = "out/train";
+  auto* train_cmd = app.add_subcommand("train", "train the neural planner's policy by PPO (the config's training section)");
+  auto* train_out = train_cmd->add_option("--out", train.out, "a new run's directory (checkpoint, model.pt, logs, curves)");
+  auto* train_resume = train_cmd->add_option("--resume", train.resume, "continue the run in this directory from its checkpoint");
+  train_out->excludes(train_resume);
+  train_cmd->add_option("--init", train.init, "a model file the actor starts from (a new run)")->excludes(train_resume);
+  train_common.add(train_cmd);
+
   CLI11_PARSE(app, argc, argv);
   try {
     // --seed when given, else the config's seed (--config, --set seed=N): its
@@ -685,6 +699,11 @@ int main(int argc, char** argv) {
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
     if (*status) return run_status(status_dds, status_wait);
     if (*plot_cmd) return run_plot(plot_files, plot_out);
+    if (*train_cmd) {
+      if (train.resume.empty()) train.config = train_common.load();
+      train.overrides = train_common.overrides;
+      return cli::run_train(train);
+    }
     if (scenes.empty() && suite.empty()) throw Exception(ErrorCode::kInvalidArgument, "comap eval: give --scene or --suite");
     return run_eval(eval_common, scenes, suite, split_commas(planners), robots, episodes, seed, max_steps, jobs,
                     per_bin, local_planner, out);

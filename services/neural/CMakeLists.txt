@@ -1,9 +1,9 @@
 # comap::neural: the NeuralCoMapping actor and critics in libtorch (found in
-# the root, cmake/ComapTorch.cmake). With comap::training the only libraries
-# that link Torch; comap::planning and every other stay torch-free (graph.hpp
-# is torch-free too, for an adapter from the map).
+# the root, cmake/ComapTorch.cmake), and the global planner "neural". With
+# comap::training the only libraries that link Torch; comap::planning and
+# every other stay torch-free (graph.hpp is torch-free too).
 
 comap_add_library(neural
-  SOURCES src/graph.cpp src/network.cpp src/policy.cpp src/model_file.cpp
-  PUBLIC_DEPS comap::core ${TORCH_LIBRARIES}
-  PRIVATE_DEPS comap::planning)
+  SOURCES src/graph.cpp src/network.cpp src/policy.cpp src/model_file.cpp src/planner.cpp
+  PUBLIC_DEPS comap::core comap::planning ${TORCH_LIBRARIES})
+target_compile_definitions(comap_neural PRIVATE COMAP_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -12,4 +12,5 @@ comap_add_library(planning
 target_include_directories(comap_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS} ${LEMON_INCLUDE_DIRS})
 
 find_package(CLI11 REQUIRED)
-comap_add_program(comap-planner SOURCES node/comap_planner.cpp DEPS comap::planning comap::dds CLI11::CLI11)
+# The service links comap::neural (libtorch) for the planner "neural"; the library does not.
+comap_add_program(comap-planner SOURCES node/comap_planner.cpp DEPS comap::planning comap::neural comap::dds CLI11::CLI11)

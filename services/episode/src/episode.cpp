@@ -4,6 +4,7 @@
 #include <limits>
 #include <map>
 
+#include "comap/planning/observation.hpp"
 #include "comap/referee/coverage.hpp"
 
 namespace comap::episode {
@@ -48,6 +49,7 @@ void Episode::start() {
   robots_.clear();
   departed_.clear();
   coverage_curve_.clear();
+  trajectory_ = GridMap<std::uint8_t>(mapper_->map().geometry(), 0);
   step_ = 0;
   max_steps_ = referee::horizon_steps(c.episode, sim_->scene().explorable_area_m2, options_.max_steps);
   done_ = false;
@@ -78,6 +80,7 @@ Result<RobotId> Episode::add_robot(const sim::SpawnRequest& request) {
     return ok.error();
   }
   robots_.push_back({*id, step_, -1, {pose}, {}, 0});
+  planning::mark_trajectory(trajectory_, pose.translation(), pose.translation());
   return *id;
 }
 
@@ -186,6 +189,7 @@ void Episode::finish_step() {
   ++step_;
   for (RobotRecord& r : robots_) {
     const auto state = sim_->robot(r.id);
+    planning::mark_trajectory(trajectory_, r.trajectory.back().translation(), state->pose.translation());
     r.trajectory.push_back(state->pose);
     r.bumps += state->bumped;
   }

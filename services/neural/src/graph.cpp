@@ -28,10 +28,10 @@ namespace {
 void check_cells(const char* what, const char* set, const std::vector<Cell>& cells) {
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const Cell c = cells[i];
-    if (c.row < 0 || c.row >= kPooledSize || c.col < 0 || c.col >= kPooledSize)
+    if (c.row < 0 || c.row >= kMaxPooledSide || c.col < 0 || c.col >= kMaxPooledSide)
       fail(what, std::string(set) + " " + std::to_string(i) + " at cell (" + std::to_string(c.row) + ", " +
-                     std::to_string(c.col) + ") lies outside the " + std::to_string(kPooledSize) + " x " +
-                     std::to_string(kPooledSize) + " pooled map");
+                     std::to_string(c.col) + ") lies outside the largest pooled map (" +
+                     std::to_string(kMaxPooledSide) + " x " + std::to_string(kMaxPooledSide) + ")");
   }
 }
 

@@ -22,6 +22,7 @@
 #include "comap/msg/planPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
+#include "comap/neural/planner.hpp"
 #include "comap/planning/fleet_planner.hpp"
 #include "comap/planning/global_planner.hpp"
 #include "comap/planning/local_planner.hpp"
@@ -267,6 +268,7 @@ class PlannerService {
 }  // namespace comap
 
 int main(int argc, char** argv) {
+  comap::neural::register_neural_planner();
   comap::PlannerArgs args;
   CLI::App app{"comap-planner: the planning service (map and poses in, goals and actions out)"};
   // Every option's default in --help; set before the options are added.

@@ -296,7 +296,9 @@ TEST_F(NeuralTest, BadGraphsAreNamedInTheError) {
         << e.what();
   }
   bad = g;
-  bad.frontiers[3] = {120, 4};
+  bad.frontiers[3] = {kMaxPooledSide, 4};
+  EXPECT_THROW((void)make_batch({bad}), Exception);
+  bad.frontiers[3] = {4, -1};
   EXPECT_THROW((void)make_batch({bad}), Exception);
   bad = g;
   bad.distance[0] = std::nanf("");

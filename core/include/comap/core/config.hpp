@@ -172,10 +172,15 @@ struct PlanningConfig {
   /// behind it, and the paper's criterion alone would then run every episode
   /// to the horizon). The paper's MDP: replan_when_idle false, this 0.
   int give_up_after_steps{40};
-  /// Not read yet: for the neural planner (not built), which masks frontier
-  /// nodes farther than this geodesic distance (authors' code). No classic
-  /// planner masks frontiers by distance, so setting it changes nothing today.
+  /// The neural planner masks frontier nodes farther than this geodesic
+  /// distance (authors' code); no classic planner reads it.
   double frontier_max_distance_m{10.0};
+  /// The neural planner's model file; empty: the shipped one
+  /// (models/neuralcomapping.pt, found beside the programs or in the source tree).
+  std::string neural_model;
+  /// The neural planner samples each robot's frontier from its policy (the
+  /// authors evaluate so) instead of the linear assignment on its output.
+  bool neural_sample{false};
 
   template <class V>
   void visit(V& v) {
@@ -188,6 +193,8 @@ struct PlanningConfig {
     v.field("replan_when_idle", replan_when_idle);
     v.field("give_up_after_steps", give_up_after_steps, at_least(0));
     v.field("frontier_max_distance_m", frontier_max_distance_m, greater_than(0.0));
+    v.field("neural_model", neural_model);
+    v.field("neural_sample", neural_sample);
   }
 };
 
@@ -238,6 +245,17 @@ struct TrainingConfig {
   double critic_lr{2.5e-5};
   double adam_eps{1e-5};
   double max_grad_norm{0.5};      ///< for the actor and the critic, each on its own
+  /// The training scenes, comma-separated scene names (procedural NAME:SEED or
+  /// a scene file); the default: 9 procedural scenes, 3 per Gibson-like bin,
+  /// seeds no evaluation uses (evaluations take seeds 1, 2, ...).
+  std::string scenes{"gibson-small:1001,gibson-small:1002,gibson-small:1003,gibson-middle:1001,gibson-middle:1002,"
+                     "gibson-middle:1003,gibson-large:1001,gibson-large:1002,gibson-large:1003"};
+  int environments{4};            ///< episodes side by side per update (one update per round of episodes)
+  int max_steps{1500};            ///< a training episode's horizon (0: the paper's); cut ones bootstrap
+  std::string critic{"light"};    ///< light (152k parameters) or authors (3.0M)
+  int updates{1000};              ///< updates a run goes to (a resumed run too)
+  int checkpoint_every{5};        ///< updates between checkpoints (and the last one)
+  int torch_threads{0};           ///< libtorch's threads in the update; 0: one per core
 
   template <class V>
   void visit(V& v) {
@@ -252,6 +270,13 @@ struct TrainingConfig {
     v.field("critic_lr", critic_lr, greater_than(0.0));
     v.field("adam_eps", adam_eps, greater_than(0.0));
     v.field("max_grad_norm", max_grad_norm, greater_than(0.0));
+    v.field("scenes", scenes);
+    v.field("environments", environments, in_range(1, 256));
+    v.field("max_steps", max_steps, at_least(0));
+    v.field("critic", critic, one_of({"light", "authors"}));
+    v.field("updates", updates, at_least(0));
+    v.field("checkpoint_every", checkpoint_every, at_least(1));
+    v.field("torch_threads", torch_threads, in_range(0, 256));
   }
 };
 

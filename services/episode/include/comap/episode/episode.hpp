@@ -130,6 +130,9 @@ class Episode final {
 
   EpisodeResult result() const;
   const OccupancyMap& map() const { return mapper_->map(); }
+  /// 1 on the map's grid where a robot's centre has been this episode (the
+  /// learned planner's trajectory channel).
+  const GridMap<std::uint8_t>& trajectory() const { return trajectory_; }
   const Scene& scene() const { return sim_->scene(); }
   const sim::FleetSim& sim() const { return *sim_; }
   const Config& config() const { return options_.config; }
@@ -159,6 +162,7 @@ class Episode final {
   std::vector<RobotRecord> robots_;    ///< in the fleet now, in the simulator's order
   std::vector<RobotRecord> departed_;
   std::vector<double> coverage_curve_;
+  GridMap<std::uint8_t> trajectory_;
   double explored_m2_{0};
   int step_{0};
   int max_steps_{0};

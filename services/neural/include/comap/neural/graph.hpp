@@ -10,15 +10,19 @@
 
 namespace comap::neural {
 
-/// Side of the pooled map the node coordinates index (480 / 4).
+/// Side of the paper's pooled map (480 / 4): the critic's input, and the
+/// centre and scale of the node coordinates.
 inline constexpr int kPooledSize = 120;
+/// A larger map (comap fits maps up to 2048 cells a side to the scene) gives
+/// more pooled cells; node coordinates then reach beyond [-0.7, 0.7].
+inline constexpr int kMaxPooledSide = 2048 / 4;
 /// Distances are capped here (the authors set obstacles, unreachable and
 /// non-frontier cells to 4 before pooling).
 inline constexpr float kDistanceCap = 4.0F;
 /// A robot-frontier distance above this (10 m) marks the pair unreachable.
 inline constexpr float kUnreachableDistance = 2.0F;
 
-/// A cell of the pooled map: row and column in [0, kPooledSize).
+/// A cell of the pooled map: row and column in [0, kMaxPooledSide).
 struct Cell {
   int row{0};
   int col{0};

@@ -1,0 +1,74 @@
+#pragma once
+// The global planner "neural": NeuralCoMapping's actor on the observation of
+// each planning input, its goals chosen by a linear assignment on the policy's
+// logits (deterministic, the default) or drawn from the policy (the authors'
+// evaluation). Registered by register_neural_planner(), which the programs
+// that may run it call at start: libtorch stays out of comap::planning.
+//
+// The planner never runs an untrained network by accident: it is built from a
+// model file, and a missing or incompatible file is an error naming it.
+
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include "comap/core/config.hpp"
+#include "comap/neural/network.hpp"
+#include "comap/planning/global_planner.hpp"
+#include "comap/planning/observation.hpp"
+
+namespace comap::neural {
+
+/// The actor's graph of an observation: robots, frontier nodes (the robots'
+/// own cells among them), history nodes, distances and window masks, in the
+/// observation's node order. Cells are pooled (row = y, col = x).
+Graph graph_of(const planning::Observation& observation);
+
+/// The goals of a choice (per robot, an index into observation.frontier_nodes):
+/// a frontier node's own position, or for a robot cell (the robot stays, or
+/// goes where another robot stands) that pooled cell's centre. A robot that
+/// can reach no frontier node gets no goal, with the reason.
+planning::Assignment assignment_of(const planning::PlanningInput& input, const planning::Observation& observation,
+                                   const std::vector<int>& choice);
+
+/// The shipped model: models/neuralcomapping.pt beside the programs
+/// (<bin>/../share/comap/models) or in the source tree. Throws comap::Exception
+/// (kNotFound) naming the places looked at when there is none.
+std::filesystem::path default_model_file();
+
+struct NeuralPlannerOptions {
+  std::filesystem::path model;  ///< empty: default_model_file()
+  bool sample{false};           ///< draw from the policy instead of the linear assignment
+  ActorConfig actor;
+  planning::ObservationOptions observation;
+  /// planning.neural_model, planning.neural_sample, the observation's options.
+  static NeuralPlannerOptions from(const Config& config);
+};
+
+class NeuralPlanner final : public planning::GlobalPlanner {
+ public:
+  /// Loads the model file; throws comap::Exception naming the file and what
+  /// was expected (model_file.hpp).
+  explicit NeuralPlanner(NeuralPlannerOptions options);
+  /// Plans with a given actor (shared, e.g. the one being trained); it is
+  /// only read.
+  NeuralPlanner(Actor actor, NeuralPlannerOptions options);
+
+  std::string name() const override { return "neural"; }
+  planning::Assignment plan(const planning::PlanningInput& input) const override;
+  /// One batched forward pass for all the inputs.
+  std::vector<planning::Assignment> plan_all(const std::vector<const planning::PlanningInput*>& inputs) const override;
+  const NeuralPlannerOptions& options() const { return options_; }
+
+ private:
+  NeuralPlannerOptions options_;
+  /// Mutable because libtorch's forward() is not const; it only reads the
+  /// weights (network.hpp), so plans on several threads may share it.
+  mutable Actor actor_;
+};
+
+/// Registers "neural" (needs weights; stochastic only when sampling is the
+/// config's choice); a second call does nothing.
+void register_neural_planner();
+
+}  // namespace comap::neural

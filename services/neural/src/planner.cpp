@@ -1,0 +1,166 @@
+#include "comap/neural/planner.hpp"
+
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <climits>
+#include <cmath>
+#include <mutex>
+#include <string>
+
+#include "comap/core/result.hpp"
+#include "comap/neural/model_file.hpp"
+#include "comap/neural/policy.hpp"
+
+namespace comap::neural {
+
+namespace {
+
+Cell cell_of(const planning::ObservationNode& node) { return {node.cell.y, node.cell.x}; }
+
+std::vector<Cell> cells_of(const std::vector<planning::ObservationNode>& nodes) {
+  std::vector<Cell> out;
+  out.reserve(nodes.size());
+  for (const auto& n : nodes) out.push_back(cell_of(n));
+  return out;
+}
+
+std::filesystem::path executable_dir() {
+  char buffer[PATH_MAX];
+  const ssize_t n = ::readlink("/proc/self/exe", buffer, sizeof buffer - 1);
+  if (n <= 0) return {};
+  return std::filesystem::path(std::string(buffer, static_cast<std::size_t>(n))).parent_path();
+}
+
+/// The sampling generator of one input: its episode's seed and cycle, so that
+/// a plan depends on nothing else (GlobalPlanner's contract).
+at::Generator generator_for(const planning::PlanningInput& in) {
+  const std::uint64_t mixed = in.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(in.cycle) * 0xBF58476D1CE4E5B9ULL;
+  return make_generator(mixed ^ 0x6E657572616CULL);  // "neural"
+}
+
+}  // namespace
+
+Graph graph_of(const planning::Observation& ob) {
+  Graph g;
+  g.robots = cells_of(ob.robot_nodes);
+  g.frontiers = cells_of(ob.frontier_nodes);
+  g.history_robots = cells_of(ob.history_robot_nodes);
+  g.history_goals = cells_of(ob.history_goal_nodes);
+  g.distance = ob.distances;
+  g.outside_window = ob.outside_window;
+  return g;
+}
+
+planning::Assignment assignment_of(const planning::PlanningInput& in, const planning::Observation& ob,
+                                   const std::vector<int>& choice) {
+  if (choice.size() != in.robots.size())
+    throw Exception(ErrorCode::kInvalidArgument, "neural planner: " + std::to_string(choice.size()) + " choices for " +
+                                                     std::to_string(in.robots.size()) + " robots");
+  planning::Assignment a;
+  for (std::size_t r = 0; r < in.robots.size(); ++r) {
+    bool reachable = false;
+    for (std::size_t n = 0; n < in.frontiers.nodes.size() && !reachable; ++n) reachable = std::isfinite(in.distance(r, n));
+    const int f = choice[r];
+    if (!reachable || f < 0 || f >= static_cast<int>(ob.frontier_count())) {
+      a.goals.push_back(std::nullopt);
+      a.nodes.push_back(-1);
+      a.reasons.push_back(in.frontiers.nodes.empty() ? "no frontier" : "no reachable frontier");
+      continue;
+    }
+    const int node = ob.frontier_nodes[static_cast<std::size_t>(f)].frontier;
+    a.nodes.push_back(node);
+    a.goals.push_back(node >= 0 ? in.frontiers.nodes[static_cast<std::size_t>(node)].position
+                                : ob.goal_of(in.static_map.geometry(), ob.frontier_nodes[static_cast<std::size_t>(f)].cell));
+    a.reasons.emplace_back();
+  }
+  return a;
+}
+
+std::filesystem::path default_model_file() {
+  const std::filesystem::path name = "neuralcomapping.pt";
+  std::vector<std::filesystem::path> places;
+  if (const auto bin = executable_dir(); !bin.empty()) places.push_back(bin.parent_path() / "share" / "comap" / "models");
+  places.emplace_back(COMAP_SOURCE_MODELS_DIR);
+  std::string looked;
+  for (const auto& dir : places) {
+    if (std::filesystem::exists(dir / name)) return dir / name;
+    looked += (looked.empty() ? "" : ", ") + (dir / name).string();
+  }
+  throw Exception(ErrorCode::kNotFound, "neural planner: no model file (looked at " + looked +
+                                            "): name one with --set planning.neural_model=FILE, or train one with comap train");
+}
+
+NeuralPlannerOptions NeuralPlannerOptions::from(const Config& c) {
+  NeuralPlannerOptions o;
+  o.model = c.planning.neural_model;
+  o.sample = c.planning.neural_sample;
+  o.observation = planning::ObservationOptions::from(c);
+  return o;
+}
+
+NeuralPlanner::NeuralPlanner(NeuralPlannerOptions options) : options_(std::move(options)), actor_(options_.actor) {
+  if (options_.model.empty()) options_.model = default_model_file();
+  load_actor(actor_, options_.model);
+  actor_->eval();
+}
+
+NeuralPlanner::NeuralPlanner(Actor actor, NeuralPlannerOptions options)
+    : options_(std::move(options)), actor_(std::move(actor)) {
+  if (!actor_) throw Exception(ErrorCode::kInvalidArgument, "neural planner: no actor");
+}
+
+planning::Assignment NeuralPlanner::plan(const planning::PlanningInput& input) const { return plan_all({&input}).front(); }
+
+std::vector<planning::Assignment> NeuralPlanner::plan_all(const std::vector<const planning::PlanningInput*>& inputs) const {
+  std::vector<planning::Assignment> out(inputs.size());
+  std::vector<planning::Observation> observations;
+  std::vector<Graph> graphs;
+  std::vector<std::size_t> planned;  // inputs with robots and frontier nodes
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    const planning::PlanningInput& in = *inputs[i];
+    if (in.robots.empty() || in.frontiers.nodes.empty()) {
+      out[i] = assignment_of(in, planning::Observation{}, std::vector<int>(in.robots.size(), -1));
+      continue;
+    }
+    observations.push_back(planning::make_observation(in, {}, options_.observation));
+    graphs.push_back(graph_of(observations.back()));
+    planned.push_back(i);
+  }
+  if (graphs.empty()) return out;
+
+  c10::InferenceMode inference;
+  const GraphBatch batch = make_batch(graphs);
+  const torch::Tensor logits = actor_->forward(batch).logits;
+  std::vector<std::vector<int>> choices;
+  if (options_.sample) {
+    for (std::size_t k = 0; k < planned.size(); ++k) {
+      at::Generator gen = generator_for(*inputs[planned[k]]);
+      // Only this graph's rows and columns: the draws must not depend on the
+      // padding the other graphs of the batch bring (torch draws one number per column).
+      const auto b = static_cast<int64_t>(k);
+      const int64_t R = graphs[k].robot_count(), F = graphs[k].frontier_count();
+      const auto drawn = sample(logits.slice(0, b, b + 1).slice(1, 0, R).slice(2, 0, F),
+                                batch.robot_mask.slice(0, b, b + 1).slice(1, 0, R), gen);
+      const auto a = drawn.accessor<int64_t, 2>();
+      choices.emplace_back();
+      for (int r = 0; r < graphs[k].robot_count(); ++r) choices.back().push_back(static_cast<int>(a[0][r]));
+    }
+  } else {
+    choices = choose_deterministic(logits, batch);
+  }
+  for (std::size_t k = 0; k < planned.size(); ++k)
+    out[planned[k]] = assignment_of(*inputs[planned[k]], observations[k], choices[k]);
+  return out;
+}
+
+void register_neural_planner() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    planning::register_global_planner("neural", planning::PlannerTraits{false, true, false}, [](const Config& c) {
+      return std::make_unique<NeuralPlanner>(NeuralPlannerOptions::from(c));
+    });
+  });
+}
+
+}  // namespace comap::neural

@@ -1,0 +1,191 @@
+// The trainer on a small generated scene: a run stopped and resumed from its
+// checkpoint continues bit for bit, its files are there and readable, a bad
+// checkpoint is named, and the critic's input fits any map.
+#include "comap/training/trainer.hpp"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "comap/core/result.hpp"
+#include "comap/neural/model_file.hpp"
+#include "comap/plot/learning.hpp"
+
+namespace comap::training {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TrainerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("comap_trainer_test_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  /// Two short episodes an update on the smallest scene, one thread for libtorch.
+  static Config tiny() {
+    Config c;
+    c.seed = 3;
+    c.training.scenes = "gibson-small:1";
+    c.training.environments = 2;
+    c.training.max_steps = 60;
+    c.training.epochs = 2;
+    c.training.minibatches = 2;
+    c.training.torch_threads = 1;
+    c.training.updates = 2;
+    return c;
+  }
+  TrainerOptions options(const std::string& run) const {
+    TrainerOptions o;
+    o.config = tiny();
+    o.run_dir = dir_ / run;
+    return o;
+  }
+
+  fs::path dir_;
+};
+
+void expect_same_parameters(torch::nn::Module& a, torch::nn::Module& b) {
+  const auto pa = a.named_parameters(), pb = b.named_parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (const auto& p : pa) EXPECT_TRUE(torch::equal(p.value(), pb[p.key()])) << p.key();
+}
+
+TEST_F(TrainerTest, AResumedRunContinuesBitForBit) {
+  auto straight = Trainer::start(options("straight"));
+  straight->update();
+  const UpdateRecord second = straight->update();
+
+  {
+    auto first_half = Trainer::start(options("resumed"));
+    first_half->update();
+    first_half->save_checkpoint();
+  }
+  auto resumed = Trainer::resume(options("resumed"));
+  EXPECT_EQ(resumed->updates_done(), 1);
+  const UpdateRecord again = resumed->update();
+
+  EXPECT_EQ(again.env_steps, second.env_steps);
+  EXPECT_EQ(again.decisions, second.decisions);
+  EXPECT_EQ(again.episode_return, second.episode_return);
+  EXPECT_EQ(again.policy_loss, second.policy_loss);
+  EXPECT_EQ(again.value_loss, second.value_loss);
+  EXPECT_EQ(again.total_env_steps, second.total_env_steps);
+  expect_same_parameters(*straight->actor(), *resumed->actor());
+  expect_same_parameters(*straight->critic(), *resumed->critic());
+}
+
+TEST_F(TrainerTest, ARunWritesItsConfigLogsModelAndCheckpoint) {
+  auto t = Trainer::start(options("run"));
+  t->run();
+  EXPECT_EQ(t->updates_done(), 2);
+  const fs::path run = dir_ / "run";
+  for (const char* f : {"config.yaml", "log.csv", "log.jsonl", "model.pt", "checkpoint.pt"})
+    EXPECT_TRUE(fs::exists(run / f)) << f;
+  EXPECT_EQ(load_config((run / "config.yaml").string()).training.scenes, "gibson-small:1");
+  const auto log = plot::read_learning_log((run / "log.csv").string());
+  ASSERT_EQ(log.rows.size(), 2u);
+  EXPECT_EQ(log.rows[1].update, 2);
+  EXPECT_GT(log.rows[0].steps, 0);
+  neural::Actor loaded;
+  neural::load_actor(loaded, run / "model.pt");
+  expect_same_parameters(*loaded, *t->actor());
+  // A new run refuses a directory that holds one.
+  try {
+    (void)Trainer::start(options("run"));
+    FAIL() << "no exception";
+  } catch (const Exception& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kAlreadyExists);
+  }
+}
+
+TEST_F(TrainerTest, AResumedRunCutsItsLogBackToTheCheckpoint) {
+  auto o = options("cut");
+  o.config.training.checkpoint_every = 100;  // only the last update checkpoints
+  {
+    auto t = Trainer::start(o);
+    t->update();
+    t->save_checkpoint();
+    t->update();  // logged, never checkpointed: a crash here loses it
+  }
+  auto t = Trainer::resume(o);
+  EXPECT_EQ(plot::read_learning_log((dir_ / "cut" / "log.csv").string()).rows.size(), 1u);
+  t->update();
+  const auto log = plot::read_learning_log((dir_ / "cut" / "log.csv").string());
+  ASSERT_EQ(log.rows.size(), 2u);
+  EXPECT_EQ(log.rows[1].update, 2);
+}
+
+TEST_F(TrainerTest, AMissingOrTruncatedCheckpointIsNamed) {
+  auto o = options("bad");
+  try {
+    (void)Trainer::resume(o);
+    FAIL() << "no exception";
+  } catch (const Exception& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kNotFound);
+    EXPECT_NE(std::string(e.what()).find("checkpoint.pt"), std::string::npos) << e.what();
+  }
+  {
+    auto t = Trainer::start(o);
+    t->update();
+    t->save_checkpoint();
+  }
+  const fs::path file = dir_ / "bad" / "checkpoint.pt";
+  fs::resize_file(file, fs::file_size(file) / 2);
+  try {
+    (void)Trainer::resume(o);
+    FAIL() << "no exception";
+  } catch (const Exception& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kParseError);
+    EXPECT_NE(std::string(e.what()).find("checkpoint.pt"), std::string::npos) << e.what();
+  }
+  auto other = o;
+  other.config.training.critic = "authors";
+  {
+    auto t = Trainer::start(options("light"));
+    t->update();
+    t->save_checkpoint();
+  }
+  other.run_dir = dir_ / "light";
+  try {
+    (void)Trainer::resume(other);
+    FAIL() << "no exception";
+  } catch (const Exception& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("critic"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrainingScenes, AListOfNamesOrAClearError) {
+  TrainingConfig c;
+  EXPECT_EQ(training_scenes(c).size(), 9u);
+  c.scenes = "gibson-small:1,,gibson-large:2";
+  EXPECT_THROW((void)training_scenes(c), Exception);
+  c.scenes = "";
+  EXPECT_THROW((void)training_scenes(c), Exception);
+}
+
+TEST(CriticChannels, ASmallMapIsPaddedAndALargeOneMaxPooled) {
+  planning::Observation ob;
+  for (const int side : {60, 200}) {
+    ob.pooled = GridGeometry{side, side, 0.4, {0, 0}};
+    for (GridMap<float>* g : {&ob.obstacle, &ob.frontier, &ob.robots, &ob.trajectory, &ob.explored, &ob.explorable})
+      *g = GridMap<float>(ob.pooled, 0.0f);
+    ob.frontier(side - 1, 0) = 1.0f;
+    const torch::Tensor t = critic_channels(ob);
+    ASSERT_EQ(t.sizes(), (std::vector<int64_t>{6, 120, 120}));
+    EXPECT_EQ(t.sum().item<float>(), 1.0f) << side;
+    EXPECT_EQ(t[1].sum().item<float>(), 1.0f) << side;
+    const int64_t col = side <= 120 ? side - 1 : 119;
+    EXPECT_EQ(t[1][0][col].item<float>(), 1.0f) << side;
+  }
+}
+
+}  // namespace
+}  // namespace comap::training

@@ -1,0 +1,121 @@
+#pragma once
+// PPO training of the NeuralCoMapping actor (NEURAL.md "PPO"): every update
+// runs a round of episodes side by side to their ends (the authors' one update
+// per episode), the sampling policy choosing every robot's frontier at every
+// decision, then 4 epochs x 12 minibatches of the clipped losses over all of
+// the round's decisions.
+//
+// A run lives in one directory: config.yaml (the effective config), log.csv
+// and log.jsonl (one row per update), learning_curves.png, model.pt (the
+// actor, loadable by the planner "neural") and checkpoint.pt (actor, critic,
+// both optimisers and the counters). Every random draw of update u comes from
+// (seed, u), so a run resumed from its checkpoint continues bit for bit.
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "comap/core/config.hpp"
+#include "comap/core/scene.hpp"
+#include "comap/episode/environments.hpp"
+#include "comap/neural/network.hpp"
+#include "comap/planning/observation.hpp"
+
+namespace comap::training {
+
+/// One update: a row of the learning log.
+struct UpdateRecord {
+  int update{0};                   ///< 1-based
+  int episodes{0};                 ///< this update's
+  int decisions{0};                ///< this update's samples
+  std::int64_t env_steps{0};       ///< this update's environment steps
+  std::int64_t total_env_steps{0}; ///< since the run began
+  double episode_return{0}, coverage_pct{0}, steps{0};  ///< means over this update's episodes
+  int truncated{0};                ///< episodes cut by training.max_steps
+  double policy_loss{0}, value_loss{0}, entropy{0}, approx_kl{0}, clip_fraction{0};
+  double explained_variance{0};    ///< of the returns by the critic's estimates at collection
+  double rollout_s{0};             ///< stepping the episodes and choosing their actions
+  double observe_s{0};             ///< of which building observations and graphs
+  double forward_s{0};             ///< of which the actor's and the critic's forward passes
+  double update_s{0};              ///< the PPO epochs
+  double wall_s{0};                ///< the run's wall time after this update, over every resume
+};
+
+/// The critic's input of an observation, [6, 120, 120] float: obstacle,
+/// frontier, robots, trajectory, explored, explorable. A pooled map smaller
+/// than 120 x 120 is padded with zeros, a larger one max-pooled to fit.
+torch::Tensor critic_channels(const planning::Observation& observation);
+
+struct TrainerOptions {
+  Config config;                      ///< training.*, the episode's and the planner's sections
+  std::filesystem::path run_dir;
+  /// A model file (save_actor's) the actor starts from instead of random
+  /// weights; the critic starts fresh.
+  std::filesystem::path warm_start;
+  /// Called after each update (progress output); may be empty.
+  std::function<void(const UpdateRecord&)> on_update;
+};
+
+class Trainer final {
+ public:
+  /// A new run in options.run_dir (created). Throws comap::Exception
+  /// (kAlreadyExists) when the directory holds a checkpoint already: resume it
+  /// or name another one. Writes config.yaml there.
+  static std::unique_ptr<Trainer> start(TrainerOptions options);
+  /// The run in options.run_dir from its checkpoint, under options.config
+  /// (the caller reads the run's config.yaml; a resumed run may only change
+  /// training.updates and training.checkpoint_every). The logs are cut back to
+  /// the checkpoint's update. Throws comap::Exception naming the file for a
+  /// missing, truncated or incompatible checkpoint.
+  static std::unique_ptr<Trainer> resume(TrainerOptions options);
+  ~Trainer();
+  Trainer(const Trainer&) = delete;
+  Trainer& operator=(const Trainer&) = delete;
+
+  /// One round of episodes and one PPO update.
+  UpdateRecord update();
+  /// Updates until training.updates are done, a checkpoint every
+  /// training.checkpoint_every and after the last; `stop` (may be empty) is
+  /// asked between updates, and a stop also checkpoints.
+  void run(const std::function<bool()>& stop = nullptr);
+  /// checkpoint.pt and model.pt, each through a temporary file renamed into place.
+  void save_checkpoint() const;
+
+  int updates_done() const { return updates_; }
+  const Config& config() const { return options_.config; }
+  neural::Actor actor() const { return actor_; }
+  neural::Critic critic() const { return critic_; }
+  const std::vector<UpdateRecord>& log() const { return log_; }
+
+ private:
+  explicit Trainer(TrainerOptions options);
+  struct Sample;
+  struct Rollout;
+  Rollout collect(int update_index);
+  void learn(Rollout& rollout, int update_index, UpdateRecord& record);
+  void append_log(const UpdateRecord& record) const;
+  void load_checkpoint(const std::filesystem::path& file);
+
+  TrainerOptions options_;
+  std::vector<std::string> scene_specs_;
+  std::vector<Scene> scenes_;
+  neural::Actor actor_{nullptr};
+  neural::Critic critic_{nullptr};
+  std::unique_ptr<torch::optim::Adam> actor_optimizer_, critic_optimizer_;
+  std::unique_ptr<episode::Environments> environments_;
+  int updates_{0};
+  std::int64_t total_env_steps_{0};
+  double wall_s_{0};
+  std::vector<UpdateRecord> log_;
+};
+
+/// The scene specs of training.scenes ("a,b,c"). Throws comap::Exception for
+/// an empty list or an empty name.
+std::vector<std::string> training_scenes(const TrainingConfig& config);
+
+}  // namespace comap::training

@@ -1,0 +1,497 @@
+#include "comap/training/trainer.hpp"
+
+#include <torch/serialize/input-archive.h>
+#include <torch/serialize/output-archive.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <system_error>
+#include <thread>
+
+#include "comap/core/result.hpp"
+#include "comap/core/rng.hpp"
+#include "comap/neural/model_file.hpp"
+#include "comap/neural/planner.hpp"
+#include "comap/neural/policy.hpp"
+#include "comap/plot/learning.hpp"
+#include "comap/sim/scene_source.hpp"
+#include "comap/training/ppo.hpp"
+
+namespace comap::training {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+constexpr const char* kCheckpointFormat = "comap.training.checkpoint";
+constexpr std::int64_t kCheckpointVersion = 1;
+
+/// The seed of one random stream of update `update` (the streams: episodes,
+/// actions, minibatches), so that a resumed run draws what an unbroken one does.
+std::uint64_t stream_seed(std::uint64_t seed, int update, std::uint64_t stream) {
+  return Rng(seed).fork(static_cast<std::uint64_t>(update) * 16 + stream).next_u64();
+}
+enum Stream : std::uint64_t { kEpisodes = 1, kActions = 2, kMinibatches = 3 };
+
+neural::CriticKind critic_kind(const std::string& name) {
+  return name == "authors" ? neural::CriticKind::kAuthors : neural::CriticKind::kLight;
+}
+
+std::string checkpoint_name(const std::filesystem::path& f) { return "checkpoint '" + f.string() + "'"; }
+
+void write_text(const std::filesystem::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::trunc);
+  out << text;
+  if (!out) throw Exception(ErrorCode::kIoError, "cannot write '" + file.string() + "'");
+}
+
+const char* kCsvHeader =
+    "update,episodes,decisions,env_steps,total_env_steps,return,coverage_pct,steps,truncated,policy_loss,value_loss,"
+    "entropy,kl,clip_fraction,explained_variance,rollout_s,observe_s,forward_s,update_s,wall_s";
+
+std::string csv_row(const UpdateRecord& r) {
+  std::ostringstream s;
+  s.precision(7);
+  s << r.update << ',' << r.episodes << ',' << r.decisions << ',' << r.env_steps << ',' << r.total_env_steps << ','
+    << r.episode_return << ',' << r.coverage_pct << ',' << r.steps << ',' << r.truncated << ',' << r.policy_loss << ','
+    << r.value_loss << ',' << r.entropy << ',' << r.approx_kl << ',' << r.clip_fraction << ',' << r.explained_variance
+    << ',' << r.rollout_s << ',' << r.observe_s << ',' << r.forward_s << ',' << r.update_s << ',' << r.wall_s;
+  return s.str();
+}
+
+std::string json_row(const UpdateRecord& r) {
+  std::ostringstream s;
+  s.precision(7);
+  s << "{\"update\":" << r.update << ",\"episodes\":" << r.episodes << ",\"decisions\":" << r.decisions
+    << ",\"env_steps\":" << r.env_steps << ",\"total_env_steps\":" << r.total_env_steps << ",\"return\":"
+    << r.episode_return << ",\"coverage_pct\":" << r.coverage_pct << ",\"steps\":" << r.steps
+    << ",\"truncated\":" << r.truncated << ",\"policy_loss\":" << r.policy_loss << ",\"value_loss\":" << r.value_loss
+    << ",\"entropy\":" << r.entropy << ",\"kl\":" << r.approx_kl << ",\"clip_fraction\":" << r.clip_fraction
+    << ",\"explained_variance\":" << r.explained_variance << ",\"rollout_s\":" << r.rollout_s
+    << ",\"observe_s\":" << r.observe_s << ",\"forward_s\":" << r.forward_s << ",\"update_s\":" << r.update_s
+    << ",\"wall_s\":" << r.wall_s << "}";
+  return s.str();
+}
+
+/// Keeps the header and the rows of updates <= `updates` (a resumed run redoes the others).
+void cut_log(const std::filesystem::path& file, int updates, bool csv) {
+  std::ifstream in(file);
+  if (!in) return;
+  std::string line, kept;
+  int n = 0;
+  while (std::getline(in, line)) {
+    if (csv && n++ == 0) {
+      kept += line + '\n';
+      continue;
+    }
+    const std::size_t at = csv ? 0 : line.find(':') + 1;
+    if (std::atoi(line.c_str() + at) <= updates) kept += line + '\n';
+  }
+  in.close();
+  write_text(file, kept);
+}
+
+}  // namespace
+
+std::vector<std::string> training_scenes(const TrainingConfig& config) {
+  std::vector<std::string> out;
+  std::string item;
+  std::istringstream in(config.scenes);
+  while (std::getline(in, item, ',')) {
+    if (item.empty())
+      throw Exception(ErrorCode::kInvalidArgument, "training.scenes '" + config.scenes + "': an empty scene name; "
+                                                   "separate names by single commas");
+    out.push_back(item);
+  }
+  if (out.empty()) throw Exception(ErrorCode::kInvalidArgument, "training.scenes is empty: name at least one scene");
+  return out;
+}
+
+torch::Tensor critic_channels(const planning::Observation& ob) {
+  const int w = ob.pooled.width, h = ob.pooled.height;
+  const GridMap<float>* grids[neural::kCriticChannels] = {&ob.obstacle, &ob.frontier, &ob.robots,
+                                                           &ob.trajectory, &ob.explored, &ob.explorable};
+  torch::Tensor full = torch::empty({neural::kCriticChannels, h, w});
+  for (int c = 0; c < neural::kCriticChannels; ++c)
+    std::copy(grids[c]->data().begin(), grids[c]->data().end(), full[c].data_ptr<float>());
+  constexpr int S = neural::kPooledSize;
+  if (w > S || h > S) full = std::get<0>(torch::adaptive_max_pool2d(full.unsqueeze(0), {S, S})).squeeze(0);
+  torch::Tensor out = torch::zeros({neural::kCriticChannels, S, S});
+  const int64_t hh = std::min<int64_t>(full.size(1), S), ww = std::min<int64_t>(full.size(2), S);
+  out.slice(1, 0, hh).slice(2, 0, ww).copy_(full.slice(1, 0, hh).slice(2, 0, ww));
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+
+struct Trainer::Sample {
+  neural::Graph graph;
+  std::vector<int> actions;
+  float log_prob{0};
+  float value{0};
+  torch::Tensor channels;  ///< [6, 120, 120] uint8 (the channels are 0 or 1)
+};
+
+struct Trainer::Rollout {
+  struct Trace {
+    std::vector<Sample> samples;
+    std::vector<float> rewards;  ///< rewards[k]: what the action at sample k earned
+    bool terminated{false};
+    float bootstrap{0};
+    episode::EpisodeResult result;
+  };
+  std::vector<Trace> traces;
+  double observe_s{0}, forward_s{0};
+};
+
+Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
+  const Config& c = options_.config;
+  // The episodes step on the environment pool while libtorch waits, and
+  // libtorch runs while the pool waits: each may take every core in turn.
+  torch::set_num_threads(c.training.torch_threads > 0 ? c.training.torch_threads
+                                                      : static_cast<int>(std::max(1U, std::thread::hardware_concurrency())));
+  scene_specs_ = training_scenes(c.training);
+  for (const auto& spec : scene_specs_) scenes_.push_back(sim::resolve_scene(spec, c).build());
+  torch::manual_seed(c.seed);
+  actor_ = neural::Actor(neural::ActorConfig{});
+  critic_ = neural::Critic(critic_kind(c.training.critic));
+  if (!options_.warm_start.empty()) neural::load_actor(actor_, options_.warm_start);
+  const auto& t = c.training;
+  actor_optimizer_ = std::make_unique<torch::optim::Adam>(actor_->parameters(),
+                                                          torch::optim::AdamOptions(t.actor_lr).eps(t.adam_eps));
+  critic_optimizer_ = std::make_unique<torch::optim::Adam>(critic_->parameters(),
+                                                           torch::optim::AdamOptions(t.critic_lr).eps(t.adam_eps));
+  episode::EpisodeOptions eo;
+  eo.config = c;
+  eo.global_planner = "nearest";  // never asked: the trainer answers every decision itself
+  eo.max_steps = t.max_steps;
+  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(t.environments));
+  for (std::size_t k = 0; k < seeds.size(); ++k) seeds[k] = c.seed + k;
+  environments_ = std::make_unique<episode::Environments>(scenes_.front(), eo, seeds);
+}
+
+Trainer::~Trainer() = default;
+
+std::unique_ptr<Trainer> Trainer::start(TrainerOptions options) {
+  const auto dir = options.run_dir;
+  if (std::filesystem::exists(dir / "checkpoint.pt"))
+    throw Exception(ErrorCode::kAlreadyExists, "training run '" + dir.string() +
+                                                   "' has a checkpoint already: resume it (comap train --resume " +
+                                                   dir.string() + ") or name another directory");
+  std::filesystem::create_directories(dir);
+  std::unique_ptr<Trainer> t(new Trainer(std::move(options)));
+  write_text(dir / "config.yaml", to_yaml(t->options_.config));
+  write_text(dir / "log.csv", std::string(kCsvHeader) + "\n");
+  write_text(dir / "log.jsonl", "");
+  return t;
+}
+
+std::unique_ptr<Trainer> Trainer::resume(TrainerOptions options) {
+  options.warm_start.clear();
+  std::unique_ptr<Trainer> t(new Trainer(std::move(options)));
+  t->load_checkpoint(t->options_.run_dir / "checkpoint.pt");
+  cut_log(t->options_.run_dir / "log.csv", t->updates_, true);
+  cut_log(t->options_.run_dir / "log.jsonl", t->updates_, false);
+  return t;
+}
+
+Trainer::Rollout Trainer::collect(int u) {
+  const Config& c = options_.config;
+  episode::Environments& envs = *environments_;
+  const std::size_t K = envs.size();
+  Rng episode_rng(stream_seed(c.seed, u, kEpisodes));
+  for (std::size_t k = 0; k < K; ++k) {
+    const std::size_t s = (static_cast<std::size_t>(u) * K + k) % scenes_.size();
+    const std::uint64_t seed = episode_rng.next_u64() >> 1;
+    if (envs[k].scene().name == scenes_[s].name) envs[k].reset(seed);
+    else envs[k].reset(scenes_[s], seed);
+  }
+  at::Generator generator = neural::make_generator(stream_seed(c.seed, u, kActions));
+  const planning::ObservationOptions obs_options = planning::ObservationOptions::from(c);
+
+  Rollout rollout;
+  rollout.traces.resize(K);
+  std::vector<bool> finished(K, false);
+  torch::NoGradGuard no_grad;
+  while (std::find(finished.begin(), finished.end(), false) != finished.end()) {
+    const auto decisions = envs.step_until_decisions();
+    std::vector<std::size_t> acting;
+    std::vector<planning::Observation> observations;
+    std::vector<neural::Graph> graphs;
+    std::vector<torch::Tensor> channels;
+    const auto t_observe = Clock::now();
+    for (std::size_t k = 0; k < K; ++k) {
+      if (finished[k]) continue;
+      const episode::Decision& d = *decisions[k];
+      Rollout::Trace& trace = rollout.traces[k];
+      if (trace.samples.size() > trace.rewards.size()) trace.rewards.push_back(static_cast<float>(d.reward));
+      if (d.done()) {
+        finished[k] = true;
+        trace.terminated = d.terminated;
+        trace.result = envs[k].result();
+        if (!d.terminated && !trace.samples.empty()) {
+          // Cut by the horizon: the return goes on, estimated by the critic from where the episode stopped.
+          std::vector<planning::RobotInput> robots;
+          for (const RobotId& id : envs[k].sim().robot_ids()) robots.push_back({id, envs[k].sim().robot(id)->pose});
+          const auto input = planning::prepare_planning_input(envs[k].map(), std::move(robots),
+                                                              {c.robot.radius_m, c.mapping, {}, 0.5});
+          const auto ob = planning::make_observation(input, {envs[k].trajectory(), &envs[k].scene().explorable},
+                                                     obs_options);
+          trace.bootstrap = critic_->forward(critic_channels(ob).unsqueeze(0)).item<float>();
+        }
+        continue;
+      }
+      acting.push_back(k);
+      observations.push_back(
+          planning::make_observation(*d.input, {envs[k].trajectory(), &envs[k].scene().explorable}, obs_options));
+      graphs.push_back(neural::graph_of(observations.back()));
+      channels.push_back(critic_channels(observations.back()));
+    }
+    rollout.observe_s += seconds_since(t_observe);
+    if (acting.empty()) continue;
+    const auto t_forward = Clock::now();
+    const neural::GraphBatch batch = neural::make_batch(graphs);
+    const torch::Tensor logits = actor_->forward(batch).logits;
+    const torch::Tensor actions = neural::sample(logits, batch.robot_mask, generator);
+    const torch::Tensor log_probs = neural::log_prob(logits, actions, batch.robot_mask);
+    const torch::Tensor values = critic_->forward(torch::stack(channels));
+    rollout.forward_s += seconds_since(t_forward);
+    const auto aa = actions.accessor<int64_t, 2>();
+    for (std::size_t i = 0; i < acting.size(); ++i) {
+      const std::size_t k = acting[i];
+      Sample s;
+      s.graph = std::move(graphs[i]);
+      for (int r = 0; r < s.graph.robot_count(); ++r) s.actions.push_back(static_cast<int>(aa[static_cast<int64_t>(i)][r]));
+      s.log_prob = log_probs[static_cast<int64_t>(i)].item<float>();
+      s.value = values[static_cast<int64_t>(i)].item<float>();
+      s.channels = channels[i].to(torch::kUInt8);
+      const auto assignment = neural::assignment_of(*decisions[k]->input, observations[i], s.actions);
+      rollout.traces[k].samples.push_back(std::move(s));
+      envs[k].apply(assignment).value();
+    }
+  }
+  return rollout;
+}
+
+void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
+  const TrainingConfig& t = options_.config.training;
+  std::vector<const Sample*> samples;
+  std::vector<float> advantages, returns, old_values, old_log_probs;
+  for (auto& trace : rollout.traces) {
+    if (trace.samples.empty()) continue;
+    std::vector<float> values;
+    for (const auto& s : trace.samples) values.push_back(s.value);
+    trace.rewards.resize(trace.samples.size(), 0.0f);  // a sample whose period never closed earns nothing
+    const Advantages a = gae(trace.rewards, values, trace.bootstrap, trace.terminated, t.gamma, t.gae_lambda);
+    for (std::size_t k = 0; k < trace.samples.size(); ++k) {
+      samples.push_back(&trace.samples[k]);
+      advantages.push_back(a.advantages[k]);
+      returns.push_back(a.returns[k]);
+      old_values.push_back(trace.samples[k].value);
+      old_log_probs.push_back(trace.samples[k].log_prob);
+    }
+  }
+  const auto n = static_cast<int64_t>(samples.size());
+  record.decisions = static_cast<int>(n);
+  if (n == 0) return;
+  const torch::Tensor adv_all =
+      normalise_advantages(torch::tensor(advantages), torch::ones({n}, torch::kBool));
+  const torch::Tensor ret_all = torch::tensor(returns), old_v_all = torch::tensor(old_values),
+                      old_lp_all = torch::tensor(old_log_probs);
+  {
+    const double var_ret = ret_all.var(false).item<double>();
+    record.explained_variance = var_ret > 0 ? 1.0 - (ret_all - old_v_all).var(false).item<double>() / var_ret : 0.0;
+  }
+
+  Rng rng(stream_seed(options_.config.seed, u, kMinibatches));
+  int steps = 0;
+  for (int epoch = 0; epoch < t.epochs; ++epoch) {
+    for (const auto& mb : minibatches(n, t.minibatches, rng)) {
+      std::vector<neural::Graph> graphs;
+      std::vector<torch::Tensor> channels;
+      int max_robots = 0;
+      for (const auto i : mb) {
+        graphs.push_back(samples[static_cast<std::size_t>(i)]->graph);
+        channels.push_back(samples[static_cast<std::size_t>(i)]->channels);
+        max_robots = std::max(max_robots, graphs.back().robot_count());
+      }
+      const auto B = static_cast<int64_t>(mb.size());
+      torch::Tensor actions = torch::zeros({B, max_robots}, torch::kInt64);
+      for (int64_t b = 0; b < B; ++b) {
+        const auto& acts = samples[static_cast<std::size_t>(mb[static_cast<std::size_t>(b)])]->actions;
+        for (std::size_t r = 0; r < acts.size(); ++r) actions[b][static_cast<int64_t>(r)] = acts[r];
+      }
+      const torch::Tensor index = torch::tensor(mb);
+      const neural::GraphBatch batch = neural::make_batch(graphs);
+      const torch::Tensor logits = actor_->forward(batch).logits;
+      Minibatch m;
+      m.log_prob = neural::log_prob(logits, actions, batch.robot_mask);
+      m.entropy = neural::entropy(logits, batch.robot_mask);
+      m.old_log_prob = old_lp_all.index_select(0, index);
+      m.value = critic_->forward(torch::stack(channels).to(torch::kFloat32));
+      m.old_value = old_v_all.index_select(0, index);
+      m.returns = ret_all.index_select(0, index);
+      m.advantages = adv_all.index_select(0, index);
+      const PpoLoss loss = ppo_loss(m, t);
+      actor_optimizer_->zero_grad();
+      critic_optimizer_->zero_grad();
+      loss.total.backward();
+      torch::nn::utils::clip_grad_norm_(actor_->parameters(), t.max_grad_norm);
+      torch::nn::utils::clip_grad_norm_(critic_->parameters(), t.max_grad_norm);
+      actor_optimizer_->step();
+      critic_optimizer_->step();
+      record.policy_loss += loss.policy.item<double>();
+      record.value_loss += loss.value.item<double>();
+      record.entropy += loss.entropy.item<double>();
+      record.approx_kl += loss.approx_kl;
+      record.clip_fraction += loss.clip_fraction;
+      ++steps;
+    }
+  }
+  record.policy_loss /= steps, record.value_loss /= steps, record.entropy /= steps;
+  record.approx_kl /= steps, record.clip_fraction /= steps;
+}
+
+UpdateRecord Trainer::update() {
+  const auto t0 = Clock::now();
+  const int u = updates_ + 1;
+  UpdateRecord record;
+  record.update = u;
+  Rollout rollout = collect(u);
+  record.rollout_s = seconds_since(t0);
+  record.observe_s = rollout.observe_s;
+  record.forward_s = rollout.forward_s;
+  for (const auto& trace : rollout.traces) {
+    ++record.episodes;
+    record.env_steps += trace.result.steps;
+    record.episode_return += trace.result.reward;
+    record.coverage_pct += trace.result.coverage_pct;
+    record.steps += trace.result.steps;
+    record.truncated += trace.result.terminated_by == "horizon";
+  }
+  record.episode_return /= record.episodes, record.coverage_pct /= record.episodes, record.steps /= record.episodes;
+  const auto t1 = Clock::now();
+  learn(rollout, u, record);
+  record.update_s = seconds_since(t1);
+  updates_ = u;
+  total_env_steps_ += record.env_steps;
+  wall_s_ += seconds_since(t0);
+  record.total_env_steps = total_env_steps_;
+  record.wall_s = wall_s_;
+  log_.push_back(record);
+  append_log(record);
+  if (options_.on_update) options_.on_update(record);
+  return record;
+}
+
+void Trainer::append_log(const UpdateRecord& r) const {
+  std::ofstream csv(options_.run_dir / "log.csv", std::ios::app), json(options_.run_dir / "log.jsonl", std::ios::app);
+  csv << csv_row(r) << '\n';
+  json << json_row(r) << '\n';
+  if (!csv || !json) throw Exception(ErrorCode::kIoError, "cannot append to the logs in '" + options_.run_dir.string() + "'");
+}
+
+void Trainer::run(const std::function<bool()>& stop) {
+  const TrainingConfig& t = options_.config.training;
+  while (updates_ < t.updates) {
+    update();
+    const bool stopping = stop && stop();
+    if (updates_ % t.checkpoint_every == 0 || updates_ == t.updates || stopping) save_checkpoint();
+    if (stopping) break;
+  }
+}
+
+void Trainer::save_checkpoint() const {
+  const auto& dir = options_.run_dir;
+  torch::serialize::OutputArchive archive, actor, critic, actor_opt, critic_opt;
+  archive.write("comap_format", c10::IValue(std::string(kCheckpointFormat)));
+  archive.write("comap_format_version", c10::IValue(kCheckpointVersion));
+  archive.write("comap_architecture", c10::IValue(actor_->config().architecture()));
+  archive.write("comap_critic", c10::IValue(std::string(neural::to_string(critic_->kind()))));
+  archive.write("updates", c10::IValue(static_cast<std::int64_t>(updates_)));
+  archive.write("total_env_steps", c10::IValue(total_env_steps_));
+  archive.write("wall_s", c10::IValue(wall_s_));
+  actor_->save(actor);
+  critic_->save(critic);
+  actor_optimizer_->save(actor_opt);
+  critic_optimizer_->save(critic_opt);
+  archive.write("actor", actor);
+  archive.write("critic", critic);
+  archive.write("actor_optimizer", actor_opt);
+  archive.write("critic_optimizer", critic_opt);
+  const auto file = dir / "checkpoint.pt";
+  auto tmp = file;
+  tmp += ".tmp";
+  try {
+    archive.save_to(tmp.string());
+  } catch (const c10::Error& e) {
+    throw Exception(ErrorCode::kIoError, checkpoint_name(file) + " could not be written: " + e.what_without_backtrace());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) throw Exception(ErrorCode::kIoError, checkpoint_name(file) + " could not be written: " + ec.message());
+  neural::save_actor(actor_, dir / "model.pt");
+  if (!log_.empty() || updates_ > 0) {
+    try {
+      const auto log = plot::read_learning_log((dir / "log.csv").string());
+      plot::write_learning_curves(log, "training " + dir.filename().string(), (dir / "learning_curves").string());
+    } catch (const Exception&) {
+      // A figure is a view of the log, never a reason to lose a checkpoint (no gnuplot, say).
+    }
+  }
+}
+
+void Trainer::load_checkpoint(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw Exception(ErrorCode::kNotFound, checkpoint_name(file) + " does not exist; expected a training run directory "
+                                                                  "written by comap train");
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(file.string());
+  } catch (const c10::Error& e) {
+    throw Exception(ErrorCode::kParseError, checkpoint_name(file) + " is not a readable archive (truncated?): " +
+                                                std::string(e.what_without_backtrace()).substr(0, 200));
+  }
+  c10::IValue format, version, architecture, critic_name, updates, steps, wall;
+  if (!archive.try_read("comap_format", format) || !format.isString() || format.toStringRef() != kCheckpointFormat ||
+      !archive.try_read("comap_format_version", version) || !version.isInt())
+    throw Exception(ErrorCode::kParseError, checkpoint_name(file) + " has no comap checkpoint header; expected format '" +
+                                                std::string(kCheckpointFormat) + "'");
+  if (version.toInt() != kCheckpointVersion)
+    throw Exception(ErrorCode::kInvalidArgument, checkpoint_name(file) + " has format version " +
+                                                     std::to_string(version.toInt()) + ", expected " +
+                                                     std::to_string(kCheckpointVersion));
+  if (!archive.try_read("comap_architecture", architecture) ||
+      architecture.toStringRef() != actor_->config().architecture() || !archive.try_read("comap_critic", critic_name) ||
+      critic_name.toStringRef() != neural::to_string(critic_->kind()))
+    throw Exception(ErrorCode::kInvalidArgument, checkpoint_name(file) + " holds another actor or critic than '" +
+                                                     actor_->config().architecture() + "' with the " +
+                                                     neural::to_string(critic_->kind()) + " critic (training.critic)");
+  if (!archive.try_read("updates", updates) || !archive.try_read("total_env_steps", steps) ||
+      !archive.try_read("wall_s", wall))
+    throw Exception(ErrorCode::kParseError, checkpoint_name(file) + " lacks its counters");
+  torch::serialize::InputArchive actor, critic, actor_opt, critic_opt;
+  try {
+    archive.read("actor", actor);
+    archive.read("critic", critic);
+    archive.read("actor_optimizer", actor_opt);
+    archive.read("critic_optimizer", critic_opt);
+    actor_->load(actor);
+    critic_->load(critic);
+    actor_optimizer_->load(actor_opt);
+    critic_optimizer_->load(critic_opt);
+  } catch (const c10::Error& e) {
+    throw Exception(ErrorCode::kParseError, checkpoint_name(file) + ": its weights or optimiser state do not fit: " +
+                                                std::string(e.what_without_backtrace()).substr(0, 200));
+  }
+  updates_ = static_cast<int>(updates.toInt());
+  total_env_steps_ = steps.toInt();
+  wall_s_ = wall.toDouble();
+}
+
+}  // namespace comap::training
