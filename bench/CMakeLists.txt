@@ -25,7 +25,7 @@ target_link_libraries(bench_planning PRIVATE comap::planning comap::referee coma
 comap_warnings(bench_planning)
 
 add_executable(bench_map_size bench_map_size.cpp)
-target_link_libraries(bench_map_size PRIVATE comap::planning comap::sim comap::dds)
+target_link_libraries(bench_map_size PRIVATE comap::planning comap::sim comap::referee comap::dds)
 comap_warnings(bench_map_size)
 
 add_executable(bench_episode bench_episode.cpp)
@@ -60,3 +60,7 @@ comap_warnings(bench_prepare)
 add_executable(bench_local_planner bench_local_planner.cpp)
 target_link_libraries(bench_local_planner PRIVATE comap::planning comap::sim benchmark::benchmark)
 comap_warnings(bench_local_planner)
+
+add_executable(bench_neural_plan bench_neural_plan.cpp)
+target_link_libraries(bench_neural_plan PRIVATE comap::neural comap::sim comap::referee benchmark::benchmark ${CMAKE_DL_LIBS})
+comap_warnings(bench_neural_plan)

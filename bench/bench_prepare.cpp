@@ -18,20 +18,7 @@ using namespace comap;
 
 namespace {
 
-/// bench_planning's map: explored in a disc around the first robot that covers about half the scene.
-const planning::testing::Fixture& half_explored(int robots) {
-  static std::map<int, planning::testing::Fixture> cache;
-  auto it = cache.find(robots);
-  if (it != cache.end()) return it->second;
-  const Scene scene = sim::generate_scene("mp3d-large", 3);
-  double radius = 1.0;
-  auto f = planning::testing::make_fixture("mp3d-large", 3, robots, radius);
-  for (; radius < 40; radius += 0.5) {
-    f.map = planning::testing::explored_disc(scene, f.robots[0].pose.translation(), radius);
-    if (referee::coverage(f.map, scene).percent >= 50) break;
-  }
-  return cache.emplace(robots, planning::testing::make_fixture("mp3d-large", 3, robots, radius)).first->second;
-}
+using planning::testing::half_explored;
 
 void Prepare(benchmark::State& state) {
   const auto& f = half_explored(static_cast<int>(state.range(0)));

@@ -2,8 +2,10 @@
 // A partly explored map of a real generated scene, and robots in it, for planning tests.
 
 #include <cmath>
+#include <map>
 
 #include "comap/planning/global_planner.hpp"
+#include "comap/referee/coverage.hpp"
 #include "comap/sim/fleet_sim.hpp"
 #include "comap/sim/scene_analysis.hpp"
 #include "comap/sim/scene_generator.hpp"
@@ -55,6 +57,21 @@ inline Fixture make_fixture(const std::string& preset, std::uint64_t scene_seed,
         if ((g.cell_center({x, y}) - r.pose.translation()).norm() <= config.robot.radius_m)
           f.map.set({x, y}, CellState::kOccupied);
   return f;
+}
+
+/// The benchmarks' map: mp3d-large:3 explored in a disc around the first
+/// robot that covers about half the scene, with `robots` robots (cached).
+inline const Fixture& half_explored(int robots) {
+  static std::map<int, Fixture> cache;
+  if (const auto it = cache.find(robots); it != cache.end()) return it->second;
+  const Scene scene = sim::generate_scene("mp3d-large", 3);
+  double radius = 1.0;
+  auto f = make_fixture("mp3d-large", 3, robots, radius);
+  for (; radius < 40; radius += 0.5) {
+    f.map = explored_disc(scene, f.robots[0].pose.translation(), radius);
+    if (referee::coverage(f.map, scene).percent >= 50) break;
+  }
+  return cache.emplace(robots, make_fixture("mp3d-large", 3, robots, radius)).first->second;
 }
 
 }  // namespace comap::planning::testing
