@@ -44,6 +44,8 @@ constexpr Column kColumns[] = {{"update", &LearningRow::update},
                                {"value_loss", &LearningRow::value_loss},
                                {"entropy", &LearningRow::entropy},
                                {"kl", &LearningRow::kl}};
+/// Columns a log may have: comap train writes them, older logs lack them.
+constexpr Column kOptionalColumns[] = {{"explained_variance", &LearningRow::explained_variance}};
 
 }  // namespace
 
@@ -57,13 +59,18 @@ LearningLog read_learning_log(const std::string& path) {
   const auto header = split_csv(line);
   std::map<std::string, std::size_t> index;
   for (std::size_t i = 0; i < header.size(); ++i) index[header[i]] = i;
-  std::vector<std::size_t> at;
+  std::vector<std::pair<Column, std::size_t>> columns;  // what to read, from which field
   for (const auto& c : kColumns) {
     if (!index.count(c.name))
       throw Exception(ErrorCode::kParseError, where + " line 1: no column '" + std::string(c.name) + "'");
-    at.push_back(index[c.name]);
+    columns.emplace_back(c, index[c.name]);
   }
   LearningLog log;
+  for (const auto& c : kOptionalColumns)
+    if (index.count(c.name)) {
+      columns.emplace_back(c, index[c.name]);
+      log.has_explained_variance = true;
+    }
   for (int n = 2; std::getline(f, line); ++n) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto fields = split_csv(line);
@@ -72,14 +79,14 @@ LearningLog read_learning_log(const std::string& path) {
                                                   std::to_string(fields.size()) + " fields, the header has " +
                                                   std::to_string(header.size()));
     LearningRow row;
-    for (std::size_t c = 0; c < std::size(kColumns); ++c) {
-      const std::string& text = fields[at[c]];
+    for (const auto& [column, at] : columns) {
+      const std::string& text = fields[at];
       char* end = nullptr;
       const double v = std::strtod(text.c_str(), &end);
       if (text.empty() || *end != '\0' || !std::isfinite(v))
-        throw Exception(ErrorCode::kParseError, where + " line " + std::to_string(n) + ": column '" + kColumns[c].name +
+        throw Exception(ErrorCode::kParseError, where + " line " + std::to_string(n) + ": column '" + column.name +
                                                     "' = '" + text + "': expected a finite number");
-      row.*kColumns[c].field = v;
+      row.*column.field = v;
     }
     log.rows.push_back(row);
   }
@@ -96,22 +103,24 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
   for (const auto& r : log.rows)
     data << detail::num(r.update) << " " << detail::num(r.episode_return) << " " << detail::num(r.coverage_pct) << " "
          << detail::num(r.steps) << " " << detail::num(r.policy_loss) << " " << detail::num(r.value_loss) << " "
-         << detail::num(r.entropy) << " " << detail::num(r.kl) << "\n";
+         << detail::num(r.entropy) << " " << detail::num(r.kl) << " " << detail::num(r.explained_variance) << "\n";
   data << "EOD\n";
   struct Panel {
     const char* title;
     const char* y_label;
     int column;
   };
-  const Panel panels[] = {{"return", "return per episode", 2},     {"coverage", "coverage (%)", 3},
-                          {"episode length", "steps", 4},          {"losses", "", 0},
-                          {"policy entropy", "entropy (nats)", 7}, {"KL to the old policy", "KL", 8}};
+  std::vector<Panel> panels = {{"return", "return per episode", 2},     {"coverage", "coverage (%)", 3},
+                               {"episode length", "steps", 4},          {"losses", "", 0},
+                               {"policy entropy", "entropy (nats)", 7}, {"KL to the old policy", "KL", 8}};
+  if (log.has_explained_variance) panels.push_back({"critic: explained variance", "explained variance", 9});
   // gnuplot's own x ticks crowd a third of the width: four or five round ones.
   const double last_update = log.rows.back().update, first_update = log.rows.front().update;
-  body << detail::kAxesStyle << "set multiplot layout 2,3 title " << quoted(title) << "\n"
+  body << detail::kAxesStyle << "set multiplot layout 2," << (panels.size() > 6 ? 4 : 3) << " title " << quoted(title)
+       << "\n"
        << "set xlabel 'PPO update'\nset xtics " << detail::num(detail::round_step((last_update - first_update) / 4))
        << "\n";
-  for (std::size_t p = 0; p < std::size(panels); ++p) {
+  for (std::size_t p = 0; p < panels.size(); ++p) {
     const Panel& panel = panels[p];
     body << "set title " << quoted(panel.title) << "\n";
     if (panel.column == 0) {

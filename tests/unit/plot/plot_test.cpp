@@ -116,8 +116,22 @@ TEST_F(PlotTest, LearningCurvesFromALog) {
   EXPECT_DOUBLE_EQ(log.rows[10].update, 10);
   EXPECT_DOUBLE_EQ(log.rows[10].steps, 820);
   EXPECT_DOUBLE_EQ(log.rows[10].coverage_pct, 84);
+  EXPECT_FALSE(log.has_explained_variance);
   const Written w = write_learning_curves(log, "learning curves", stem("learning"));
   expect_figure(w, 1500, 840);
+}
+
+TEST_F(PlotTest, LearningCurvesWithTheCriticsExplainedVariance) {
+  std::string csv = "update,return,coverage_pct,steps,policy_loss,value_loss,entropy,kl,explained_variance\n";
+  for (int u = 1; u <= 12; ++u)
+    csv += std::to_string(u) + ",-8,95,600,-0.01,0.5,7.5,0.003," + std::to_string(-0.2 + 0.05 * u) + "\n";
+  const LearningLog log = read_learning_log(write("ev.csv", csv));
+  ASSERT_TRUE(log.has_explained_variance);
+  EXPECT_DOUBLE_EQ(log.rows[3].explained_variance, 0.0);
+  expect_figure(write_learning_curves(log, "with explained variance", stem("learning_ev")), 1500, 840);
+  EXPECT_THAT([&] { read_learning_log(write("ev_bad.csv", "update,return,coverage_pct,steps,policy_loss,value_loss,"
+                                                          "entropy,kl,explained_variance\n1,1,1,1,1,1,1,1,nan\n")); },
+              ThrowsMessage<Exception>(HasSubstr("column 'explained_variance' = 'nan'")));
 }
 
 TEST_F(PlotTest, LearningLogBadInputNamesFileLineAndColumn) {

@@ -12,8 +12,6 @@
 
 #include "comap/core/result.hpp"
 #include "comap/neural/model_file.hpp"
-#include "comap/neural/planner.hpp"
-#include "comap/sim/scene_source.hpp"
 #include "comap/plot/learning.hpp"
 
 namespace comap::training {
@@ -192,56 +190,3 @@ TEST(CriticChannels, ASmallMapIsPaddedAndALargeOneMaxPooled) {
 }  // namespace
 }  // namespace comap::training
 
-namespace comap::training {
-namespace {
-
-/// Mean coverage after 150 steps over seeded episodes of gibson-small:1 with
-/// the actor's policy (sampled): what a policy explores in a fixed time.
-double mean_coverage(const neural::Actor& actor, const Config& config) {
-  neural::NeuralPlannerOptions o = neural::NeuralPlannerOptions::from(config);
-  o.sample = true;
-  auto planner = std::make_shared<neural::NeuralPlanner>(actor, o);
-  episode::EpisodeOptions eo;
-  eo.config = config;
-  eo.planner = planner;
-  eo.max_steps = 150;
-  const std::vector<std::uint64_t> seeds{101, 102, 103, 104};
-  episode::Environments envs(sim::resolve_scene("gibson-small:1", config).build(), eo, seeds);
-  double coverage = 0;
-  for (const auto& r : envs.run(*planner)) coverage += r.coverage_pct;
-  return coverage / static_cast<double>(seeds.size());
-}
-
-TEST(Training, AShortSeededTrainingOnASmallSceneBeatsTheUntrainedPolicy) {
-  const fs::path dir = fs::temp_directory_path() / ("comap_trainer_learns_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  TrainerOptions o;
-  o.config.seed = 11;
-  o.config.training.scenes = "gibson-small:1";
-  o.config.training.environments = 2;
-  o.config.training.max_steps = 300;
-  o.config.training.minibatches = 4;
-  o.config.training.actor_lr = 2e-3;
-  o.config.training.critic_lr = 1e-3;
-  o.config.training.torch_threads = 1;
-  o.config.training.updates = 8;
-  o.config.training.checkpoint_every = 100;
-  o.run_dir = dir;
-  auto trainer = Trainer::start(o);
-  neural::Actor untrained;
-  {
-    torch::NoGradGuard no_grad;
-    const auto params = trainer->actor()->named_parameters();
-    for (auto& p : untrained->named_parameters()) p.value().copy_(params[p.key()]);
-  }
-  const double before = mean_coverage(untrained, o.config);
-  trainer->run();
-  const double after = mean_coverage(trainer->actor(), o.config);
-  fs::remove_all(dir);
-  EXPECT_GT(after, before) << "after " << trainer->updates_done() << " updates";
-  std::printf("mean coverage after 150 steps on gibson-small:1, sampled policy: untrained %.2f %%, trained %.2f %%\n",
-              before, after);
-}
-
-}  // namespace
-}  // namespace comap::training

@@ -1,11 +1,11 @@
 #pragma once
-// Learning curves for the trainer (comap has no trainer yet: this is the
-// figure it will write, and the log format it will write for it).
+// Learning curves of a training run (comap train writes the log and the figure).
 //
 // The log is a CSV file with a header line and one row per PPO update:
 //   update,return,coverage_pct,steps,policy_loss,value_loss,entropy,kl
-// Columns may come in any order and extra columns are ignored; every listed
-// column must be there and every value must be a finite number.
+// and optionally explained_variance. Columns may come in any order and extra
+// columns are ignored; every listed column must be there and every value must
+// be a finite number.
 
 #include <string>
 #include <vector>
@@ -23,10 +23,12 @@ struct LearningRow {
   double value_loss{0};
   double entropy{0};  ///< the policy's mean entropy, nats
   double kl{0};       ///< approximate KL between the old and the new policy
+  double explained_variance{0};  ///< of the returns by the critic (0 where the log has no such column)
 };
 
 struct LearningLog {
   std::vector<LearningRow> rows;
+  bool has_explained_variance{false};
 };
 
 /// Reads a learning log. Throws comap::Exception naming the file, and the line
@@ -35,7 +37,8 @@ struct LearningLog {
 LearningLog read_learning_log(const std::string& path);
 
 /// Six panels over updates: return, coverage, steps per episode, the policy
-/// and value losses, entropy and KL. Throws for an empty log.
+/// and value losses, entropy and KL; a seventh, the critic's explained
+/// variance, where the log has it. Throws for an empty log.
 Written write_learning_curves(const LearningLog& log, const std::string& title, const std::string& stem,
                               const FigureSize& size = {1500, 840});
 
