@@ -49,7 +49,7 @@ target_link_libraries(bench_environments PRIVATE comap::episode CLI11::CLI11)
 comap_warnings(bench_environments)
 
 add_executable(bench_neural bench_neural.cpp)
-target_link_libraries(bench_neural PRIVATE comap::neural comap::sim ${CMAKE_DL_LIBS})
+target_link_libraries(bench_neural PRIVATE comap::neural comap::sim)
 comap_warnings(bench_neural)
 
 find_package(benchmark REQUIRED)
@@ -62,5 +62,5 @@ target_link_libraries(bench_local_planner PRIVATE comap::planning comap::sim ben
 comap_warnings(bench_local_planner)
 
 add_executable(bench_neural_plan bench_neural_plan.cpp)
-target_link_libraries(bench_neural_plan PRIVATE comap::neural comap::sim comap::referee benchmark::benchmark ${CMAKE_DL_LIBS})
+target_link_libraries(bench_neural_plan PRIVATE comap::neural comap::sim comap::referee benchmark::benchmark)
 comap_warnings(bench_neural_plan)

@@ -6,7 +6,6 @@
 // float matrix product through the same libtorch, which tracks how fast this
 // shared machine's core and BLAS are at the moment.
 //   bench_neural [repeats]
-#include <dlfcn.h>
 #include <torch/utils.h>
 
 #include <ATen/core/grad_mode.h>
@@ -19,6 +18,7 @@
 #include "bench_util.hpp"
 #include "comap/neural/network.hpp"
 #include "comap/neural/policy.hpp"
+#include "comap/neural/threads.hpp"
 
 using namespace comap;
 using namespace comap::neural;
@@ -42,22 +42,12 @@ Timing time_it(int repeats, const std::function<void()>& f) {
   return {bench::median(cpu) * 1e3, bench::median(wall) * 1e3};
 }
 
-// libtorch's thread count does not reach OpenBLAS's own pool: set it too
-// where the BLAS in use is OpenBLAS.
-bool pin_openblas_to_one_thread() {
-  using SetThreads = void (*)(int);
-  auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-  if (set) set(1);
-  return set != nullptr;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   const int repeats = argc > 1 ? std::stoi(argv[1]) : 51;
-  torch::set_num_threads(1);
+  const bool openblas = use_threads(1);
   torch::set_num_interop_threads(1);
-  const bool openblas = pin_openblas_to_one_thread();
   torch::manual_seed(0);
   Actor actor;
   actor->eval();

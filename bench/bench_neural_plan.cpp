@@ -7,7 +7,6 @@
 // The actor's weights are seeded, not trained: they do not change the time.
 //   bench_neural_plan [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
-#include <dlfcn.h>
 #include <torch/torch.h>
 #include <unistd.h>
 
@@ -17,6 +16,7 @@
 #include "comap/neural/model_file.hpp"
 #include "comap/neural/planner.hpp"
 #include "comap/neural/policy.hpp"
+#include "comap/neural/threads.hpp"
 #include "comap/planning/observation.hpp"
 
 using namespace comap;
@@ -106,10 +106,8 @@ BENCHMARK(Part_assignment)->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
   // One core: libtorch's pool and OpenBLAS's own (which torch's count does not reach).
-  torch::set_num_threads(1);
+  neural::use_threads(1);
   torch::set_num_interop_threads(1);
-  using SetThreads = void (*)(int);
-  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

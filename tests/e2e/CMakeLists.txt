@@ -30,8 +30,13 @@ function(comap_cli_error name pattern)
   add_test(NAME cli.${name} COMMAND ${comap_cli} ${ARGN})
   set_tests_properties(cli.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${pattern}" LABELS e2e)
 endfunction()
-comap_cli_error(unknown_planner "unknown global planner 'oracle' \\(valid: nearest, greedy, vorseg, mtsp, coscan\\)"
+comap_cli_error(unknown_planner "unknown global planner 'oracle' \\(valid: nearest, greedy, vorseg, mtsp, coscan, neural\\)"
   eval --scene gibson-small:1 --planner greedy,oracle)
+comap_cli_error(neural_missing_model "model file '/nonexistent/x.pt' does not exist; expected an actor model written by comap"
+  eval --scene gibson-small:1 --planner neural --set planning.neural_model=/nonexistent/x.pt --out ${CMAKE_CURRENT_BINARY_DIR}/neural_missing)
+comap_cli_error(train_resume_without_run "config '/nonexistent/run/config.yaml': cannot open the file"
+  train --resume /nonexistent/run)
+comap_cli_error(train_out_and_resume "--out excludes --resume" train --out a --resume b)
 comap_cli_error(unknown_scene "unknown scene preset 'gibson-huge' \\(valid: gibson-small"
   eval --scene gibson-huge:1 --planner greedy)
 comap_cli_error(unreadable_scene "scene file '/nonexistent/map.yaml': no such file"

@@ -37,7 +37,7 @@ function(check_help what)
   endforeach()
 endfunction()
 
-set(planners "nearest, greedy, vorseg, mtsp, coscan")
+set(planners "nearest, greedy, vorseg, mtsp, coscan, neural")
 set(local_planners "fmm, ompl")
 set(scenes "gibson-small, gibson-middle, gibson-large, mp3d-small, mp3d-middle, mp3d-large")
 set(log_levels "trace, debug, info, warn, error or off")

@@ -16,6 +16,7 @@
 #include "comap/neural/model_file.hpp"
 #include "comap/neural/planner.hpp"
 #include "comap/neural/policy.hpp"
+#include "comap/neural/threads.hpp"
 #include "comap/plot/learning.hpp"
 #include "comap/sim/scene_source.hpp"
 #include "comap/training/ppo.hpp"
@@ -152,8 +153,8 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
   const Config& c = options_.config;
   // The episodes step on the environment pool while libtorch waits, and
   // libtorch runs while the pool waits: each may take every core in turn.
-  torch::set_num_threads(c.training.torch_threads > 0 ? c.training.torch_threads
-                                                      : static_cast<int>(std::max(1U, std::thread::hardware_concurrency())));
+  neural::use_threads(c.training.torch_threads > 0 ? c.training.torch_threads
+                                                  : static_cast<int>(std::max(1U, std::thread::hardware_concurrency())));
   scene_specs_ = training_scenes(c.training);
   for (const auto& spec : scene_specs_) scenes_.push_back(sim::resolve_scene(spec, c).build());
   torch::manual_seed(c.seed);

@@ -11,6 +11,7 @@
 #include "comap/core/result.hpp"
 #include "comap/neural/model_file.hpp"
 #include "comap/neural/policy.hpp"
+#include "comap/neural/threads.hpp"
 
 namespace comap::neural {
 
@@ -158,6 +159,10 @@ void register_neural_planner() {
   static std::once_flag once;
   std::call_once(once, [] {
     planning::register_global_planner("neural", planning::PlannerTraits{false, true, false}, [](const Config& c) {
+      // A plan is small work and the programs that build planners by name run
+      // several episodes or services side by side: one thread each, for
+      // libtorch and OpenBLAS alike (threads.hpp).
+      use_threads(1);
       return std::make_unique<NeuralPlanner>(NeuralPlannerOptions::from(c));
     });
   });
