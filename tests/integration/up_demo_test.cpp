@@ -114,5 +114,20 @@ TEST_F(UpAndDemo, RunTheSameEpisodeInLockstepAndInProcess) {
   EXPECT_EQ(lockstep_up.reason, in_process.reason);
 }
 
+// The planning service runs the learned planner (the shipped model) and plans
+// what the in-process episode plans.
+TEST_F(UpAndDemo, TheNeuralPlannerRunsTheSameEpisodeOverDdsAsInProcess) {
+  common_ = {"--scene", "gibson-small:2", "--planner", "neural", "--seed", "4", "--max-steps", "120"};
+  const Ending in_process = demo("neural-inproc", {"--inproc"});
+  const Ending over_dds = demo("neural", {});
+  std::printf("comap demo --planner neural --inproc: %d steps, %.6f %% (%s); over DDS: %d steps, %.6f %% (%s)\n",
+              in_process.steps, in_process.coverage_pct, in_process.reason.c_str(), over_dds.steps,
+              over_dds.coverage_pct, over_dds.reason.c_str());
+  ASSERT_GT(in_process.steps, 0);
+  EXPECT_EQ(over_dds.steps, in_process.steps);
+  EXPECT_EQ(over_dds.coverage_pct, in_process.coverage_pct);
+  EXPECT_EQ(over_dds.reason, in_process.reason);
+}
+
 }  // namespace
 }  // namespace comap

@@ -65,6 +65,23 @@ TEST(Environment, ResetGivesTheEpisodeAFreshOneGives) {
   expect_same_episode(ep.run(), first);
 }
 
+TEST(Environment, TheTrajectoryGridHoldsEveryPoseAndStartsEmptyAfterAReset) {
+  Episode ep(small_scene(), options("coscan", 3, 80));
+  const EpisodeResult r = ep.run();
+  const auto& t = ep.trajectory();
+  ASSERT_EQ(t.geometry(), ep.map().geometry());
+  std::size_t marked = 0;
+  for (const auto v : t.data()) marked += v;
+  for (const auto& robot : r.robot_records)
+    for (const Pose2& p : robot.trajectory) ASSERT_EQ(t[t.geometry().world_to_cell(p.translation())], 1);
+  // Each robot moved: its path marks many cells (a pose every 6.5 cm, a cell every 10 cm).
+  EXPECT_GT(marked, r.robot_records[0].trajectory.size() / 4);
+  ep.reset(4);
+  std::size_t after_reset = 0;
+  for (const auto v : ep.trajectory().data()) after_reset += v;
+  EXPECT_LE(after_reset, 3u * 1u) << "only the spawn cells";
+}
+
 TEST(Environment, DecisionsPlayTheEpisodeRunPlays) {
   const auto planner = planning::make_global_planner("coscan");
   Episode ep(small_scene(), options("coscan", 4, 200));
