@@ -148,7 +148,18 @@ std::vector<planning::Assignment> NeuralPlanner::plan_all(const std::vector<cons
       for (int r = 0; r < graphs[k].robot_count(); ++r) choices.back().push_back(static_cast<int>(a[0][r]));
     }
   } else {
-    choices = choose_deterministic(logits, batch);
+    // A deterministic policy that picks a robot's own cell is stuck for good:
+    // the robot stays, the input stays, the choice stays. The cell remains a
+    // node of the graph (the network sees it), but not a goal for that robot.
+    GraphBatch held = batch;
+    held.unreachable = batch.unreachable.clone();
+    auto blocked = held.unreachable.accessor<bool, 3>();
+    for (std::size_t k = 0; k < graphs.size(); ++k)
+      for (int r = 0; r < graphs[k].robot_count(); ++r)
+        for (int f = 0; f < graphs[k].frontier_count(); ++f)
+          if (graphs[k].frontiers[f].row == graphs[k].robots[r].row && graphs[k].frontiers[f].col == graphs[k].robots[r].col)
+            blocked[static_cast<int64_t>(k)][r][f] = true;
+    choices = choose_deterministic(logits, held);
   }
   for (std::size_t k = 0; k < planned.size(); ++k)
     out[planned[k]] = assignment_of(*inputs[planned[k]], observations[k], choices[k]);

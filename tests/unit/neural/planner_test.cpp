@@ -91,6 +91,21 @@ TEST_F(NeuralPlannerTest, EveryRobotGetsAGoalFromASavedModel) {
   }
 }
 
+TEST_F(NeuralPlannerTest, TheDeterministicModeNeverKeepsARobotWhereItStands) {
+  // Without the rule, one robot of these 18 is told to stay (seen when the rule was taken out).
+  for (const std::uint64_t seed : {1, 2, 3, 4, 5, 6}) {
+    const NeuralPlanner planner(options());
+    const auto in = input(seed);
+    const auto ob = planning::make_observation(in);
+    const auto a = planner.plan(in);
+    for (std::size_t r = 0; r < in.robots.size(); ++r) {
+      ASSERT_TRUE(a.goals[r]);
+      const Point2 own = ob.goal_of(in.static_map.geometry(), ob.robot_nodes[r].cell);
+      EXPECT_GT((*a.goals[r] - own).norm(), 1e-9) << "spawn seed " << seed << ", robot " << r << " told to stay";
+    }
+  }
+}
+
 TEST_F(NeuralPlannerTest, OneBatchedPlanForManyInputsEqualsAPlanForEach) {
   for (const bool sample : {false, true}) {
     const NeuralPlanner planner(options(sample));
