@@ -398,6 +398,7 @@ void Trainer::append_log(const UpdateRecord& r) const {
 
 void Trainer::run(const std::function<bool()>& stop) {
   const TrainingConfig& t = options_.config.training;
+  if (updates_ >= t.updates) save_checkpoint();  // nothing to do: the weights as they are (0 updates: the initial ones)
   while (updates_ < t.updates) {
     update();
     const bool stopping = stop && stop();
@@ -436,7 +437,7 @@ void Trainer::save_checkpoint() const {
   std::filesystem::rename(tmp, file, ec);
   if (ec) throw Exception(ErrorCode::kIoError, checkpoint_name(file) + " could not be written: " + ec.message());
   neural::save_actor(actor_, dir / "model.pt");
-  if (!log_.empty() || updates_ > 0) {
+  if (updates_ > 0) {
     try {
       const auto log = plot::read_learning_log((dir / "log.csv").string());
       plot::write_learning_curves(log, "training " + dir.filename().string(), (dir / "learning_curves").string());

@@ -80,8 +80,9 @@ class Trainer final {
   /// One round of episodes and one PPO update.
   UpdateRecord update();
   /// Updates until training.updates are done, a checkpoint every
-  /// training.checkpoint_every and after the last; `stop` (may be empty) is
-  /// asked between updates, and a stop also checkpoints.
+  /// training.checkpoint_every and after the last (with none to do, one of
+  /// the weights as they are: training.updates 0 writes the initial model);
+  /// `stop` (may be empty) is asked between updates, and a stop also checkpoints.
   void run(const std::function<bool()>& stop = nullptr);
   /// checkpoint.pt and model.pt, each through a temporary file renamed into place.
   void save_checkpoint() const;
