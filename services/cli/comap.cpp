@@ -40,7 +40,7 @@
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
 #include "comap/episode/figures.hpp"
-#include "comap/neural/planner.hpp"
+#include "comap/neural/register.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"

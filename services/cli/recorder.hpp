@@ -30,6 +30,9 @@ class Recorder final {
   /// The last sim/episode sample, once one came.
   const std::optional<msg::EpisodeStatus>& status() const { return status_; }
   bool done() const { return status_ && status_->done(); }
+  /// Whether a planner status came in: from then on the planner it came from
+  /// is the one followed.
+  bool heard_planner() const { return planner_status_.has_value(); }
 
   /// The result so far (final once done()). `planner` and `seed` are for the record.
   episode::EpisodeResult result(const std::string& planner, std::uint64_t seed) const;

@@ -714,8 +714,11 @@ TEST(Services, AStrangersBadSamplesOnEveryTopicChangeNothingAndAreCountedByReaso
   Stranger stranger(run.domain());
   run.start_all("gibson-middle:1", seed, "coscan");
   ASSERT_TRUE(stranger.matched(30s));
-  // The services follow the simulator and the planner they heard first: let them.
-  ASSERT_TRUE(run.wait([&] { return run.step() >= 3; }, 60s));
+  // The services (and this test's recorder) follow the simulator and the
+  // planner they heard first: let them. The stranger's samples arrive in
+  // process at once, the services' over UDP: under load a recorder that had
+  // not yet heard the planner's status followed the stranger.
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 3 && run.recorder().heard_planner(); }, 60s));
   for (int round = 0; round < 5 && !run.recorder().done(); ++round) {
     send_bad_samples(stranger, std::max(run.step(), 0));
     run.recorder().poll();

@@ -22,7 +22,7 @@
 #include "comap/msg/planPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
-#include "comap/neural/planner.hpp"
+#include "comap/neural/register.hpp"
 #include "comap/planning/fleet_planner.hpp"
 #include "comap/planning/global_planner.hpp"
 #include "comap/planning/local_planner.hpp"

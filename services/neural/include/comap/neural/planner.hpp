@@ -3,8 +3,8 @@
 // each planning input, its goals chosen by a linear assignment on the policy's
 // logits (deterministic, the default; a robot's own cell is never its goal
 // there, or it would stay for good) or drawn from the policy (the authors'
-// evaluation, every candidate node allowed). Registered by register_neural_planner(), which the programs
-// that may run it call at start: libtorch stays out of comap::planning.
+// evaluation, every candidate node allowed). Registered by register_neural_planner() (register.hpp),
+// which the programs that may run it call at start: libtorch stays out of comap::planning.
 //
 // The planner never runs an untrained network by accident: it is built from a
 // model file, and a missing or incompatible file is an error naming it.
@@ -15,6 +15,7 @@
 
 #include "comap/core/config.hpp"
 #include "comap/neural/network.hpp"
+#include "comap/neural/register.hpp"
 #include "comap/planning/global_planner.hpp"
 #include "comap/planning/observation.hpp"
 
@@ -67,9 +68,5 @@ class NeuralPlanner final : public planning::GlobalPlanner {
   /// weights (network.hpp), so plans on several threads may share it.
   mutable Actor actor_;
 };
-
-/// Registers "neural" (needs weights; stochastic only when sampling is the
-/// config's choice); a second call does nothing.
-void register_neural_planner();
 
 }  // namespace comap::neural
