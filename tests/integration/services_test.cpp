@@ -475,15 +475,19 @@ TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
   ServiceRun run("bad-input", config_with_seed(seed), true);
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
   dds::Reader<msg::ServiceHealthPubSubType> health(run.participant(), t::kHealth, t::presence());
-  run.start_all("gibson-middle:1", seed, "greedy", {"--max-steps", "120"});
-  ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s));
-
+  // The planner takes poses only while an episode goes on: bad samples that
+  // arrive as the run ends stay unread. So the writers exist (and match)
+  // before the run is far along, and the horizon lies well after the samples
+  // (with writers made at step 10 and 120 steps, the planner counted 0 or 2
+  // of its 3 in 2 of 3 runs).
   dds::Writer<msg::DepthFramePubSubType> depth(run.participant(), t::kDepth, t::sensors(false));
   dds::Writer<msg::RobotPosePubSubType> poses(run.participant(), t::kPose, t::poses(false));
   dds::Writer<msg::ActionCommandPubSubType> actions(run.participant(), t::kActions, t::steps());
-  ASSERT_TRUE(depth.wait_for_readers(1, 10s));
-  ASSERT_TRUE(poses.wait_for_readers(2, 10s));  // the planner and the recorder
-  ASSERT_TRUE(actions.wait_for_readers(1, 10s));
+  run.start_all("gibson-middle:1", seed, "greedy", {"--max-steps", "400"});
+  ASSERT_TRUE(depth.wait_for_readers(1, 30s));
+  ASSERT_TRUE(poses.wait_for_readers(2, 30s));  // the planner and the recorder
+  ASSERT_TRUE(actions.wait_for_readers(1, 30s));
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s));
   msg::DepthFrame nan_pose;
   nan_pose.robot_id("robot_0");
   nan_pose.step(static_cast<std::uint32_t>(run.step() + 1));
