@@ -3,8 +3,9 @@
 // each planning input, its goals chosen by a linear assignment on the policy's
 // logits (deterministic, the default; a robot's own cell is never its goal
 // there, or it would stay for good) or drawn from the policy (the authors'
-// evaluation, every candidate node allowed). Registered by register_neural_planner() (register.hpp),
-// which the programs that may run it call at start: libtorch stays out of comap::planning.
+// evaluation, every candidate node allowed). Registered by
+// register_neural_planner() (register.hpp), which the programs that may run
+// it call at start: libtorch stays out of comap::planning.
 //
 // The planner never runs an untrained network by accident: it is built from a
 // model file, and a missing or incompatible file is an error naming it.
