@@ -80,12 +80,20 @@ void Part_observation(benchmark::State& state) {
 }
 BENCHMARK(Part_observation)->Unit(benchmark::kMillisecond);
 
+/// The prepared input's graph as a batch of one, and the seeded actor.
+struct Network {
+  neural::GraphBatch batch = neural::make_batch({neural::graph_of(planning::make_observation(input()))});
+  neural::Actor actor = [] {
+    torch::manual_seed(1);
+    return neural::Actor();
+  }();
+};
+
 void Part_network_forward(benchmark::State& state) {
-  const auto batch = neural::make_batch({neural::graph_of(planning::make_observation(input()))});
-  torch::manual_seed(1);
-  neural::Actor actor;
+  Network n;
+  const auto& batch = n.batch;
   c10::InferenceMode inference;
-  for (auto _ : state) benchmark::DoNotOptimize(actor->forward(batch).logits);
+  for (auto _ : state) benchmark::DoNotOptimize(n.actor->forward(batch).logits);
   state.counters["robots"] = static_cast<double>(batch.robots.size(1));
   state.counters["frontier_nodes"] = static_cast<double>(batch.frontiers.size(1));
   state.counters["history_nodes"] = static_cast<double>(batch.history_robots.size(1) + batch.history_goals.size(1));
@@ -93,12 +101,10 @@ void Part_network_forward(benchmark::State& state) {
 BENCHMARK(Part_network_forward)->Unit(benchmark::kMillisecond);
 
 void Part_assignment(benchmark::State& state) {
-  const auto batch = neural::make_batch({neural::graph_of(planning::make_observation(input()))});
-  torch::manual_seed(1);
-  neural::Actor actor;
+  Network n;
   c10::InferenceMode inference;
-  const auto logits = actor->forward(batch).logits;
-  for (auto _ : state) benchmark::DoNotOptimize(neural::choose_deterministic(logits, batch));
+  const auto logits = n.actor->forward(n.batch).logits;
+  for (auto _ : state) benchmark::DoNotOptimize(neural::choose_deterministic(logits, n.batch));
 }
 BENCHMARK(Part_assignment)->Unit(benchmark::kMillisecond);
 

@@ -4,7 +4,7 @@
 # every other stay torch-free (graph.hpp is torch-free too).
 
 comap_add_library(neural
-  SOURCES src/graph.cpp src/network.cpp src/policy.cpp src/model_file.cpp src/planner.cpp src/threads.cpp
+  SOURCES src/graph.cpp src/network.cpp src/policy.cpp src/model_file.cpp src/planner.cpp src/threads.cpp src/archive.cpp
   PUBLIC_DEPS comap::core comap::planning ${TORCH_LIBRARIES}
   PRIVATE_DEPS ${CMAKE_DL_LIBS})
 target_compile_definitions(comap_neural PRIVATE COMAP_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

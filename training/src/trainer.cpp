@@ -1,18 +1,15 @@
 #include "comap/training/trainer.hpp"
 
-#include <torch/serialize/input-archive.h>
-#include <torch/serialize/output-archive.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <sstream>
-#include <system_error>
 #include <thread>
 
 #include "comap/core/result.hpp"
 #include "comap/core/rng.hpp"
+#include "comap/neural/archive.hpp"
 #include "comap/neural/model_file.hpp"
 #include "comap/neural/planner.hpp"
 #include "comap/neural/policy.hpp"
@@ -238,8 +235,10 @@ Trainer::Rollout Trainer::collect(int u) {
           // Cut by the horizon: the return goes on, estimated by the critic from where the episode stopped.
           std::vector<planning::RobotInput> robots;
           for (const RobotId& id : envs[k].sim().robot_ids()) robots.push_back({id, envs[k].sim().robot(id)->pose});
-          const auto input = planning::prepare_planning_input(envs[k].map(), std::move(robots),
-                                                              {c.robot.radius_m, c.mapping, {}, 0.5});
+          planning::PrepareOptions prep;
+          prep.robot_radius_m = c.robot.radius_m;
+          prep.mapping = c.mapping;
+          const auto input = planning::prepare_planning_input(envs[k].map(), std::move(robots), prep);
           const auto ob = planning::make_observation(input, {envs[k].trajectory(), &envs[k].scene().explorable},
                                                      obs_options);
           trace.bootstrap = critic_->forward(critic_channels(ob).unsqueeze(0)).item<float>();
@@ -426,16 +425,7 @@ void Trainer::save_checkpoint() const {
   archive.write("actor_optimizer", actor_opt);
   archive.write("critic_optimizer", critic_opt);
   const auto file = dir / "checkpoint.pt";
-  auto tmp = file;
-  tmp += ".tmp";
-  try {
-    archive.save_to(tmp.string());
-  } catch (const c10::Error& e) {
-    throw Exception(ErrorCode::kIoError, checkpoint_name(file) + " could not be written: " + e.what_without_backtrace());
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) throw Exception(ErrorCode::kIoError, checkpoint_name(file) + " could not be written: " + ec.message());
+  neural::save_archive(archive, file, checkpoint_name(file));
   neural::save_actor(actor_, dir / "model.pt");
   if (updates_ > 0) {
     try {
@@ -448,17 +438,8 @@ void Trainer::save_checkpoint() const {
 }
 
 void Trainer::load_checkpoint(const std::filesystem::path& file) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec))
-    throw Exception(ErrorCode::kNotFound, checkpoint_name(file) + " does not exist; expected a training run directory "
-                                                                  "written by comap train");
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(file.string());
-  } catch (const c10::Error& e) {
-    throw Exception(ErrorCode::kParseError, checkpoint_name(file) + " is not a readable archive (truncated?): " +
-                                                std::string(e.what_without_backtrace()).substr(0, 200));
-  }
+  torch::serialize::InputArchive archive =
+      neural::load_archive(file, checkpoint_name(file), "a training run directory written by comap train", "checkpoint");
   c10::IValue format, version, architecture, critic_name, updates, steps, wall;
   if (!archive.try_read("comap_format", format) || !format.isString() || format.toStringRef() != kCheckpointFormat ||
       !archive.try_read("comap_format_version", version) || !version.isInt())
@@ -489,7 +470,7 @@ void Trainer::load_checkpoint(const std::filesystem::path& file) {
     critic_optimizer_->load(critic_opt);
   } catch (const c10::Error& e) {
     throw Exception(ErrorCode::kParseError, checkpoint_name(file) + ": its weights or optimiser state do not fit: " +
-                                                std::string(e.what_without_backtrace()).substr(0, 200));
+                                                neural::first_line(e.what_without_backtrace()));
   }
   updates_ = static_cast<int>(updates.toInt());
   total_env_steps_ = steps.toInt();

@@ -1,11 +1,7 @@
 #include "comap/neural/model_file.hpp"
 
-#include <torch/serialize/input-archive.h>
-#include <torch/serialize/output-archive.h>
-
-#include <system_error>
-
 #include "comap/core/result.hpp"
+#include "comap/neural/archive.hpp"
 
 namespace comap::neural {
 
@@ -17,21 +13,8 @@ constexpr const char* kArchitectureKey = "comap_architecture";
 
 std::string quoted(const std::filesystem::path& file) { return "model file '" + file.string() + "'"; }
 
-std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
-
 torch::serialize::InputArchive open_archive(const std::filesystem::path& file) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec))
-    throw Exception(ErrorCode::kNotFound, quoted(file) + " does not exist; expected an actor model written by comap "
-                                                          "(save_actor)");
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(file.string());
-  } catch (const c10::Error& e) {
-    throw Exception(ErrorCode::kParseError, quoted(file) + " is not a readable model archive (truncated or another "
-                                                           "kind of file?): " + first_line(e.what_without_backtrace()));
-  }
-  return archive;
+  return load_archive(file, quoted(file), "an actor model written by comap (save_actor)", "model archive");
 }
 
 ModelFileHeader header_of(torch::serialize::InputArchive& archive, const std::filesystem::path& file) {
@@ -52,16 +35,7 @@ void save_actor(const Actor& actor, const std::filesystem::path& file) {
   archive.write(kVersionKey, c10::IValue(kModelFormatVersion));
   archive.write(kArchitectureKey, c10::IValue(actor->config().architecture()));
   actor->save(archive);
-  auto tmp = file;
-  tmp += ".tmp";
-  try {
-    archive.save_to(tmp.string());
-  } catch (const c10::Error& e) {
-    throw Exception(ErrorCode::kIoError, quoted(file) + " could not be written: " + first_line(e.what_without_backtrace()));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) throw Exception(ErrorCode::kIoError, quoted(file) + " could not be written: " + ec.message());
+  save_archive(archive, file, quoted(file));
 }
 
 ModelFileHeader read_model_header(const std::filesystem::path& file) {
