@@ -10,7 +10,8 @@
 namespace comap::planning {
 namespace {
 
-constexpr float kClosed = -1.0f;       // key of a frozen or blocked cell
+constexpr std::int32_t kClosed = -1;   // key of a frozen or blocked cell
+constexpr std::int32_t kUnqueued = std::numeric_limits<std::int32_t>::max();
 constexpr float kBucketWidth = 0.25f;  // cells
 constexpr int kRing = 16;              // buckets alive at once: keys run at most one cell ahead of the front
 constexpr int kPad = 2;                // blocked border cells: the second-order stencil reaches two cells out
@@ -23,11 +24,12 @@ constexpr int kPad = 2;                // blocked border cells: the second-order
 struct Axis {
   float weight, value, step;  // step: the one-axis answer's distance past value, 1 / sqrt(weight)
 };
-inline Axis axis(const float* value, std::size_t j, std::ptrdiff_t step) {
-  const float lo = value[j - step], hi = value[j + step];
+template <class Node>
+inline Axis axis(const Node* node, std::size_t j, std::ptrdiff_t step) {
+  const float lo = node[j - step].value, hi = node[j + step].value;
   const bool low_side = lo <= hi;
   const float v1 = low_side ? lo : hi;
-  const float v2 = value[low_side ? j - 2 * step : j + 2 * step];
+  const float v2 = node[low_side ? j - 2 * step : j + 2 * step].value;
   const bool second = (v2 <= v1) & (v2 < kUnreachable);
   return {second ? 2.25f : 1.0f, second ? (4.0f * v1 - v2) * (1.0f / 3.0f) : v1, second ? 2.0f / 3.0f : 1.0f};
 }
@@ -83,64 +85,59 @@ bool FastMarching::march(const GridMap<std::uint8_t>& passable, const std::vecto
   else out.fill(kUnreachable);
   if (x1 < 0) return true;  // nothing passable and no source
 
-  // Two arrays carry the whole state: key holds the bucket key of a cell
-  // waiting in the queue (kUnreachable before it is queued, kClosed once it
-  // is frozen or where it is blocked); value holds the frozen distance
-  // (kUnreachable until frozen, and on blocked cells), which is all the
-  // stencils read.
+  // One array carries the whole state, a cell's two words side by side (a
+  // stencil reads a neighbour's value where the queue reads its key): value
+  // is the frozen distance (kUnreachable until frozen, and on blocked
+  // cells), all the stencils read; key is the bucket a cell waits in
+  // (kUnqueued before it is queued, kClosed once it is frozen or where it is
+  // blocked).
   const int w = x1 - x0 + 1, h = y1 - y0 + 1, pw = w + 2 * kPad;
   const std::size_t n = static_cast<std::size_t>(pw) * (h + 2 * kPad);
-  key_.assign(n, kClosed);
-  value_.assign(n, kUnreachable);
+  nodes_.assign(n, Node{kUnreachable, kClosed});
   for (int y = 0; y < h; ++y) {
-    float* row = key_.data() + static_cast<std::size_t>(y + kPad) * pw + kPad;
+    Node* row = nodes_.data() + static_cast<std::size_t>(y + kPad) * pw + kPad;
     const std::uint8_t* src = pass + static_cast<std::size_t>(y + y0) * g.width + x0;
-    for (int x = 0; x < w; ++x) row[x] = src[x] ? kUnreachable : kClosed;
+    for (int x = 0; x < w; ++x) row[x].key = src[x] ? kUnqueued : kClosed;
   }
   buckets_.resize(kRing);
   for (auto& b : buckets_) b.size = 0;
   const float max_cells = std::isfinite(max_distance_m) ? max_distance_m / static_cast<float>(g.resolution) : kUnreachable;
 
-  float* const key = key_.data();
-  float* const value = value_.data();
-  std::int64_t base = 0;  // bucket number of the ring's current slot
-  auto bucket_of = [&](float v) {
-    return std::max<std::int64_t>(base, static_cast<std::int64_t>(std::min(v, 1e9f) * (1.0f / kBucketWidth)));
-  };
+  Node* const node = nodes_.data();
+  std::int32_t base = 0;  // bucket number of the ring's current slot
 
-  // The queue's order: a cell waits with the key "its least frozen
+  // The queue's order: a cell waits in the bucket of "its least frozen
   // neighbour's distance plus one cell", and its distance is solved once,
-  // when its bucket comes, from the neighbours frozen by then. The key bounds
-  // the distance from above (it is the one-axis answer's bound) and runs
-  // ahead of it by about the same amount along a front, so neighbours still
-  // freeze in the order of their distances while every cell is solved once
-  // instead of at each neighbour's freezing.
-  auto queue = [&](std::size_t j, float k_value) __attribute__((always_inline)) {
-    const float old = key[j];
-    if (old == kClosed) return;
-    const std::int64_t k = bucket_of(k_value);
-    if (old != kUnreachable && k >= bucket_of(old)) return;  // queued no later already
-    key[j] = k_value;
-    Bucket& b = buckets_[k & (kRing - 1)];
+  // when its bucket comes, from the neighbours frozen by then. That key
+  // bounds the distance from above (it is the one-axis answer's bound) and
+  // runs ahead of it by about the same amount along a front, so neighbours
+  // still freeze in the order of their distances while every cell is solved
+  // once instead of at each neighbour's freezing. A cell already waiting in
+  // a bucket no later stays there; kClosed (-1) is below every bucket and
+  // kUnqueued above, so one comparison covers all three cases.
+  auto queue = [&](std::size_t j, std::int32_t k) __attribute__((always_inline)) {
+    if (node[j].key <= k) return;
+    node[j].key = k;
+    Bucket& b = buckets_[static_cast<std::size_t>(k & (kRing - 1))];
     if (b.size == b.slots.size()) b.slots.resize(std::max<std::size_t>(64, 2 * b.size));
     b.slots[b.size++] = static_cast<std::uint32_t>(j);
   };
   auto freeze = [&](std::size_t i, float v) __attribute__((always_inline)) {
-    key[i] = kClosed;
-    value[i] = v;
-    queue(i + 1, v + 1.0f);
-    queue(i - 1, v + 1.0f);
-    queue(i + pw, v + 1.0f);
-    queue(i - pw, v + 1.0f);
+    node[i].key = kClosed;
+    node[i].value = v;
+    const std::int32_t k = std::max(base, static_cast<std::int32_t>(std::min(v + 1.0f, 1e8f) * (1.0f / kBucketWidth)));
+    queue(i + 1, k);
+    queue(i - 1, k);
+    queue(i + pw, k);
+    queue(i - pw, k);
   };
 
   std::vector<std::size_t> seeds;
   for (const Cell& s : sources) {
     if (!g.contains(s)) continue;
     const std::size_t i = static_cast<std::size_t>(s.y - y0 + kPad) * pw + s.x - x0 + kPad;
-    if (value[i] == 0.0f) continue;  // listed twice
-    key[i] = kClosed;
-    value[i] = 0.0f;
+    if (node[i].value == 0.0f) continue;  // listed twice
+    node[i] = Node{0.0f, kClosed};
     seeds.push_back(i);
   }
   // The targets still to freeze: open cells of the box not yet frozen (the
@@ -151,12 +148,12 @@ bool FastMarching::march(const GridMap<std::uint8_t>& passable, const std::vecto
     for (const Cell& t : *targets) {
       if (t.x < x0 || t.x > x1 || t.y < y0 || t.y > y1) continue;
       const std::size_t i = static_cast<std::size_t>(t.y - y0 + kPad) * pw + t.x - x0 + kPad;
-      if (key[i] == kClosed || target_[i]) continue;
+      if (node[i].key == kClosed || target_[i]) continue;
       target_[i] = 1;
       ++waiting;
     }
     if (waiting == 0) {
-      write_out(out, value, x0, y0, w, h, pw, max_distance_m);
+      write_out(out, x0, y0, w, h, pw, max_distance_m);
       return false;
     }
   }
@@ -165,40 +162,39 @@ bool FastMarching::march(const GridMap<std::uint8_t>& passable, const std::vecto
   // Freeze bucket by bucket; within a bucket, in the order cells arrived.
   // Keys run up to one cell ahead of distances, hence the limit's extra cell.
   for (int empty = 0; empty < kRing; ++base) {
-    Bucket& bucket = buckets_[base & (kRing - 1)];
+    Bucket& bucket = buckets_[static_cast<std::size_t>(base & (kRing - 1))];
     if (bucket.size == 0) {
       ++empty;
       continue;
     }
     empty = 0;
-    if (base * kBucketWidth > max_cells + 1.0f) break;
+    if (static_cast<float>(base) * kBucketWidth > max_cells + 1.0f) break;
     for (std::size_t q = 0; q < bucket.size; ++q) {
       const std::size_t i = bucket.slots[q];
-      if (key[i] == kClosed) continue;  // frozen through an earlier entry
-      freeze(i, solve_quadratic(axis(value, i, 1), axis(value, i, pw)));
+      if (node[i].key == kClosed) continue;  // frozen through an earlier entry
+      freeze(i, solve_quadratic(axis(node, i, 1), axis(node, i, pw)));
       // Stopping here changes no frozen value: each was computed from cells
       // frozen before it, and the rest of the march only freezes others.
       if (waiting && target_[i] && --waiting == 0) {
-        write_out(out, value, x0, y0, w, h, pw, max_distance_m);
+        write_out(out, x0, y0, w, h, pw, max_distance_m);
         return false;
       }
     }
     bucket.size = 0;
   }
 
-  write_out(out, value, x0, y0, w, h, pw, max_distance_m);
+  write_out(out, x0, y0, w, h, pw, max_distance_m);
   return true;
 }
 
-void FastMarching::write_out(GridMap<float>& out, const float* value, int x0, int y0, int w, int h, int pw,
-                             float max_distance_m) const {
+void FastMarching::write_out(GridMap<float>& out, int x0, int y0, int w, int h, int pw, float max_distance_m) const {
   const auto& g = out.geometry();
   float* o = out.data().data();
   const float res = static_cast<float>(g.resolution);
   for (int y = 0; y < h; ++y) {
-    const float* src = value + static_cast<std::size_t>(y + kPad) * pw + kPad;
+    const Node* src = nodes_.data() + static_cast<std::size_t>(y + kPad) * pw + kPad;
     float* dst = o + static_cast<std::size_t>(y + y0) * g.width + x0;
-    for (int x = 0; x < w; ++x) dst[x] = src[x] * res;  // unreached and blocked stay infinite
+    for (int x = 0; x < w; ++x) dst[x] = src[x].value * res;  // unreached and blocked stay infinite
   }
   if (std::isfinite(max_distance_m)) {
     const float max_m = max_distance_m / res * res * 1.0001f;  // the second-order update's rounding stays inside

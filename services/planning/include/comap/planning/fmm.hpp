@@ -54,11 +54,15 @@ class FastMarching {
  private:
   bool march(const GridMap<std::uint8_t>& passable, const std::vector<Cell>& sources, GridMap<float>& out,
              float max_distance_m, const std::vector<Cell>* targets);
-  void write_out(GridMap<float>& out, const float* value, int x0, int y0, int w, int h, int pw,
-                 float max_distance_m) const;
+  void write_out(GridMap<float>& out, int x0, int y0, int w, int h, int pw, float max_distance_m) const;
+
+  struct Node {
+    float value;        // the frozen distance in cells
+    std::int32_t key;   // the bucket it waits in
+  };
 
   std::vector<std::uint8_t> target_;  // over the same padded box: 1 on targets not yet frozen
-  std::vector<float> key_, value_;  // queue keys and frozen distances over the bounding box, padded by blocked cells
+  std::vector<Node> nodes_;  // over the bounding box, padded by blocked cells
   struct Bucket {
     std::vector<std::uint32_t> slots;  // grown, never shrunk: the first `size` are queued cells
     std::size_t size = 0;
