@@ -40,6 +40,13 @@ const neural::NeuralPlanner& planner() {
   return *p;
 }
 
+// The preparation a planner gets in an episode: fields marched to its horizon.
+planning::PrepareOptions preparation_for(const planning::GlobalPlanner& p) {
+  planning::PrepareOptions o;
+  o.field_horizon_m = p.field_horizon_m();
+  return o;
+}
+
 const planning::PlanningInput& input() {
   static const auto in = planning::prepare_planning_input(half_explored(3).map, half_explored(3).robots);
   return in;
@@ -47,7 +54,8 @@ const planning::PlanningInput& input() {
 
 void Neural_whole_plan(benchmark::State& state) {
   const auto& f = half_explored(3);
-  for (auto _ : state) benchmark::DoNotOptimize(planner().plan(planning::prepare_planning_input(f.map, f.robots)));
+  const auto prep = preparation_for(planner());
+  for (auto _ : state) benchmark::DoNotOptimize(planner().plan(planning::prepare_planning_input(f.map, f.robots, prep)));
 }
 BENCHMARK(Neural_whole_plan)->Unit(benchmark::kMillisecond);
 
@@ -60,9 +68,17 @@ BENCHMARK(Coscan_whole_plan)->Unit(benchmark::kMillisecond);
 
 void Part_prepare(benchmark::State& state) {
   const auto& f = half_explored(3);
-  for (auto _ : state) benchmark::DoNotOptimize(planning::prepare_planning_input(f.map, f.robots));
+  const auto prep = preparation_for(planner());
+  for (auto _ : state) benchmark::DoNotOptimize(planning::prepare_planning_input(f.map, f.robots, prep));
 }
 BENCHMARK(Part_prepare)->Unit(benchmark::kMillisecond);
+
+// CoScan compares every robot with every frontier node: its fields are whole.
+void Part_prepare_whole_fields(benchmark::State& state) {
+  const auto& f = half_explored(3);
+  for (auto _ : state) benchmark::DoNotOptimize(planning::prepare_planning_input(f.map, f.robots));
+}
+BENCHMARK(Part_prepare_whole_fields)->Unit(benchmark::kMillisecond);
 
 void Neural_plan_prepared(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(planner().plan(input()));

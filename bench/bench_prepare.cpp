@@ -26,6 +26,16 @@ void Prepare(benchmark::State& state) {
 }
 BENCHMARK(Prepare)->Arg(3)->Arg(16)->Unit(benchmark::kMillisecond);
 
+// For the planner "neural": the fields marched to the 20.02 m its observation
+// reads (planning::field_horizon_m), against Prepare/3's whole fields.
+void Prepare_to_the_neural_horizon(benchmark::State& state) {
+  const auto& f = half_explored(3);
+  planning::PrepareOptions prep;
+  prep.field_horizon_m = planning::field_horizon_m({});
+  for (auto _ : state) benchmark::DoNotOptimize(planning::prepare_planning_input(f.map, f.robots, prep));
+}
+BENCHMARK(Prepare_to_the_neural_horizon)->Unit(benchmark::kMillisecond);
+
 void PrepareAndObserve(benchmark::State& state) {
   const auto& f = half_explored(static_cast<int>(state.range(0)));
   for (auto _ : state) {

@@ -165,7 +165,10 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
                                                            torch::optim::AdamOptions(t.critic_lr).eps(t.adam_eps));
   episode::EpisodeOptions eo;
   eo.config = c;
-  eo.global_planner = "nearest";  // never asked: the trainer answers every decision itself
+  // Never asked to plan (the trainer answers every decision itself), the
+  // policy being trained tells the episodes how far its observation reads the
+  // distance fields, so that they are marched no farther.
+  eo.planner = std::make_shared<neural::NeuralPlanner>(actor_, neural::NeuralPlannerOptions::from(c));
   eo.max_steps = t.max_steps;
   std::vector<std::uint64_t> seeds(static_cast<std::size_t>(t.environments));
   for (std::size_t k = 0; k < seeds.size(); ++k) seeds[k] = c.seed + k;

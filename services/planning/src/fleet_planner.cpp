@@ -123,6 +123,7 @@ Result<StepStart> FleetPlanner::begin_step(const OccupancyMap& map, const std::v
   std::vector<RobotInput> inputs;
   for (const RobotStatus& s : robots) inputs.push_back({s.id, s.pose});
   PrepareOptions prep{options_.config.robot.radius_m, options_.config.mapping, given_up_};
+  prep.field_horizon_m = planner_->field_horizon_m();
   PlanningInput in = prepare_planning_input(map, inputs, prep);
   for (std::size_t i = 0; i < robots_.size(); ++i) in.past_positions[i] = robots_[i]->past_positions;
   for (const auto& r : departed_) in.departed_positions.insert(in.departed_positions.end(), r->past_positions.begin(), r->past_positions.end());

@@ -87,10 +87,19 @@ PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<Robo
   // The other robots are no obstacles here: they move on, and a robot
   // standing in a corridor would otherwise cut the fleet off from everything
   // behind it (and end the episode early). The local planner keeps bodies apart.
+  // A field marched only to the horizon holds the whole field's values up to
+  // it bit for bit (the march freezes cells in the same order and stops).
   FastMarching fm;
+  const float horizon = options.field_horizon_m;
   for (std::size_t i = 0; i < robots.size(); ++i) {
     const Cell start = g.world_to_cell(robots[i].pose.translation());
-    in.robot_fields.push_back(fm.solve(in.passable, g.contains(start) ? std::vector<Cell>{start} : std::vector<Cell>{}));
+    const std::vector<Cell> sources = g.contains(start) ? std::vector<Cell>{start} : std::vector<Cell>{};
+    GridMap<float>& field = in.robot_fields.emplace_back();
+    fm.solve(in.passable, sources, field, horizon);
+    if (!std::isfinite(horizon)) continue;
+    const auto& nodes = in.frontiers.nodes;
+    if (std::none_of(nodes.begin(), nodes.end(), [&](const mapping::FrontierNode& n) { return std::isfinite(field[n.cell]); }))
+      fm.solve(in.passable, sources, field);
   }
   in.robots = std::move(robots);
   in.robot_radius_m = r;

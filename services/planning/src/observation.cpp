@@ -98,6 +98,11 @@ ObservationOptions ObservationOptions::from(const Config& c) {
   return o;
 }
 
+float field_horizon_m(const ObservationOptions& o) {
+  const double divisor = o.obstacle_resistance ? o.epsilon + o.tau * o.lambda_o : 1.0;
+  return static_cast<float>(o.distance_cap * o.distance_unit_m * std::max(1.0, divisor));
+}
+
 void mark_trajectory(GridMap<std::uint8_t>& trajectory, Point2 from, Point2 to) {
   const auto& g = trajectory.geometry();
   const double length = (to - from).norm();

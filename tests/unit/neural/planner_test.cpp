@@ -77,6 +77,29 @@ TEST_F(NeuralPlannerTest, TheGraphKeepsTheObservationsNodesOrderAndDistances) {
   EXPECT_EQ(g.history_goals.size(), ob.history_goal_nodes.size());
 }
 
+TEST_F(NeuralPlannerTest, FieldsMarchedToItsHorizonGiveTheSameObservationAndPlan) {
+  const auto& f = planning::testing::half_explored(3);
+  const planning::PlanningInput whole = planning::prepare_planning_input(f.map, f.robots);
+  const NeuralPlanner planner(options());
+  planning::PrepareOptions prep;
+  prep.field_horizon_m = planner.field_horizon_m();
+  EXPECT_NEAR(prep.field_horizon_m, 20.02f, 1e-3f);  // 4 units of 5 m, times eq. 7's largest divisor
+  const planning::PlanningInput near = planning::prepare_planning_input(f.map, f.robots, prep);
+  std::size_t cut = 0;
+  for (std::size_t r = 0; r < 3; ++r)
+    for (std::size_t i = 0; i < whole.robot_fields[r].data().size(); ++i)
+      cut += std::isfinite(whole.robot_fields[r].data()[i]) && !std::isfinite(near.robot_fields[r].data()[i]);
+  EXPECT_GT(cut, 10000u);  // or this test would show nothing
+  const auto a = planning::make_observation(whole), b = planning::make_observation(near);
+  EXPECT_EQ(a.distances, b.distances);
+  EXPECT_EQ(a.unreachable, b.unreachable);
+  ASSERT_EQ(a.distance_fields.size(), b.distance_fields.size());
+  for (std::size_t r = 0; r < a.distance_fields.size(); ++r) EXPECT_EQ(a.distance_fields[r].data(), b.distance_fields[r].data());
+  const auto pa = planner.plan(whole), pb = planner.plan(near);
+  EXPECT_EQ(pa.nodes, pb.nodes);
+  EXPECT_EQ(pa.goals, pb.goals);
+}
+
 TEST_F(NeuralPlannerTest, EveryRobotGetsAGoalFromASavedModel) {
   const NeuralPlanner planner(options());
   const auto in = input(1);

@@ -4,10 +4,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 #include <thread>
 
 #include "comap/core/result.hpp"
+#include "comap/planning/fmm.hpp"
 #include "planning_fixture.hpp"
 
 namespace comap::planning {
@@ -178,6 +180,45 @@ TEST(PlanningInput, FieldsStartAtTheRobotsAndFrontiersAreReachable) {
   const Cell under = g.world_to_cell(in.robots[1].pose.translation());
   EXPECT_TRUE(in.map.is_occupied(under));
   EXPECT_TRUE(in.static_map.is_free(under));
+}
+
+TEST(PlanningInput, FieldsMarchedToAHorizonHoldTheWholeFieldsValuesUpToIt) {
+  const auto& f = testing::half_explored(3);
+  const PlanningInput whole = prepare_planning_input(f.map, f.robots);
+  PrepareOptions limited;
+  limited.field_horizon_m = 20.0f;
+  const PlanningInput near = prepare_planning_input(f.map, f.robots, limited);
+  ASSERT_EQ(near.robot_fields.size(), 3u);
+  std::size_t cut = 0, kept_whole = 0;
+  for (std::size_t r = 0; r < 3; ++r) {
+    const auto& a = whole.robot_fields[r].data();
+    const auto& b = near.robot_fields[r].data();
+    ASSERT_EQ(a.size(), b.size());
+    float nearest = kUnreachable;  // the robot's nearest frontier node
+    for (const auto& n : whole.frontiers.nodes) nearest = std::min(nearest, whole.robot_fields[r][n.cell]);
+    if (nearest > 20.01f) {  // none within the horizon: the whole field
+      EXPECT_EQ(b, a) << "robot " << r;
+      ++kept_whole;
+      continue;
+    }
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (a[i] <= 20.0f) ASSERT_EQ(b[i], a[i]) << "robot " << r << ", cell " << i;  // bit for bit
+      else if (a[i] > 20.01f) ASSERT_FALSE(std::isfinite(b[i])) << "robot " << r << ", cell " << i;
+      cut += std::isfinite(a[i]) && !std::isfinite(b[i]);
+    }
+  }
+  EXPECT_GT(cut, 10000u);  // the horizon saves work on this map
+  EXPECT_LT(kept_whole, 3u);
+  EXPECT_TRUE(near.any_frontier_reachable());
+}
+
+TEST(PlanningInput, ARobotWithNoFrontierWithinTheHorizonGetsItsWholeField) {
+  const auto& f = testing::half_explored(3);
+  const PlanningInput whole = prepare_planning_input(f.map, f.robots);
+  PrepareOptions limited;
+  limited.field_horizon_m = 0.05f;  // half a cell: no frontier node is that close to a robot
+  const PlanningInput near = prepare_planning_input(f.map, f.robots, limited);
+  for (std::size_t r = 0; r < 3; ++r) EXPECT_EQ(near.robot_fields[r].data(), whole.robot_fields[r].data()) << "robot " << r;
 }
 
 }  // namespace

@@ -62,6 +62,8 @@ class NeuralPlanner final : public planning::GlobalPlanner {
   /// One batched forward pass for all the inputs.
   std::vector<planning::Assignment> plan_all(const std::vector<const planning::PlanningInput*>& inputs) const override;
   const NeuralPlannerOptions& options() const { return options_; }
+  /// What its observation reads (planning::field_horizon_m): about 20 m.
+  float field_horizon_m() const override { return planning::field_horizon_m(options_.observation); }
 
  private:
   NeuralPlannerOptions options_;

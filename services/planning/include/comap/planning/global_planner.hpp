@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -66,6 +67,12 @@ struct PrepareOptions {
   /// robot can go).
   std::vector<Point2> excluded;
   double excluded_radius_m{0.5};
+  /// The fields are marched this far (metres), no farther, for a planner
+  /// that reads no distance beyond it (GlobalPlanner::field_horizon_m);
+  /// farther cells read kUnreachable. A robot with no frontier node within
+  /// it gets its whole field, so whether a robot (and the fleet) can reach a
+  /// frontier is answered as with whole fields.
+  float field_horizon_m{std::numeric_limits<float>::infinity()};
 };
 
 /// Builds the input from the fused map and the robots: frontiers on the map
@@ -99,6 +106,10 @@ class GlobalPlanner {
   /// One plan per input, in order: a learned planner overrides it to serve
   /// every waiting environment with one batched forward pass.
   virtual std::vector<Assignment> plan_all(const std::vector<const PlanningInput*>& inputs) const;
+  /// The farthest geodesic distance (metres) a plan of this planner reads
+  /// from the robots' fields (PrepareOptions::field_horizon_m): infinite for
+  /// one that compares every robot with every frontier node.
+  virtual float field_horizon_m() const { return std::numeric_limits<float>::infinity(); }
 };
 
 /// Builds a planner from the run's config (its planning section, its seed).

@@ -44,6 +44,11 @@ struct ObservationOptions {
   static ObservationOptions from(const Config& c);
 };
 
+/// The farthest geodesic distance (metres) make_observation reads from a
+/// robot's field: beyond it a cell reads distance_cap whatever its distance,
+/// since eq. 7's divisor is at most epsilon + tau x lambda_o.
+float field_horizon_m(const ObservationOptions& options);
+
 /// What the planning input does not carry: the robots' trajectories, and for
 /// the critic the ground truth.
 struct ObservationExtras {
