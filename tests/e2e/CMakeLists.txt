@@ -34,6 +34,10 @@ comap_cli_error(unknown_planner "unknown global planner 'oracle' \\(valid: neare
   eval --scene gibson-small:1 --planner greedy,oracle)
 comap_cli_error(neural_missing_model "model file '/nonexistent/x.pt' does not exist; expected an actor model written by comap"
   eval --scene gibson-small:1 --planner neural --set planning.neural_model=/nonexistent/x.pt --out ${CMAKE_CURRENT_BINARY_DIR}/neural_missing)
+# After a classic planner on the list, too: the model is loaded before any episode runs (no "1/2" progress line first).
+comap_cli_error(neural_missing_model_fails_first "1 job\\(s\\)\ncomap: model file '/nonexistent/x.pt' does not exist"
+  eval --scene gibson-small:1 --planner coscan,neural --set planning.neural_model=/nonexistent/x.pt
+  --out ${CMAKE_CURRENT_BINARY_DIR}/neural_missing_first)
 comap_cli_error(train_resume_without_run "config '/nonexistent/run/config.yaml': cannot open the file"
   train --resume /nonexistent/run)
 comap_cli_error(train_out_and_resume "--out excludes --resume" train --out a --resume b)

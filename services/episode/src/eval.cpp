@@ -14,6 +14,7 @@
 
 #include "comap/core/rng.hpp"
 #include "comap/mapping/map_image.hpp"
+#include "comap/planning/global_planner.hpp"
 #include "comap/sim/map_loader.hpp"
 #include "comap/sim/scene_generator.hpp"
 
@@ -114,6 +115,12 @@ EvalResult run_eval(const EvalSpec& spec, const std::function<void(int, int, con
   std::vector<Scene> scenes;
   for (const auto& src : spec.scenes) scenes.push_back(src.build());
   if (!spec.figures_dir.empty()) fs::create_directories(spec.figures_dir);
+  // Planners too, up front, one instance each shared by every episode
+  // (planners are const and thread-safe, their randomness the episode's): a
+  // learned one loads its model once, and a model it cannot use fails the
+  // run before any episode, not after the other planners' episodes.
+  std::vector<std::shared_ptr<const planning::GlobalPlanner>> planners;
+  for (const auto& name : spec.planners) planners.push_back(planning::make_global_planner(name, spec.config));
 
   EvalResult result;
   result.rows.resize(items.size());
@@ -130,6 +137,7 @@ EvalResult run_eval(const EvalSpec& spec, const std::function<void(int, int, con
         o.config.seed = episode_seed(spec.config.seed, it.scene, it.episode);
         o.config.sim.threads = 1;  // parallelism comes from --jobs
         o.global_planner = spec.planners[it.planner];
+        o.planner = planners[it.planner];
         o.local_planner = spec.local_planner;
         o.max_steps = spec.max_steps;
         Episode episode(scenes[it.scene], o);
