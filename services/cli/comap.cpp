@@ -9,6 +9,7 @@
 //   comap status                                     services, episode, robots on the domain
 //   comap plot RESULTS.json... [--out DIR]           the figures of evaluations, drawn again
 //   comap train [--out DIR | --resume DIR] [--init MODEL.pt]  PPO for the neural planner
+//   comap policy push MODEL.pt [--version N]          a policy to the learned planners of a running fleet
 // Every subcommand that talks DDS takes --domain and --profile (default: the
 // loopback profile, which keeps all traffic on 127.0.0.1). demo, eval and up
 // take --config, --set and --crop (a floor plan larger than 48 m keeps its centre).
@@ -50,6 +51,7 @@
 #include "recorder.hpp"
 #include "services.hpp"
 #include "sim_restarts.hpp"
+#include "policy.hpp"
 #include "train.hpp"
 
 namespace fs = std::filesystem;
@@ -675,6 +677,20 @@ int main(int argc, char** argv) {
   train_cmd->add_option("--init", train.init, "a model file the actor starts from (a new run)")->excludes(train_resume);
   train_common.add(train_cmd);
 
+  cli::PolicyPush policy_push;
+  DdsOptions policy_dds;
+  auto* policy_cmd = app.add_subcommand("policy", "the learned planners' policy in a running fleet");
+  policy_cmd->require_subcommand(1);
+  auto* push_cmd = policy_cmd->add_subcommand(
+      "push", "publish a model file on train/policy: each planner running neural plans with it from its next cycle");
+  push_cmd->add_option("file", policy_push.file, "model file (models/*.pt, comap train's model.pt)")->required();
+  push_cmd->add_option("--version", policy_push.version,
+                       "policy version; a planner takes only a newer one than it holds (a model file's own is 0)")
+      ->check(CLI::Range(1u, 4294967295u));
+  push_cmd->add_option("--wait", policy_push.wait_s, "seconds to wait for a planner, then for its acknowledgement")
+      ->check(CLI::Range(0.1, 3600.0));
+  policy_dds.add(push_cmd);
+
   CLI11_PARSE(app, argc, argv);
   try {
     // --seed when given, else the config's seed (--config, --set seed=N): its
@@ -699,6 +715,11 @@ int main(int argc, char** argv) {
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
     if (*status) return run_status(status_dds, status_wait);
     if (*plot_cmd) return run_plot(plot_files, plot_out);
+    if (*push_cmd) {
+      policy_push.domain = policy_dds.domain;
+      policy_push.profile = policy_dds.profile;
+      return cli::run_policy_push(policy_push);
+    }
     if (*train_cmd) {
       if (train.resume.empty()) train.config = train_common.load();
       train.overrides = train_common.overrides;

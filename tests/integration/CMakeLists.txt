@@ -50,3 +50,13 @@ comap_add_test(up_demo_test
 target_include_directories(up_demo_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
 target_compile_definitions(up_demo_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(up_demo_test comap comap-sim comap-mapping comap-planner)
+
+# A policy pushed on train/policy to a running fleet (`comap up` in lockstep,
+# the learned planner) equals an in-process episode that swaps at that cycle.
+comap_add_test(policy_test
+  SOURCES policy_test.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp
+  DEPS comap::episode comap::neural comap::dds
+  LABELS integration)
+target_include_directories(policy_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
+target_compile_definitions(policy_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(policy_test comap comap-sim comap-mapping comap-planner)

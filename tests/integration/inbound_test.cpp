@@ -107,6 +107,22 @@ TEST(Inbound, ClockEpisodeActionsAndStatusAreChecked) {
   EXPECT_EQ(refused(s), dds::reason::kTooLong);
 }
 
+TEST(Inbound, APolicyNeedsAVersionAndAModelOfBoundedSize) {
+  msg::PolicyUpdate p;
+  p.version(1);
+  p.architecture("an architecture");
+  p.model().assign(1000, 0);
+  EXPECT_EQ(refused(p), "");
+  p.version(0);  // a model file's own
+  EXPECT_EQ(refused(p), dds::reason::kOutOfRange);
+  p.version(1), p.model().clear();
+  EXPECT_EQ(refused(p), dds::reason::kBadSize);
+  p.model().assign(dds::kMaxPolicyBytes + 1, 0);
+  EXPECT_EQ(refused(p), dds::reason::kTooLong);
+  p.model().assign(10, 0), p.origin(std::string(300, 'o'));
+  EXPECT_EQ(refused(p), dds::reason::kTooLong);
+}
+
 TEST(Inbound, MapsRequestsAndAnnouncementsAreChecked) {
   msg::MapPatch p;
   p.tile_size(32);

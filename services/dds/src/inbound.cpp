@@ -224,6 +224,15 @@ Checked check(const msg::ServiceHealth& m) {
       .result();
 }
 
+Checked check(const msg::PolicyUpdate& m) {
+  Check c("train/policy version " + std::to_string(m.version()));
+  return c.text("architecture", m.architecture()).text("origin", m.origin())
+      .that(m.version() > 0, reason::kOutOfRange, "version 0 is the model file's own; a published policy has 1 or more")
+      .that(!m.model().empty(), reason::kBadSize, "the model is empty")
+      .count("model", m.model().size(), kMaxPolicyBytes)
+      .result();
+}
+
 std::uint64_t Rejections::count(const std::string& reason) const {
   auto it = by_reason_.find(reason);
   return it == by_reason_.end() ? 0 : it->second;

@@ -36,4 +36,16 @@ torch::serialize::InputArchive load_archive(const std::filesystem::path& file, c
   return archive;
 }
 
+torch::serialize::InputArchive load_archive(const std::vector<std::uint8_t>& bytes, const std::string& what,
+                                            const std::string& kind) {
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  } catch (const c10::Error& e) {
+    throw Exception(ErrorCode::kParseError, what + " is not a readable " + kind + " (truncated or another kind of data?): " +
+                                                first_line(e.what_without_backtrace()));
+  }
+  return archive;
+}
+
 }  // namespace comap::neural

@@ -17,14 +17,37 @@ torch::serialize::InputArchive open_archive(const std::filesystem::path& file) {
   return load_archive(file, quoted(file), "an actor model written by comap (save_actor)", "model archive");
 }
 
-ModelFileHeader header_of(torch::serialize::InputArchive& archive, const std::filesystem::path& file) {
+ModelFileHeader header_of(torch::serialize::InputArchive& archive, const std::string& what) {
   c10::IValue format, version, architecture;
   if (!archive.try_read(kFormatKey, format) || !format.isString() || format.toStringRef() != kModelFormat ||
       !archive.try_read(kVersionKey, version) || !version.isInt() || !archive.try_read(kArchitectureKey, architecture) ||
       !architecture.isString())
-    throw Exception(ErrorCode::kParseError, quoted(file) + " has no comap model header; expected format '" +
+    throw Exception(ErrorCode::kParseError, what + " has no comap model header; expected format '" +
                                                 std::string(kModelFormat) + "' with a format version and an architecture");
   return {format.toStringRef(), version.toInt(), architecture.toStringRef()};
+}
+
+/// load_actor's checks and copy, for a model read from anywhere (`what` names it).
+void load_actor_from(Actor& actor, torch::serialize::InputArchive& archive, const std::string& what) {
+  const ModelFileHeader header = header_of(archive, what);
+  if (header.format_version != kModelFormatVersion)
+    throw Exception(ErrorCode::kInvalidArgument, what + " has format version " + std::to_string(header.format_version) +
+                                                     ", expected " + std::to_string(kModelFormatVersion));
+  const std::string expected = actor->config().architecture();
+  if (header.architecture != expected)
+    throw Exception(ErrorCode::kInvalidArgument,
+                    what + " holds architecture '" + header.architecture + "', expected '" + expected + "'");
+  // Into a fresh actor first, so that a failure leaves `actor` as it was.
+  Actor fresh(actor->config());
+  try {
+    fresh->load(archive);
+  } catch (const c10::Error& e) {
+    throw Exception(ErrorCode::kParseError, what + ": its weights do not fit architecture '" + expected +
+                                                "': " + first_line(e.what_without_backtrace()));
+  }
+  torch::NoGradGuard no_grad;
+  const auto source = fresh->named_parameters();
+  for (auto& p : actor->named_parameters()) p.value().copy_(source[p.key()]);
 }
 
 }  // namespace
@@ -40,31 +63,17 @@ void save_actor(const Actor& actor, const std::filesystem::path& file) {
 
 ModelFileHeader read_model_header(const std::filesystem::path& file) {
   auto archive = open_archive(file);
-  return header_of(archive, file);
+  return header_of(archive, quoted(file));
 }
 
 void load_actor(Actor& actor, const std::filesystem::path& file) {
   auto archive = open_archive(file);
-  const ModelFileHeader header = header_of(archive, file);
-  if (header.format_version != kModelFormatVersion)
-    throw Exception(ErrorCode::kInvalidArgument, quoted(file) + " has format version " +
-                                                     std::to_string(header.format_version) + ", expected " +
-                                                     std::to_string(kModelFormatVersion));
-  const std::string expected = actor->config().architecture();
-  if (header.architecture != expected)
-    throw Exception(ErrorCode::kInvalidArgument,
-                    quoted(file) + " holds architecture '" + header.architecture + "', expected '" + expected + "'");
-  // Into a fresh actor first, so that a failure leaves `actor` as it was.
-  Actor fresh(actor->config());
-  try {
-    fresh->load(archive);
-  } catch (const c10::Error& e) {
-    throw Exception(ErrorCode::kParseError, quoted(file) + ": its weights do not fit architecture '" + expected +
-                                                "': " + first_line(e.what_without_backtrace()));
-  }
-  torch::NoGradGuard no_grad;
-  const auto source = fresh->named_parameters();
-  for (auto& p : actor->named_parameters()) p.value().copy_(source[p.key()]);
+  load_actor_from(actor, archive, quoted(file));
+}
+
+void load_actor(Actor& actor, const std::vector<std::uint8_t>& model_file, const std::string& what) {
+  auto archive = load_archive(model_file, what, "model archive");
+  load_actor_from(actor, archive, what);
 }
 
 }  // namespace comap::neural

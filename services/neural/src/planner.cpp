@@ -111,6 +111,26 @@ NeuralPlanner::NeuralPlanner(Actor actor, NeuralPlannerOptions options)
   if (!actor_) throw Exception(ErrorCode::kInvalidArgument, "neural planner: no actor");
 }
 
+Actor NeuralPlanner::actor() const {
+  std::lock_guard lock(mutex_);
+  return actor_;
+}
+
+std::uint32_t NeuralPlanner::policy_version() const {
+  std::lock_guard lock(mutex_);
+  return version_;
+}
+
+void NeuralPlanner::use_policy(const std::vector<std::uint8_t>& model_file, std::uint32_t version,
+                               const std::string& what) {
+  Actor fresh(options_.actor);
+  load_actor(fresh, model_file, what);  // throws with `what` named; nothing changed yet
+  fresh->eval();
+  std::lock_guard lock(mutex_);
+  actor_ = std::move(fresh);  // plans under way keep the handle they took
+  version_ = version;
+}
+
 planning::Assignment NeuralPlanner::plan(const planning::PlanningInput& input) const { return plan_all({&input}).front(); }
 
 std::vector<planning::Assignment> NeuralPlanner::plan_all(const std::vector<const planning::PlanningInput*>& inputs) const {
@@ -132,7 +152,7 @@ std::vector<planning::Assignment> NeuralPlanner::plan_all(const std::vector<cons
 
   c10::InferenceMode inference;
   const GraphBatch batch = make_batch(graphs);
-  const torch::Tensor logits = actor_->forward(batch).logits;
+  const torch::Tensor logits = actor()->forward(batch).logits;
   std::vector<std::vector<int>> choices;
   if (options_.sample) {
     for (std::size_t k = 0; k < planned.size(); ++k) {
@@ -177,6 +197,11 @@ void register_neural_planner() {
       return std::make_unique<NeuralPlanner>(NeuralPlannerOptions::from(c));
     });
   });
+}
+
+std::shared_ptr<PolicyPlanner> make_policy_planner(const Config& config) {
+  use_threads(1);  // as the registry's factory
+  return std::make_shared<NeuralPlanner>(NeuralPlannerOptions::from(config));
 }
 
 }  // namespace comap::neural

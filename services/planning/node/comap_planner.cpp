@@ -7,6 +7,12 @@
 // The robots are those the tick lists, in its order. A robot that joins gets
 // a goal at once; one that leaves frees its goal for the others. Restarted
 // mid-run, the service starts from the latest snapshot and the next tick.
+//
+// With the learned planner it follows train/policy: a newer policy of its
+// architecture is taken between two steps, so the next planning cycle plans
+// with it and no step waits; one it cannot use is refused with one line and
+// the policy it had stays. plan/status and services/health say which policy
+// it plans with, and since which cycle.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -22,6 +28,7 @@
 #include "comap/msg/planPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
+#include "comap/msg/trainPubSubTypes.h"
 #include "comap/neural/register.hpp"
 #include "comap/planning/fleet_planner.hpp"
 #include "comap/planning/global_planner.hpp"
@@ -47,8 +54,13 @@ class PlannerService {
         options_{config, args.planner, args.local_planner},
         participant_(args.node.domain, "comap-planner", args.node.profile),
         health_(participant_, "planner", "planner", args.node.health_every, &rejected_) {
-    planning::FleetPlanner check(options_);  // an unknown planner name fails here, at start
     namespace t = dds::topics;
+    if (args.planner == "neural") {  // one instance for every episode, its policy replaceable
+      policy_ = neural::make_policy_planner(config);
+      options_.planner = policy_;
+      policy_r_ = std::make_unique<dds::Reader<msg::PolicyUpdatePubSubType>>(participant_, t::kPolicy, t::policy());
+    }
+    planning::FleetPlanner check(options_);  // an unknown planner name fails here, at start
     goals_w_ = std::make_unique<dds::Writer<msg::GoalAssignmentPubSubType>>(participant_, t::kGoals, t::state_stream());
     actions_w_ = std::make_unique<dds::Writer<msg::ActionCommandPubSubType>>(participant_, t::kActions, t::steps());
     status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::steps());
@@ -62,6 +74,7 @@ class PlannerService {
   int run() {
     watch();
     while (!dds::stop_requested()) {
+      take_policy();
       take_episode();
       take_map_and_poses();
       // Only the newest tick is decided. In lockstep the simulator sends the
@@ -113,6 +126,7 @@ class PlannerService {
       map_.emplace(participant_, "planner", *g, e->episode());
       watch();
       fleet_.emplace(options_);
+      policy_since_cycle_ = 0;  // the policy in use plans this episode from its first cycle
       episode_ = e->episode();
       done_ = e->done();
       poses_.erase(poses_.begin(), poses_.lower_bound({episode_, 0}));  // a newer episode's poses stay
@@ -121,6 +135,37 @@ class PlannerService {
       last_step_ = -1;
       spdlog::info("episode {} on {}: planning with {} ({} local planner)", episode_, e->scene(), args_.planner,
                    args_.local_planner);
+    }
+  }
+
+  /// Between two steps: the newest policy on train/policy, if it is newer
+  /// than the one in use and fits.
+  void take_policy() {
+    if (!policy_r_) return;
+    while (auto s = dds::take_checked_sample(*policy_r_, rejected_)) {
+      const msg::PolicyUpdate& p = *s->data;
+      const std::string what = "train/policy version " + std::to_string(p.version()) + " from '" + p.origin() + "'";
+      if (p.version() <= policy_->policy_version()) {
+        rejected_.reject(dds::reason::kStale, what + ": not newer than version " +
+                                                  std::to_string(policy_->policy_version()) + " in use",
+                         dds::sender_of(s->info));
+        continue;
+      }
+      if (p.architecture() != policy_->architecture()) {
+        rejected_.reject(dds::reason::kRefused, what + " is for architecture '" + p.architecture() + "', this planner's is '" +
+                                                    policy_->architecture() + "'; the policy in use stays",
+                         dds::sender_of(s->info));
+        continue;
+      }
+      try {
+        policy_->use_policy(p.model(), p.version(), what);
+      } catch (const std::exception& e) {
+        rejected_.reject(dds::reason::kRefused, std::string(e.what()) + "; the policy in use stays", dds::sender_of(s->info));
+        continue;
+      }
+      policy_since_cycle_ = fleet_ ? fleet_->cycle() : 0;
+      spdlog::info("{}: in use from planning cycle {}", what, policy_since_cycle_);
+      report_health();
     }
   }
 
@@ -211,17 +256,32 @@ class PlannerService {
     s.plans(static_cast<std::uint32_t>(stats.plans));
     s.plan_ms_total(stats.plan_s * 1e3);
     s.goals_given_up(static_cast<std::uint32_t>(stats.goals_given_up));
+    if (policy_) {
+      s.policy_version(policy_->policy_version());
+      s.policy_since_cycle(static_cast<std::uint32_t>(policy_since_cycle_));
+    }
     status_w_->write(s);
     // The goals after the status: the simulator steps on the actions and the
     // status, and need not wait for these.
     if (decision->planned && !decision->done) publish_goals(robots, step);
     if (decision->done) done_ = true;
-    char detail[160];
-    std::snprintf(detail, sizeof detail, "%zu robots, cycle %d, %d plans of %.1f ms on average%s", robots.size(),
-                  fleet_->cycle(), stats.plans, stats.plans ? stats.plan_s * 1e3 / stats.plans : 0.0,
-                  decision->done ? ", no reachable frontier" : "");
-    health_.report(episode_, tick.step(), done_ ? "done" : "running", rejected_.count(), detail);
+    last_health_step_ = tick.step();
+    last_robot_count_ = robots.size();
+    report_health();
     return true;
+  }
+
+  void report_health() {
+    if (!fleet_) return;
+    const auto& stats = fleet_->stats();
+    const std::string policy =
+        policy_ ? ", policy v" + std::to_string(policy_->policy_version()) + " since cycle " + std::to_string(policy_since_cycle_)
+                : "";
+    char detail[200];
+    std::snprintf(detail, sizeof detail, "%zu robots, cycle %d, %d plans of %.1f ms on average%s%s", last_robot_count_,
+                  fleet_->cycle(), stats.plans, stats.plans ? stats.plan_s * 1e3 / stats.plans : 0.0, policy.c_str(),
+                  done_ ? ", no reachable frontier" : "");
+    health_.report(episode_, last_health_step_, done_ ? "done" : "running", rejected_.count(), detail);
   }
 
   void publish_goals(const std::vector<planning::RobotStatus>& robots, int step) {
@@ -251,6 +311,11 @@ class PlannerService {
   std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
   std::unique_ptr<dds::Reader<msg::RobotPosePubSubType>> pose_r_;
   std::unique_ptr<dds::Reader<msg::EpisodeStatusPubSubType>> episode_r_;
+  std::unique_ptr<dds::Reader<msg::PolicyUpdatePubSubType>> policy_r_;  // with the learned planner only
+  std::shared_ptr<neural::PolicyPlanner> policy_;
+  int policy_since_cycle_{0};
+  std::uint32_t last_health_step_{0};  // the step and fleet of the last health report
+  std::size_t last_robot_count_{0};
   std::optional<dds::MapFollower> map_;
   std::optional<dds::Waiter> waiter_;
   dds::Waiter pose_waiter_;        // a step whose map is in waits for its poses on this one

@@ -3,7 +3,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include "comap/core/result.hpp"
 #include "comap/neural/model_file.hpp"
@@ -57,6 +59,31 @@ TEST_F(ModelFileTest, SaveAndLoadGiveIdenticalOutputs) {
   EXPECT_EQ(header.format, kModelFormat);
   EXPECT_EQ(header.format_version, kModelFormatVersion);
   EXPECT_EQ(header.architecture, ActorConfig{}.architecture());
+}
+
+TEST_F(ModelFileTest, AModelFilesBytesLoadAsTheFileDoesAndBadBytesAreNamed) {
+  torch::manual_seed(1);
+  Actor saved;
+  const fs::path file = dir_ / "actor.pt";
+  save_actor(saved, file);
+  std::ifstream in(file, std::ios::binary);
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  torch::manual_seed(2);
+  Actor loaded;
+  const GraphBatch batch = make_batch({random_graph({.robots = 3, .frontiers = 40}, 5)});
+  torch::NoGradGuard no_grad;
+  load_actor(loaded, bytes, "train/policy version 3");
+  EXPECT_TRUE(torch::equal(saved->forward(batch).logits, loaded->forward(batch).logits));
+
+  bytes.resize(bytes.size() / 2);
+  try {
+    load_actor(loaded, bytes, "train/policy version 4");
+    FAIL() << "half a model loaded";
+  } catch (const Exception& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kParseError);
+    EXPECT_TRUE(contains(e, "train/policy version 4 is not a readable model archive")) << e.what();
+  }
+  EXPECT_TRUE(torch::equal(saved->forward(batch).logits, loaded->forward(batch).logits));  // unchanged
 }
 
 TEST_F(ModelFileTest, AMissingFileIsNamed) {

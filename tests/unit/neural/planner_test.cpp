@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 
 #include "../planning/planning_fixture.hpp"
@@ -98,6 +99,30 @@ TEST_F(NeuralPlannerTest, FieldsMarchedToItsHorizonGiveTheSameObservationAndPlan
   const auto pa = planner.plan(whole), pb = planner.plan(near);
   EXPECT_EQ(pa.nodes, pb.nodes);
   EXPECT_EQ(pa.goals, pb.goals);
+}
+
+TEST_F(NeuralPlannerTest, ANewPolicyIsUsedFromTheNextPlanAndBadOneChangesNothing) {
+  NeuralPlanner planner(options());
+  EXPECT_EQ(planner.policy_version(), 0u);
+  torch::manual_seed(9);
+  const fs::path other_file = dir_ / "other.pt";
+  save_actor(Actor{}, other_file);
+  NeuralPlannerOptions other_options = options();
+  other_options.model = other_file;
+  const NeuralPlanner other(other_options);
+  const auto in = input(1);
+  const auto before = planner.plan(in);
+  ASSERT_NE(before.nodes, other.plan(in).nodes) << "pick another seed: both models plan alike here";
+
+  std::ifstream f(other_file, std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  planner.use_policy(bytes, 7, "train/policy version 7");
+  EXPECT_EQ(planner.policy_version(), 7u);
+  EXPECT_EQ(planner.plan(in).nodes, other.plan(in).nodes);
+
+  EXPECT_THROW(planner.use_policy(std::vector<std::uint8_t>(100, 1), 8, "train/policy version 8"), Exception);
+  EXPECT_EQ(planner.policy_version(), 7u);
+  EXPECT_EQ(planner.plan(in).nodes, other.plan(in).nodes);
 }
 
 TEST_F(NeuralPlannerTest, EveryRobotGetsAGoalFromASavedModel) {

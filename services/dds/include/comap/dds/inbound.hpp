@@ -24,6 +24,7 @@
 #include "comap/msg/plan.h"
 #include "comap/msg/sensor.h"
 #include "comap/msg/sim.h"
+#include "comap/msg/train.h"
 
 namespace comap::dds {
 
@@ -49,6 +50,8 @@ inline constexpr const char* kFailed = "failed";             ///< handling it th
 inline constexpr std::size_t kMaxTextLength = 256;
 /// The most robots one message may list (the readers keep 1024 instances).
 inline constexpr std::size_t kMaxFleetSize = 1024;
+/// The largest model file train/policy may carry (the actor's is about 1 MB).
+inline constexpr std::size_t kMaxPolicyBytes = 64u << 20;
 
 struct Rejection {
   std::string reason;   ///< one of reason::k*
@@ -71,6 +74,7 @@ std::optional<Rejection> check(const msg::SpawnRequest& m);
 std::optional<Rejection> check(const msg::RemoveRequest& m);
 std::optional<Rejection> check(const msg::FleetReply& m);
 std::optional<Rejection> check(const msg::ServiceHealth& m);
+std::optional<Rejection> check(const msg::PolicyUpdate& m);
 
 /// A string for logs that cannot flood them: at most 40 characters, unprintable bytes as '?'.
 std::string shown(const std::string& text);

@@ -51,6 +51,10 @@ inline EndpointQos sensors(bool realtime) {
 inline EndpointQos poses(bool realtime) {
   return realtime ? EndpointQos{Durability::kStream, 512, true} : EndpointQos{Durability::kState, 512};
 }
+/// train/policy: the current policy, about a megabyte. Reliable and
+/// transient local, keep last 1: a planner that starts or restarts later
+/// gets the newest policy at once, while its publisher lives.
+inline EndpointQos policy() { return {Durability::kState, 1}; }
 /// sim/episode and plan/goals: per-step state that late joiners read too.
 inline EndpointQos state_stream() { return {Durability::kState, 512}; }
 /// map/updates and map/snapshot: exclusive ownership, so that readers follow

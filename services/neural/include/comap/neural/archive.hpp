@@ -7,8 +7,10 @@
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace comap::neural {
 
@@ -22,6 +24,9 @@ void save_archive(torch::serialize::OutputArchive& archive, const std::filesyste
 torch::serialize::InputArchive load_archive(const std::filesystem::path& file, const std::string& what,
                                             const std::string& expected, const std::string& kind);
 
+/// load_archive of an archive in memory (a model file sent on train/policy).
+torch::serialize::InputArchive load_archive(const std::vector<std::uint8_t>& bytes, const std::string& what,
+                                            const std::string& kind);
 /// The first line of a libtorch error (the rest is its C++ context).
 std::string first_line(const std::string& message);
 

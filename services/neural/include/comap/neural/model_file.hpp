@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "comap/neural/network.hpp"
 
@@ -37,5 +38,9 @@ ModelFileHeader read_model_header(const std::filesystem::path& file);
 /// another format version or architecture (kInvalidArgument), or weights that
 /// do not fit (kParseError). The actor is unchanged unless loading succeeds.
 void load_actor(Actor& actor, const std::filesystem::path& file);
+/// load_actor of a model file's bytes (as train/policy carries them), with
+/// the same checks and errors; `what` names the data in them, e.g.
+/// "train/policy version 3".
+void load_actor(Actor& actor, const std::vector<std::uint8_t>& model_file, const std::string& what);
 
 }  // namespace comap::neural

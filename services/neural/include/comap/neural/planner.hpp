@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "comap/core/config.hpp"
@@ -48,7 +49,7 @@ struct NeuralPlannerOptions {
   static NeuralPlannerOptions from(const Config& config);
 };
 
-class NeuralPlanner final : public planning::GlobalPlanner {
+class NeuralPlanner final : public PolicyPlanner {
  public:
   /// Loads the model file; throws comap::Exception naming the file and what
   /// was expected (model_file.hpp).
@@ -61,15 +62,24 @@ class NeuralPlanner final : public planning::GlobalPlanner {
   planning::Assignment plan(const planning::PlanningInput& input) const override;
   /// One batched forward pass for all the inputs.
   std::vector<planning::Assignment> plan_all(const std::vector<const planning::PlanningInput*>& inputs) const override;
-  const NeuralPlannerOptions& options() const { return options_; }
   /// What its observation reads (planning::field_horizon_m): about 20 m.
   float field_horizon_m() const override { return planning::field_horizon_m(options_.observation); }
+  const NeuralPlannerOptions& options() const { return options_; }
+
+  std::uint32_t policy_version() const override;
+  void use_policy(const std::vector<std::uint8_t>& model_file, std::uint32_t version, const std::string& what) override;
+  std::string architecture() const override { return options_.actor.architecture(); }
 
  private:
+  /// The actor plans use now (a handle: a plan keeps the one it started with).
+  Actor actor() const;
+
   NeuralPlannerOptions options_;
-  /// Mutable because libtorch's forward() is not const; it only reads the
-  /// weights (network.hpp), so plans on several threads may share it.
-  mutable Actor actor_;
+  mutable std::mutex mutex_;  // guards actor_ and version_ against use_policy
+  /// libtorch's forward() is not const; it only reads the weights
+  /// (network.hpp), so plans on several threads may share the actor.
+  Actor actor_;
+  std::uint32_t version_{0};
 };
 
 }  // namespace comap::neural

@@ -1,0 +1,164 @@
+// A policy pushed on train/policy to a running fleet: `comap up` in lockstep
+// with the learned planner, the real programs from build/bin. The planner
+// refuses data that is no model (and keeps its policy), takes a newer model
+// between two steps, and the run equals, step for step, an in-process episode
+// whose planner swaps to that model at the cycle the planner reported.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <thread>
+
+#include "comap/dds/domain_lease.hpp"
+#include "comap/dds/participant.hpp"
+#include "comap/dds/topics.hpp"
+#include "comap/episode/episode.hpp"
+#include "comap/episode/eval.hpp"
+#include "comap/msg/healthPubSubTypes.h"
+#include "comap/msg/planPubSubTypes.h"
+#include "comap/msg/simPubSubTypes.h"
+#include "comap/msg/trainPubSubTypes.h"
+#include "comap/neural/model_file.hpp"
+#include "comap/neural/planner.hpp"
+#include "services.hpp"
+
+namespace comap {
+namespace {
+
+namespace fs = std::filesystem;
+namespace t = dds::topics;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+std::string read_text(const fs::path& p) {
+  std::ifstream f(p);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+std::vector<std::uint8_t> read_bytes(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(f), {});
+}
+
+/// Plans with `before` until cycle `swap`, then with `after`: the in-process
+/// twin of a planner that took a new policy at that cycle.
+class SwappingPlanner final : public planning::GlobalPlanner {
+ public:
+  SwappingPlanner(std::shared_ptr<const neural::NeuralPlanner> before, std::shared_ptr<const neural::NeuralPlanner> after,
+                  int swap)
+      : before_(std::move(before)), after_(std::move(after)), swap_(swap) {}
+  std::string name() const override { return "neural"; }
+  planning::Assignment plan(const planning::PlanningInput& in) const override {
+    return (in.cycle < swap_ ? before_ : after_)->plan(in);
+  }
+  float field_horizon_m() const override { return before_->field_horizon_m(); }
+
+ private:
+  std::shared_ptr<const neural::NeuralPlanner> before_, after_;
+  int swap_;
+};
+
+struct Ending {
+  int steps{-1};
+  double coverage_pct{-1};
+  std::string reason;
+};
+
+Ending in_process(const Config& config, std::shared_ptr<const planning::GlobalPlanner> planner, int max_steps) {
+  episode::EpisodeOptions o;
+  o.config = config;
+  o.planner = std::move(planner);
+  o.max_steps = max_steps;
+  episode::Episode ep(episode::resolve_scene("gibson-middle:1", config).build(), o);
+  const auto r = ep.run();
+  return {r.steps, r.coverage_pct, r.terminated_by};
+}
+
+TEST(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcessSwap) {
+  const fs::path dir = fs::temp_directory_path() / ("comap-policy-test-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  torch::manual_seed(3);  // another policy than the shipped one: seeded weights
+  neural::Actor other;
+  neural::save_actor(other, dir / "other.pt");
+
+  auto lease = dds::DomainLease::acquire(1, 200);
+  ASSERT_TRUE(lease) << "every DDS domain in 1..200 is held by another test";
+  dds::Participant participant(lease->domain(), "policy_test");
+  dds::Writer<msg::PolicyUpdatePubSubType> policy(participant, t::kPolicy, t::policy());
+  dds::Reader<msg::PlannerStatusPubSubType> statuses(participant, t::kPlannerStatus, t::steps());
+  dds::Reader<msg::EpisodeStatusPubSubType> episodes(participant, t::kEpisode, t::state_stream());
+  dds::Reader<msg::ServiceHealthPubSubType> health(participant, t::kHealth, t::presence());
+
+  constexpr int kMaxSteps = 400;
+  const std::vector<std::string> args = {
+      "up",          "--domain", std::to_string(lease->domain()), "--out", (dir / "up").string(), "--mode",
+      "lockstep",    "--episodes", "1", "--no-restart", "--scene", "gibson-middle:1", "--planner", "neural",
+      "--seed",      "4", "--max-steps", std::to_string(kMaxSteps), "--log-level", "info"};
+  cli::ChildProcess up("comap up", std::string(COMAP_BIN_DIR) + "/comap", args, (dir / "up.log").string());
+
+  msg::PolicyUpdate garbage;  // the right architecture, but no model file
+  garbage.version(1);
+  garbage.architecture(neural::ActorConfig{}.architecture());
+  garbage.model(std::vector<std::uint8_t>(4096, 0x2a));
+  garbage.origin("policy_test garbage");
+  msg::PolicyUpdate newer;
+  newer.version(2);
+  newer.architecture(neural::ActorConfig{}.architecture());
+  newer.model(read_bytes(dir / "other.pt"));
+  newer.origin("policy_test other.pt");
+
+  std::optional<msg::EpisodeStatus> done;
+  bool sent_garbage = false, sent_newer = false;
+  int swap_cycle = -1, last_version = 0;
+  std::uint64_t refused = 0;
+  const auto deadline = Clock::now() + 300s;
+  while (!done && Clock::now() < deadline && up.running()) {
+    while (auto s = statuses.take()) {
+      if (!sent_garbage && s->step() >= 30) sent_garbage = policy.write(garbage);
+      if (sent_garbage && !sent_newer && s->step() >= 60) sent_newer = policy.write(newer);
+      EXPECT_GE(s->policy_version(), static_cast<std::uint32_t>(last_version)) << "step " << s->step();
+      last_version = static_cast<int>(s->policy_version());
+      if (s->policy_version() == 2) swap_cycle = static_cast<int>(s->policy_since_cycle());
+      if (!sent_newer) EXPECT_EQ(s->policy_version(), 0u) << "step " << s->step() << ": the garbage was taken";
+    }
+    while (auto h = health.take())
+      if (h->service() == "planner")
+        for (const auto& r : h->rejections())
+          if (r.reason() == "refused") refused = r.count();
+    while (auto e = episodes.take())
+      if (e->done()) done = *e;
+    std::this_thread::sleep_for(2ms);
+  }
+  up.stop(10000ms);
+  ASSERT_TRUE(done) << "comap up's episode did not end:\n" << read_text(dir / "up.log") << read_text(dir / "up/logs/planner.log");
+  ASSERT_TRUE(sent_newer) << "the episode ended before the policy was sent";
+  ASSERT_GT(swap_cycle, 0) << read_text(dir / "up/logs/planner.log");
+  EXPECT_GE(refused, 1u) << "the garbage policy was not refused:\n" << read_text(dir / "up/logs/planner.log");
+
+  const Config config = load_config((dir / "up/config.yaml").string());
+  neural::NeuralPlannerOptions shipped = neural::NeuralPlannerOptions::from(config);
+  neural::NeuralPlannerOptions pushed = shipped;
+  pushed.model = dir / "other.pt";
+  auto before = std::make_shared<const neural::NeuralPlanner>(shipped);
+  auto after = std::make_shared<const neural::NeuralPlanner>(pushed);
+  const Ending swapped = in_process(config, std::make_shared<SwappingPlanner>(before, after, swap_cycle), kMaxSteps);
+  const Ending kept = in_process(config, before, kMaxSteps);
+  std::printf("over DDS: %u steps, %.6f %%, the pushed policy from cycle %d; in process swapping there: %d steps, "
+              "%.6f %%; never swapping: %d steps, %.6f %%\n",
+              done->step(), done->coverage_pct(), swap_cycle, swapped.steps, swapped.coverage_pct, kept.steps,
+              kept.coverage_pct);
+  EXPECT_EQ(static_cast<int>(done->step()), swapped.steps);
+  EXPECT_EQ(done->coverage_pct(), swapped.coverage_pct);
+  EXPECT_EQ(done->reason(), swapped.reason);
+  // Or the swap changed nothing, and the equality above would show nothing.
+  EXPECT_TRUE(kept.steps != swapped.steps || kept.coverage_pct != swapped.coverage_pct);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace comap
