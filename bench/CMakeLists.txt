@@ -64,3 +64,11 @@ comap_warnings(bench_local_planner)
 add_executable(bench_neural_plan bench_neural_plan.cpp)
 target_link_libraries(bench_neural_plan PRIVATE comap::neural comap::sim comap::referee benchmark::benchmark)
 comap_warnings(bench_neural_plan)
+
+add_executable(bench_policy_push bench_policy_push.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp)
+target_link_libraries(bench_policy_push PRIVATE comap::neural comap::dds CLI11::CLI11)
+target_include_directories(bench_policy_push PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
+target_compile_definitions(bench_policy_push PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+  COMAP_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+add_dependencies(bench_policy_push comap comap-sim comap-mapping comap-planner)
+comap_warnings(bench_policy_push)
