@@ -196,10 +196,13 @@ void FastMarching::write_out(GridMap<float>& out, int x0, int y0, int w, int h, 
     float* dst = o + static_cast<std::size_t>(y + y0) * g.width + x0;
     for (int x = 0; x < w; ++x) dst[x] = src[x].value * res;  // unreached and blocked stay infinite
   }
-  if (std::isfinite(max_distance_m)) {
+  if (std::isfinite(max_distance_m)) {  // in the box only: outside it every cell reads kUnreachable already
     const float max_m = max_distance_m / res * res * 1.0001f;  // the second-order update's rounding stays inside
-    for (std::size_t i = 0; i < g.cell_count(); ++i)
-      if (o[i] > max_m) o[i] = kUnreachable;
+    for (int y = 0; y < h; ++y) {
+      float* row = o + static_cast<std::size_t>(y + y0) * g.width + x0;
+      for (int x = 0; x < w; ++x)
+        if (row[x] > max_m) row[x] = kUnreachable;
+    }
   }
 }
 

@@ -91,15 +91,24 @@ PlanningInput prepare_planning_input(const OccupancyMap& fused, std::vector<Robo
   // it bit for bit (the march freezes cells in the same order and stops).
   FastMarching fm;
   const float horizon = options.field_horizon_m;
+  const auto& nodes = in.frontiers.nodes;
   for (std::size_t i = 0; i < robots.size(); ++i) {
-    const Cell start = g.world_to_cell(robots[i].pose.translation());
+    const Point2 at = robots[i].pose.translation();
+    const Cell start = g.world_to_cell(at);
     const std::vector<Cell> sources = g.contains(start) ? std::vector<Cell>{start} : std::vector<Cell>{};
     GridMap<float>& field = in.robot_fields.emplace_back();
-    fm.solve(in.passable, sources, field, horizon);
-    if (!std::isfinite(horizon)) continue;
-    const auto& nodes = in.frontiers.nodes;
-    if (std::none_of(nodes.begin(), nodes.end(), [&](const mapping::FrontierNode& n) { return std::isfinite(field[n.cell]); }))
-      fm.solve(in.passable, sources, field);
+    // No path is shorter than the straight line: with no node that close
+    // (a margin for the march's rounding), no node is within the horizon.
+    const double straight = horizon * 1.001 + 2 * g.resolution;
+    const bool near = std::isfinite(horizon) && std::any_of(nodes.begin(), nodes.end(), [&](const mapping::FrontierNode& n) {
+                        return (n.position - at).norm() <= straight;
+                      });
+    if (near) {
+      fm.solve(in.passable, sources, field, horizon);
+      if (std::any_of(nodes.begin(), nodes.end(), [&](const mapping::FrontierNode& n) { return std::isfinite(field[n.cell]); }))
+        continue;
+    }
+    fm.solve(in.passable, sources, field);
   }
   in.robots = std::move(robots);
   in.robot_radius_m = r;
