@@ -213,7 +213,7 @@ struct DdsOptions {
 
   void add(CLI::App* app, const char* domain_help = "DDS domain id") {
     app->add_option("--domain", domain, domain_help)->check(CLI::Range(0, 232));
-    app->add_option("--profile", profile, "Fast DDS XML profile (default: the loopback profile)");
+    app->add_option("--profile", profile, "Fast DDS XML profile (default: " + comap::dds::default_profile_path() + ")");
   }
 };
 

@@ -26,6 +26,11 @@ add_test(NAME cli.large_floor_plan_fits_or_crops
           -P ${CMAKE_CURRENT_SOURCE_DIR}/crop_test.cmake)
 set_tests_properties(cli.large_floor_plan_fits_or_crops PROPERTIES LABELS e2e)
 
+add_test(NAME cli.installed_programs_read_their_own_files
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/install
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+set_tests_properties(cli.installed_programs_read_their_own_files PROPERTIES LABELS e2e)
+
 function(comap_cli_error name pattern)
   add_test(NAME cli.${name} COMMAND ${comap_cli} ${ARGN})
   set_tests_properties(cli.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${pattern}" LABELS e2e)

@@ -126,10 +126,11 @@ TEST(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcess
       if (s->policy_version() == 2) swap_cycle = static_cast<int>(s->policy_since_cycle());
       if (!sent_newer) EXPECT_EQ(s->policy_version(), 0u) << "step " << s->step() << ": the garbage was taken";
     }
-    while (auto h = health.take())
-      if (h->service() == "planner")
-        for (const auto& r : h->rejections())
-          if (r.reason() == "refused") refused = r.count();
+    while (auto h = health.take()) {
+      if (h->service() != "planner") continue;
+      for (const auto& r : h->rejections())
+        if (r.reason() == "refused") refused = r.count();
+    }
     while (auto e = episodes.take())
       if (e->done()) done = *e;
     std::this_thread::sleep_for(2ms);

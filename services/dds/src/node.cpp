@@ -46,7 +46,7 @@ void NodeArgs::add_to(CLI::App& app) {
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--config", config_file, "YAML config (config/default.yaml lists every key)");
   app.add_option("--set", overrides, "override one config key, e.g. --set planning.global_period_steps=20");
-  app.add_option("--profile", profile, "Fast DDS XML profile (default: the loopback profile, or $COMAP_DDS_PROFILE)");
+  app.add_option("--profile", profile, "Fast DDS XML profile (default: $COMAP_DDS_PROFILE, else " + default_profile_path() + ")");
   app.add_option("--health-every", health_every, "steps between health lines in the log")->check(integer_at_least(1));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
 }

@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "comap/core/paths.hpp"
+
 namespace comap::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -15,7 +17,9 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 std::string default_profile_path() {
   if (const char* env = std::getenv("COMAP_DDS_PROFILE"); env && *env) return env;
-  return COMAP_DEFAULT_PROFILE;
+  // An installed comap's own (share/comap/profiles), else the source tree's.
+  const auto found = find_shared_file("profiles/loopback.xml", COMAP_DEFAULT_PROFILE);
+  return found.empty() ? COMAP_DEFAULT_PROFILE : found.string();
 }
 
 /// The participants discovery saw leave, heard on Fast DDS's discovery thread.

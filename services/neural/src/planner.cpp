@@ -1,13 +1,12 @@
 #include "comap/neural/planner.hpp"
 
 #include <torch/torch.h>
-#include <unistd.h>
 
-#include <climits>
 #include <cmath>
 #include <mutex>
 #include <string>
 
+#include "comap/core/paths.hpp"
 #include "comap/core/result.hpp"
 #include "comap/neural/model_file.hpp"
 #include "comap/neural/policy.hpp"
@@ -24,13 +23,6 @@ std::vector<Cell> cells_of(const std::vector<planning::ObservationNode>& nodes) 
   out.reserve(nodes.size());
   for (const auto& n : nodes) out.push_back(cell_of(n));
   return out;
-}
-
-std::filesystem::path executable_dir() {
-  char buffer[PATH_MAX];
-  const ssize_t n = ::readlink("/proc/self/exe", buffer, sizeof buffer - 1);
-  if (n <= 0) return {};
-  return std::filesystem::path(std::string(buffer, static_cast<std::size_t>(n))).parent_path();
 }
 
 /// The sampling generator of one input: its episode's seed and cycle, so that
@@ -79,15 +71,11 @@ planning::Assignment assignment_of(const planning::PlanningInput& in, const plan
 }
 
 std::filesystem::path default_model_file() {
-  const std::filesystem::path name = "neuralcomapping.pt";
-  std::vector<std::filesystem::path> places;
-  if (const auto bin = executable_dir(); !bin.empty()) places.push_back(bin.parent_path() / "share" / "comap" / "models");
-  places.emplace_back(COMAP_SOURCE_MODELS_DIR);
+  const std::string relative = "models/neuralcomapping.pt";
+  const std::filesystem::path in_sources = COMAP_SOURCE_MODELS_DIR "/neuralcomapping.pt";
+  if (auto found = find_shared_file(relative, in_sources); !found.empty()) return found;
   std::string looked;
-  for (const auto& dir : places) {
-    if (std::filesystem::exists(dir / name)) return dir / name;
-    looked += (looked.empty() ? "" : ", ") + (dir / name).string();
-  }
+  for (const auto& p : shared_file_places(relative, in_sources)) looked += (looked.empty() ? "" : ", ") + p.string();
   throw Exception(ErrorCode::kNotFound, "neural planner: no model file (looked at " + looked +
                                             "): name one with --set planning.neural_model=FILE, or train one with comap train");
 }

@@ -34,7 +34,8 @@
 namespace comap::dds {
 
 /// The profile file used when none is given: $COMAP_DDS_PROFILE, else the
-/// loopback profile of this source tree.
+/// loopback profile installed beside the program (share/comap/profiles),
+/// else the source tree's.
 std::string default_profile_path();
 
 /// The participant profile name every comap profile file defines.
