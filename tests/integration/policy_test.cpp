@@ -124,7 +124,9 @@ TEST(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcess
       EXPECT_GE(s->policy_version(), static_cast<std::uint32_t>(last_version)) << "step " << s->step();
       last_version = static_cast<int>(s->policy_version());
       if (s->policy_version() == 2) swap_cycle = static_cast<int>(s->policy_since_cycle());
-      if (!sent_newer) EXPECT_EQ(s->policy_version(), 0u) << "step " << s->step() << ": the garbage was taken";
+      if (!sent_newer) {
+        EXPECT_EQ(s->policy_version(), 0u) << "step " << s->step() << ": the garbage was taken";
+      }
     }
     while (auto h = health.take()) {
       if (h->service() != "planner") continue;
