@@ -163,5 +163,48 @@ TEST(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcess
   fs::remove_all(dir);
 }
 
+// A planner that starts after the policy was published gets it (transient
+// local) without a new publication: its plan/status names the version. Until
+// discovery has delivered it, the planner plans with its model file: in runs
+// here it planned with the policy from cycle 0 once and from cycle 4 once.
+TEST(PolicyPush, APlannerStartedLaterGetsTheCurrentPolicy) {
+  const fs::path dir = fs::temp_directory_path() / ("comap-policy-late-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  torch::manual_seed(3);
+  neural::Actor other;
+  neural::save_actor(other, dir / "other.pt");
+  auto lease = dds::DomainLease::acquire(1, 200);
+  ASSERT_TRUE(lease) << "every DDS domain in 1..200 is held by another test";
+  dds::Participant participant(lease->domain(), "policy_test");
+  dds::Writer<msg::PolicyUpdatePubSubType> policy(participant, t::kPolicy, t::policy());
+  dds::Reader<msg::PlannerStatusPubSubType> statuses(participant, t::kPlannerStatus, t::steps());
+  msg::PolicyUpdate update;
+  update.version(5);
+  update.architecture(neural::ActorConfig{}.architecture());
+  update.model(read_bytes(dir / "other.pt"));
+  update.origin("policy_test, published before the planner started");
+  ASSERT_TRUE(policy.write(update));
+
+  const std::vector<std::string> args = {
+      "up",       "--domain", std::to_string(lease->domain()), "--out", (dir / "up").string(), "--mode", "lockstep",
+      "--episodes", "1", "--no-restart", "--scene", "gibson-small:2", "--planner", "neural", "--seed", "4",
+      "--max-steps", "120", "--log-level", "info"};
+  cli::ChildProcess up("comap up", std::string(COMAP_BIN_DIR) + "/comap", args, (dir / "up.log").string());
+  std::optional<msg::PlannerStatus> first_with_it;
+  const auto deadline = Clock::now() + 120s;
+  while (!first_with_it && Clock::now() < deadline && up.running()) {
+    while (auto s = statuses.take())
+      if (s->policy_version() == 5 && !first_with_it) first_with_it = *s;
+    std::this_thread::sleep_for(2ms);
+  }
+  up.stop(10000ms);
+  ASSERT_TRUE(first_with_it) << "the planner never planned with the policy published before it started:\n"
+                             << read_text(dir / "up/logs/planner.log");
+  std::printf("the late planner plans with version 5 from cycle %u (first seen at step %u)\n",
+              first_with_it->policy_since_cycle(), first_with_it->step());
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace comap
