@@ -271,7 +271,7 @@ void write_trajectory_figure(const OccupancyMap& map, const EpisodeResult& resul
   for (const auto& rec : result.robot_records) {
     std::vector<Point2> trajectory;
     for (const Pose2& p : rec.trajectory) trajectory.push_back(p.translation());
-    d.robots.push_back({rec.trajectory.back(), trajectory, rec.goals});
+    d.robots.push_back({rec.trajectory.back(), trajectory, rec.goals, rec.id.str()});
   }
   mapping::write_map_png(map, path, d);
 }
