@@ -166,7 +166,7 @@ TEST(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcess
 // A planner that starts after the policy was published gets it (transient
 // local) without a new publication: its plan/status names the version. Until
 // discovery has delivered it, the planner plans with its model file: in runs
-// here it planned with the policy from cycle 0 once and from cycle 4 once.
+// here it planned with the policy from cycle 0, 1 or 4.
 TEST(PolicyPush, APlannerStartedLaterGetsTheCurrentPolicy) {
   const fs::path dir = fs::temp_directory_path() / ("comap-policy-late-" + std::to_string(getpid()));
   fs::remove_all(dir);
