@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <thread>
 
 #include "comap/dds/domain_lease.hpp"
@@ -78,49 +79,69 @@ Ending in_process(const Config& config, std::shared_ptr<const planning::GlobalPl
   return {r.steps, r.coverage_pct, r.terminated_by};
 }
 
-TEST(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcessSwap) {
-  const fs::path dir = fs::temp_directory_path() / ("comap-policy-test-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  torch::manual_seed(3);  // another policy than the shipped one: seeded weights
-  neural::Actor other;
-  neural::save_actor(other, dir / "other.pt");
+/// Each test: a directory of its own with a seeded model other than the
+/// shipped one, a DDS domain of its own, a writer on train/policy and a
+/// reader of plan/status, and `comap up` in lockstep with the learned planner.
+class PolicyPush : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("comap-policy-test-" + std::to_string(getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    torch::manual_seed(3);  // another policy than the shipped one: seeded weights
+    neural::save_actor(neural::Actor{}, dir_ / "other.pt");
+    lease_ = dds::DomainLease::acquire(1, 200);
+    ASSERT_TRUE(lease_) << "every DDS domain in 1..200 is held by another test";
+    participant_.emplace(lease_->domain(), "policy_test");
+    policy_.emplace(*participant_, t::kPolicy, t::policy());
+    statuses_.emplace(*participant_, t::kPlannerStatus, t::steps());
+  }
+  void TearDown() override { fs::remove_all(dir_); }
 
-  auto lease = dds::DomainLease::acquire(1, 200);
-  ASSERT_TRUE(lease) << "every DDS domain in 1..200 is held by another test";
-  dds::Participant participant(lease->domain(), "policy_test");
-  dds::Writer<msg::PolicyUpdatePubSubType> policy(participant, t::kPolicy, t::policy());
-  dds::Reader<msg::PlannerStatusPubSubType> statuses(participant, t::kPlannerStatus, t::steps());
-  dds::Reader<msg::EpisodeStatusPubSubType> episodes(participant, t::kEpisode, t::state_stream());
-  dds::Reader<msg::ServiceHealthPubSubType> health(participant, t::kHealth, t::presence());
+  static msg::PolicyUpdate update(std::uint32_t version, std::vector<std::uint8_t> model, const std::string& origin) {
+    msg::PolicyUpdate u;
+    u.version(version);
+    u.architecture(neural::ActorConfig{}.architecture());
+    u.model(std::move(model));
+    u.origin(origin);
+    return u;
+  }
 
+  cli::ChildProcess up(const std::string& scene, int max_steps) const {
+    const std::vector<std::string> args = {
+        "up",       "--domain", std::to_string(lease_->domain()), "--out", (dir_ / "up").string(), "--mode", "lockstep",
+        "--episodes", "1", "--no-restart", "--scene", scene, "--planner", "neural", "--seed", "4",
+        "--max-steps", std::to_string(max_steps), "--log-level", "info"};
+    return cli::ChildProcess("comap up", std::string(COMAP_BIN_DIR) + "/comap", args, (dir_ / "up.log").string());
+  }
+  std::string planner_log() const { return read_text(dir_ / "up/logs/planner.log"); }
+
+  fs::path dir_;
+  std::optional<dds::DomainLease> lease_;
+  std::optional<dds::Participant> participant_;
+  std::optional<dds::Writer<msg::PolicyUpdatePubSubType>> policy_;
+  std::optional<dds::Reader<msg::PlannerStatusPubSubType>> statuses_;
+};
+
+TEST_F(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcessSwap) {
+  dds::Reader<msg::EpisodeStatusPubSubType> episodes(*participant_, t::kEpisode, t::state_stream());
+  dds::Reader<msg::ServiceHealthPubSubType> health(*participant_, t::kHealth, t::presence());
   constexpr int kMaxSteps = 400;
-  const std::vector<std::string> args = {
-      "up",          "--domain", std::to_string(lease->domain()), "--out", (dir / "up").string(), "--mode",
-      "lockstep",    "--episodes", "1", "--no-restart", "--scene", "gibson-middle:1", "--planner", "neural",
-      "--seed",      "4", "--max-steps", std::to_string(kMaxSteps), "--log-level", "info"};
-  cli::ChildProcess up("comap up", std::string(COMAP_BIN_DIR) + "/comap", args, (dir / "up.log").string());
-
-  msg::PolicyUpdate garbage;  // the right architecture, but no model file
-  garbage.version(1);
-  garbage.architecture(neural::ActorConfig{}.architecture());
-  garbage.model(std::vector<std::uint8_t>(4096, 0x2a));
-  garbage.origin("policy_test garbage");
-  msg::PolicyUpdate newer;
-  newer.version(2);
-  newer.architecture(neural::ActorConfig{}.architecture());
-  newer.model(read_bytes(dir / "other.pt"));
-  newer.origin("policy_test other.pt");
+  cli::ChildProcess fleet = up("gibson-middle:1", kMaxSteps);
+  // The right architecture, but no model file; then a model.
+  const msg::PolicyUpdate garbage = update(1, std::vector<std::uint8_t>(4096, 0x2a), "policy_test garbage");
+  const msg::PolicyUpdate newer = update(2, read_bytes(dir_ / "other.pt"), "policy_test other.pt");
 
   std::optional<msg::EpisodeStatus> done;
   bool sent_garbage = false, sent_newer = false;
   int swap_cycle = -1, last_version = 0;
   std::uint64_t refused = 0;
   const auto deadline = Clock::now() + 300s;
-  while (!done && Clock::now() < deadline && up.running()) {
-    while (auto s = statuses.take()) {
-      if (!sent_garbage && s->step() >= 30) sent_garbage = policy.write(garbage);
-      if (sent_garbage && !sent_newer && s->step() >= 60) sent_newer = policy.write(newer);
+  while (!done && Clock::now() < deadline && fleet.running()) {
+    while (auto s = statuses_->take()) {
+      if (!sent_garbage && s->step() >= 30) sent_garbage = policy_->write(garbage);
+      if (sent_garbage && !sent_newer && s->step() >= 60) sent_newer = policy_->write(newer);
       EXPECT_GE(s->policy_version(), static_cast<std::uint32_t>(last_version)) << "step " << s->step();
       last_version = static_cast<int>(s->policy_version());
       if (s->policy_version() == 2) swap_cycle = static_cast<int>(s->policy_since_cycle());
@@ -137,16 +158,16 @@ TEST(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcess
       if (e->done()) done = *e;
     std::this_thread::sleep_for(2ms);
   }
-  up.stop(10000ms);
-  ASSERT_TRUE(done) << "comap up's episode did not end:\n" << read_text(dir / "up.log") << read_text(dir / "up/logs/planner.log");
+  fleet.stop(10000ms);
+  ASSERT_TRUE(done) << "comap up's episode did not end:\n" << read_text(dir_ / "up.log") << planner_log();
   ASSERT_TRUE(sent_newer) << "the episode ended before the policy was sent";
-  ASSERT_GT(swap_cycle, 0) << read_text(dir / "up/logs/planner.log");
-  EXPECT_GE(refused, 1u) << "the garbage policy was not refused:\n" << read_text(dir / "up/logs/planner.log");
+  ASSERT_GT(swap_cycle, 0) << planner_log();
+  EXPECT_GE(refused, 1u) << "the garbage policy was not refused:\n" << planner_log();
 
-  const Config config = load_config((dir / "up/config.yaml").string());
+  const Config config = load_config((dir_ / "up/config.yaml").string());
   neural::NeuralPlannerOptions shipped = neural::NeuralPlannerOptions::from(config);
   neural::NeuralPlannerOptions pushed = shipped;
-  pushed.model = dir / "other.pt";
+  pushed.model = dir_ / "other.pt";
   auto before = std::make_shared<const neural::NeuralPlanner>(shipped);
   auto after = std::make_shared<const neural::NeuralPlanner>(pushed);
   const Ending swapped = in_process(config, std::make_shared<SwappingPlanner>(before, after, swap_cycle), kMaxSteps);
@@ -160,50 +181,27 @@ TEST(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcess
   EXPECT_EQ(done->reason(), swapped.reason);
   // Or the swap changed nothing, and the equality above would show nothing.
   EXPECT_TRUE(kept.steps != swapped.steps || kept.coverage_pct != swapped.coverage_pct);
-  fs::remove_all(dir);
 }
 
 // A planner that starts after the policy was published gets it (transient
 // local) without a new publication: its plan/status names the version. Until
 // discovery has delivered it, the planner plans with its model file: in runs
 // here it planned with the policy from cycle 0, 1 or 4.
-TEST(PolicyPush, APlannerStartedLaterGetsTheCurrentPolicy) {
-  const fs::path dir = fs::temp_directory_path() / ("comap-policy-late-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  torch::manual_seed(3);
-  neural::Actor other;
-  neural::save_actor(other, dir / "other.pt");
-  auto lease = dds::DomainLease::acquire(1, 200);
-  ASSERT_TRUE(lease) << "every DDS domain in 1..200 is held by another test";
-  dds::Participant participant(lease->domain(), "policy_test");
-  dds::Writer<msg::PolicyUpdatePubSubType> policy(participant, t::kPolicy, t::policy());
-  dds::Reader<msg::PlannerStatusPubSubType> statuses(participant, t::kPlannerStatus, t::steps());
-  msg::PolicyUpdate update;
-  update.version(5);
-  update.architecture(neural::ActorConfig{}.architecture());
-  update.model(read_bytes(dir / "other.pt"));
-  update.origin("policy_test, published before the planner started");
-  ASSERT_TRUE(policy.write(update));
-
-  const std::vector<std::string> args = {
-      "up",       "--domain", std::to_string(lease->domain()), "--out", (dir / "up").string(), "--mode", "lockstep",
-      "--episodes", "1", "--no-restart", "--scene", "gibson-small:2", "--planner", "neural", "--seed", "4",
-      "--max-steps", "120", "--log-level", "info"};
-  cli::ChildProcess up("comap up", std::string(COMAP_BIN_DIR) + "/comap", args, (dir / "up.log").string());
+TEST_F(PolicyPush, APlannerStartedLaterGetsTheCurrentPolicy) {
+  ASSERT_TRUE(policy_->write(update(5, read_bytes(dir_ / "other.pt"), "policy_test, published before the planner started")));
+  cli::ChildProcess fleet = up("gibson-small:2", 120);
   std::optional<msg::PlannerStatus> first_with_it;
   const auto deadline = Clock::now() + 120s;
-  while (!first_with_it && Clock::now() < deadline && up.running()) {
-    while (auto s = statuses.take())
+  while (!first_with_it && Clock::now() < deadline && fleet.running()) {
+    while (auto s = statuses_->take())
       if (s->policy_version() == 5 && !first_with_it) first_with_it = *s;
     std::this_thread::sleep_for(2ms);
   }
-  up.stop(10000ms);
+  fleet.stop(10000ms);
   ASSERT_TRUE(first_with_it) << "the planner never planned with the policy published before it started:\n"
-                             << read_text(dir / "up/logs/planner.log");
+                             << planner_log();
   std::printf("the late planner plans with version 5 from cycle %u (first seen at step %u)\n",
               first_with_it->policy_since_cycle(), first_with_it->step());
-  fs::remove_all(dir);
 }
 
 }  // namespace
