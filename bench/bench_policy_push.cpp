@@ -15,8 +15,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <thread>
 #include <vector>
 
@@ -27,6 +25,7 @@
 #include "comap/msg/trainPubSubTypes.h"
 #include "comap/neural/model_file.hpp"
 #include "services.hpp"
+#include "../tests/file_contents.hpp"
 
 namespace comap {
 namespace {
@@ -38,10 +37,7 @@ namespace t = dds::topics;
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-std::vector<std::uint8_t> read_bytes(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(f), {});
-}
+using testing::read_bytes;
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());

@@ -9,8 +9,6 @@
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <thread>
 
@@ -25,6 +23,7 @@
 #include "comap/msg/trainPubSubTypes.h"
 #include "comap/neural/model_file.hpp"
 #include "comap/neural/planner.hpp"
+#include "../file_contents.hpp"
 #include "services.hpp"
 
 namespace comap {
@@ -35,15 +34,8 @@ namespace t = dds::topics;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
-std::vector<std::uint8_t> read_bytes(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(f), {});
-}
+using testing::read_bytes;
+using testing::read_text;
 
 /// Plans with `before` until cycle `swap`, then with `after`: the in-process
 /// twin of a planner that took a new policy at that cycle.

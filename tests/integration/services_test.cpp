@@ -30,6 +30,7 @@
 #include "../unit/sim/office_floor_plan.hpp"
 #include "recorder.hpp"
 #include "services.hpp"
+#include "../file_contents.hpp"
 
 namespace comap {
 namespace {
@@ -96,10 +97,7 @@ class ServiceRun {
     children_.erase(name);
   }
   std::string path(const std::string& file) const { return (dir_ / file).string(); }
-  std::string log(const std::string& name) const {
-    std::ifstream f(dir_ / (name + ".log"));
-    return std::string(std::istreambuf_iterator<char>(f), {});
-  }
+  std::string log(const std::string& name) const { return testing::read_text(dir_ / (name + ".log")); }
 
   /// Polls the recorder until `until` holds or `timeout` passes; fails the
   /// test if a child dies on the way.
@@ -407,8 +405,7 @@ TEST(Services, ARobotProcessClaimingARobotsIdIsRefusedAndThatRobotGoesOn) {
                          {"--domain", std::to_string(run.domain()), "--id", "robot_0"}, log);
   ASSERT_TRUE(run.wait([&] { return !twin.running(); }, 30s)) << "the twin was not refused";
   EXPECT_EQ(twin.exit_code(), 1);
-  std::ifstream f(log);
-  const std::string text(std::istreambuf_iterator<char>(f), {});
+  const std::string text = testing::read_text(log);
   EXPECT_NE(text.find("the simulator refused robot 'robot_0': robot 'robot_0' is already in the fleet"), std::string::npos)
       << text;
   const int after = run.step();

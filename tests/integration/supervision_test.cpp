@@ -14,7 +14,6 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <regex>
 #include <set>
@@ -28,6 +27,7 @@
 #include "comap/msg/planPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
 #include "services.hpp"
+#include "../file_contents.hpp"
 
 namespace comap {
 namespace {
@@ -43,10 +43,7 @@ dds::DomainLease lease_domain() {
   return std::move(*lease);
 }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream f(p);
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
+using testing::read_text;
 
 /// `comap up` on a domain of its own, and what the test sees of the domain.
 class UpRun {
@@ -84,9 +81,9 @@ class UpRun {
     const auto deadline = Clock::now() + 60s;
     while (p.running() && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
     p.stop();
-    return read_file(dir_ / log);
+    return read_text(dir_ / log);
   }
-  std::string up_log() const { return read_file(dir_ / "up.log"); }
+  std::string up_log() const { return read_text(dir_ / "up.log"); }
   std::uint32_t domain() const { return domain_; }
   cli::ChildProcess& up() { return *up_; }
 
@@ -294,7 +291,7 @@ TEST(Supervision, AServiceThatCrashesInALoopIsGivenUpOnAfterTheLimit) {
                                                 "stopping the others")))
       << log;
   EXPECT_NE(log.find("comap up: stopped"), std::string::npos) << log;
-  EXPECT_NE(read_file(fs::temp_directory_path() / ("comap-up-loop-" + std::to_string(getpid())) / "up/logs/planner.log")
+  EXPECT_NE(read_text(fs::temp_directory_path() / ("comap-up-loop-" + std::to_string(getpid())) / "up/logs/planner.log")
                 .find("--no-such-option"),
             std::string::npos);
 }

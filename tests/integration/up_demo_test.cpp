@@ -9,7 +9,6 @@
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -18,6 +17,7 @@
 #include "comap/dds/topics.hpp"
 #include "comap/msg/simPubSubTypes.h"
 #include "services.hpp"
+#include "../file_contents.hpp"
 
 namespace comap {
 namespace {
@@ -27,10 +27,7 @@ namespace t = dds::topics;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-std::string read_file(const fs::path& p) {
-  std::ifstream f(p);
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
+using testing::read_text;
 
 /// How an episode ended, as each program reports it.
 struct Ending {
@@ -57,8 +54,8 @@ class UpAndDemo : public ::testing::Test {
     const auto deadline = Clock::now() + 300s;
     while (p.running() && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
     const int code = p.stop();
-    EXPECT_EQ(code, 0) << read_file(log);
-    const auto j = nlohmann::json::parse(read_file(dir_ / name / "results.json"));
+    EXPECT_EQ(code, 0) << read_text(log);
+    const auto j = nlohmann::json::parse(read_text(dir_ / name / "results.json"));
     const auto& e = j.at("episodes").at(0);
     return {e.at("steps").get<int>(), e.at("coverage_pct").get<double>(), e.at("terminated_by").get<std::string>()};
   }
@@ -85,7 +82,7 @@ class UpAndDemo : public ::testing::Test {
     }
     p.stop(10000ms);
     if (!done) {
-      ADD_FAILURE() << "comap up's episode did not end:\n" << read_file(log);
+      ADD_FAILURE() << "comap up's episode did not end:\n" << read_text(log);
       return {};
     }
     return {static_cast<int>(done->step()), done->coverage_pct(), done->reason()};

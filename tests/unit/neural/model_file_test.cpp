@@ -3,11 +3,11 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
 #include "comap/core/result.hpp"
+#include "../../file_contents.hpp"
 #include "comap/neural/model_file.hpp"
 #include "neural_fixture.hpp"
 
@@ -66,8 +66,7 @@ TEST_F(ModelFileTest, AModelFilesBytesLoadAsTheFileDoesAndBadBytesAreNamed) {
   Actor saved;
   const fs::path file = dir_ / "actor.pt";
   save_actor(saved, file);
-  std::ifstream in(file, std::ios::binary);
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::uint8_t> bytes = comap::testing::read_bytes(file);
   torch::manual_seed(2);
   Actor loaded;
   const GraphBatch batch = make_batch({random_graph({.robots = 3, .frontiers = 40}, 5)});

@@ -11,10 +11,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <memory>
 
 #include "../planning/planning_fixture.hpp"
+#include "../../file_contents.hpp"
 #include "comap/core/result.hpp"
 #include "comap/episode/episode.hpp"
 #include "comap/neural/model_file.hpp"
@@ -114,8 +114,7 @@ TEST_F(NeuralPlannerTest, ANewPolicyIsUsedFromTheNextPlanAndBadOneChangesNothing
   const auto before = planner.plan(in);
   ASSERT_NE(before.nodes, other.plan(in).nodes) << "pick another seed: both models plan alike here";
 
-  std::ifstream f(other_file, std::ios::binary);
-  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const std::vector<std::uint8_t> bytes = testing::read_bytes(other_file);
   planner.use_policy(bytes, 7, "train/policy version 7");
   EXPECT_EQ(planner.policy_version(), 7u);
   EXPECT_EQ(planner.plan(in).nodes, other.plan(in).nodes);
