@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <string>
 
@@ -156,18 +157,30 @@ std::vector<planning::Assignment> NeuralPlanner::plan_all(const std::vector<cons
       for (int r = 0; r < graphs[k].robot_count(); ++r) choices.back().push_back(static_cast<int>(a[0][r]));
     }
   } else {
-    // A deterministic policy that picks a robot's own cell is stuck for good:
-    // the robot stays, the input stays, the choice stays. The cell remains a
-    // node of the graph (the network sees it), but not a goal for that robot.
+    // A deterministic policy that sends robots to robot cells is stuck for
+    // good: a robot told to stay stays, robots sent to each other's cells meet
+    // and stand, the input stays and so does the choice (seen: three robots
+    // frozen from step 1100 to the horizon at 77 % coverage). Robot cells
+    // remain nodes of the graph (the network sees them), but in this mode only
+    // frontier nodes are goals, and never the one in the robot's own cell.
     GraphBatch held = batch;
     held.unreachable = batch.unreachable.clone();
+    torch::Tensor scores = logits.clone();
     auto blocked = held.unreachable.accessor<bool, 3>();
-    for (std::size_t k = 0; k < graphs.size(); ++k)
-      for (int r = 0; r < graphs[k].robot_count(); ++r)
-        for (int f = 0; f < graphs[k].frontier_count(); ++f)
-          if (graphs[k].frontiers[f].row == graphs[k].robots[r].row && graphs[k].frontiers[f].col == graphs[k].robots[r].col)
-            blocked[static_cast<int64_t>(k)][r][f] = true;
-    choices = choose_deterministic(logits, held);
+    auto score = scores.accessor<float, 3>();
+    for (std::size_t k = 0; k < graphs.size(); ++k) {
+      const auto b = static_cast<int64_t>(k);
+      const Graph& g = graphs[k];
+      for (int r = 0; r < g.robot_count(); ++r)
+        for (int f = 0; f < g.frontier_count(); ++f) {
+          const bool robot_cell = observations[k].frontier_nodes[static_cast<std::size_t>(f)].frontier < 0;
+          const bool own_cell = g.frontiers[f].row == g.robots[r].row && g.frontiers[f].col == g.robots[r].col;
+          if (!robot_cell && !own_cell) continue;
+          blocked[b][r][f] = true;  // out of the assignment
+          score[b][r][f] = -std::numeric_limits<float>::infinity();  // and last for a robot left out of it
+        }
+    }
+    choices = choose_deterministic(scores, held);
   }
   for (std::size_t k = 0; k < planned.size(); ++k)
     out[planned[k]] = assignment_of(*inputs[planned[k]], observations[k], choices[k]);

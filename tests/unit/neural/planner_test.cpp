@@ -138,19 +138,24 @@ TEST_F(NeuralPlannerTest, EveryRobotGetsAGoalFromASavedModel) {
   }
 }
 
-TEST_F(NeuralPlannerTest, TheDeterministicModeNeverKeepsARobotWhereItStands) {
-  // Without the rule, one robot of these 18 is told to stay (seen when the rule was taken out).
+TEST_F(NeuralPlannerTest, TheDeterministicModeSendsRobotsToFrontierNodesOnly) {
+  // Robot cells are candidates of the network, but a deterministic robot sent
+  // to one (its own: it stays; a teammate's: they meet and stand) is stuck for
+  // good. Without the rule, 11 of these 18 robots get one (random weights, seed 5).
+  int robot_cell_goals = 0;
   for (const std::uint64_t seed : {1, 2, 3, 4, 5, 6}) {
     const NeuralPlanner planner(options());
     const auto in = input(seed);
     const auto ob = planning::make_observation(in);
     const auto a = planner.plan(in);
     for (std::size_t r = 0; r < in.robots.size(); ++r) {
-      ASSERT_TRUE(a.goals[r]);
+      ASSERT_TRUE(a.goals[r]) << "spawn seed " << seed << ", robot " << r << ": " << a.reasons[r];
       const Point2 own = ob.goal_of(in.static_map.geometry(), ob.robot_nodes[r].cell);
       EXPECT_GT((*a.goals[r] - own).norm(), 1e-9) << "spawn seed " << seed << ", robot " << r << " told to stay";
+      if (a.nodes[r] < 0) ++robot_cell_goals;
     }
   }
+  EXPECT_EQ(robot_cell_goals, 0);
 }
 
 TEST_F(NeuralPlannerTest, OneBatchedPlanForManyInputsEqualsAPlanForEach) {

@@ -1,9 +1,10 @@
 #pragma once
 // The global planner "neural": NeuralCoMapping's actor on the observation of
 // each planning input, its goals chosen by a linear assignment on the policy's
-// logits (deterministic, the default; a robot's own cell is never its goal
-// there, or it would stay for good) or drawn from the policy (the authors'
-// evaluation, every candidate node allowed). Registered by
+// logits (deterministic, the default; only frontier nodes are goals there,
+// never a robot cell, or robots would stay or meet and stand for good) or
+// drawn from the policy (the authors' evaluation, every candidate node
+// allowed). Registered by
 // register_neural_planner() (register.hpp), which the programs that may run
 // it call at start: libtorch stays out of comap::planning.
 //
