@@ -52,6 +52,7 @@
 #include "services.hpp"
 #include "sim_restarts.hpp"
 #include "policy.hpp"
+#include "view.hpp"
 #include "train.hpp"
 
 namespace fs = std::filesystem;
@@ -691,6 +692,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 3600.0));
   policy_dds.add(push_cmd);
 
+  cli::ViewOptions view_options;
+  DdsOptions view_dds;
+  auto* view_cmd = app.add_subcommand("view", "a live view of a running fleet in the browser (and in Foxglove Studio)");
+  view_dds.add(view_cmd);
+  view_cmd->add_option("--bind", view_options.bind, "address to listen on (beyond 127.0.0.1, changing the fleet needs a token)");
+  view_cmd->add_option("--port", view_options.port, "TCP port of the page and the WebSocket (0: any free one)");
+  view_cmd->add_option("--token", view_options.token,
+                       "what a client beyond loopback gives (?token=) to add or remove robots; made up when not given");
+  view_cmd->add_option("--rate", view_options.rate_hz, "robots and episode per second")->check(CLI::Range(0.2, 50.0));
+
   CLI11_PARSE(app, argc, argv);
   try {
     // --seed when given, else the config's seed (--config, --set seed=N): its
@@ -715,6 +726,11 @@ int main(int argc, char** argv) {
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
     if (*status) return run_status(status_dds, status_wait);
     if (*plot_cmd) return run_plot(plot_files, plot_out);
+    if (*view_cmd) {
+      view_options.domain = view_dds.domain;
+      view_options.profile = view_dds.profile;
+      return cli::run_view(view_options);
+    }
     if (*push_cmd) {
       policy_push.domain = policy_dds.domain;
       policy_push.profile = policy_dds.profile;

@@ -60,3 +60,13 @@ comap_add_test(policy_test
 target_include_directories(policy_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
 target_compile_definitions(policy_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(policy_test comap comap-sim comap-mapping comap-planner)
+
+# `comap view` on a running fleet, spoken to in the Foxglove WebSocket protocol.
+find_package(Boost 1.74 REQUIRED)
+comap_add_test(view_test
+  SOURCES view_test.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp
+  DEPS comap::dds Boost::boost nlohmann_json::nlohmann_json
+  LABELS integration)
+target_include_directories(view_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
+target_compile_definitions(view_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(view_test comap comap-sim comap-mapping comap-planner)

@@ -1,0 +1,203 @@
+#include "comap/view/channels.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+
+namespace comap::view {
+
+using nlohmann::json;
+
+namespace {
+
+json point_schema() {
+  return {{"type", "object"}, {"properties", {{"x", {{"type", "number"}}}, {"y", {{"type", "number"}}}}}};
+}
+
+json object_schema(json properties) { return {{"type", "object"}, {"properties", std::move(properties)}}; }
+
+json array_of(json items) { return {{"type", "array"}, {"items", std::move(items)}}; }
+
+const json kNumber = {{"type", "number"}};
+const json kInteger = {{"type", "integer"}};
+const json kString = {{"type", "string"}};
+const json kBool = {{"type", "boolean"}};
+
+json grid_schema() {
+  const json vec3 = object_schema({{"x", kNumber}, {"y", kNumber}, {"z", kNumber}});
+  const json quat = object_schema({{"x", kNumber}, {"y", kNumber}, {"z", kNumber}, {"w", kNumber}});
+  return object_schema({
+      {"timestamp", object_schema({{"sec", kInteger}, {"nsec", kInteger}})},
+      {"frame_id", kString},
+      {"pose", object_schema({{"position", vec3}, {"orientation", quat}})},
+      {"column_count", kInteger},
+      {"cell_size", object_schema({{"x", kNumber}, {"y", kNumber}})},
+      {"row_stride", kInteger},
+      {"cell_stride", kInteger},
+      {"fields", array_of(object_schema({{"name", kString}, {"offset", kInteger}, {"type", kInteger}}))},
+      {"data", {{"type", "string"}, {"contentEncoding", "base64"}}},
+  });
+}
+
+json xy(Point2 p) { return json::array({p.x, p.y}); }
+
+}  // namespace
+
+std::vector<Channel> view_channels() {
+  const json robot = object_schema({{"id", kString},
+                                    {"x", kNumber},
+                                    {"y", kNumber},
+                                    {"theta", kNumber},
+                                    {"goal", {{"type", {"object", "null"}}, {"properties", point_schema()["properties"]}}},
+                                    {"source", kString},
+                                    {"colour", kInteger}});
+  const json xy_array = array_of(array_of(kNumber));
+  return {
+      {kMapChannel, "map", "foxglove.Grid", grid_schema().dump()},
+      {kRobotsChannel, "robots", "comap.Robots", object_schema({{"step", kInteger}, {"robots", array_of(robot)}}).dump()},
+      {kTrajectoriesChannel, "trajectories", "comap.Trajectories",
+       object_schema({{"paths", array_of(object_schema({{"id", kString}, {"points", xy_array}}))}}).dump()},
+      {kFrontiersChannel, "frontiers", "comap.Frontiers", object_schema({{"nodes", xy_array}}).dump()},
+      {kEpisodeChannel, "episode", "comap.Episode",
+       object_schema({{"episode", kInteger},
+                      {"scene", kString},
+                      {"step", kInteger},
+                      {"max_steps", kInteger},
+                      {"coverage_pct", kNumber},
+                      {"explored_m2", kNumber},
+                      {"scene_area_m2", kNumber},
+                      {"done", kBool},
+                      {"reason", kString},
+                      {"coverage", xy_array}})
+           .dump()},
+      {kServicesChannel, "services", "comap.Services",
+       object_schema({{"policy_version", kInteger},
+                      {"services", array_of(object_schema({{"service", kString},
+                                                           {"kind", kString},
+                                                           {"state", kString},
+                                                           {"detail", kString},
+                                                           {"pid", kInteger},
+                                                           {"step", kInteger},
+                                                           {"restarts", kInteger},
+                                                           {"rejected", kInteger}}))}})
+           .dump()},
+      {kFleetReplyChannel, "fleet/reply", "comap.FleetReply",
+       object_schema({{"action", kString}, {"ok", kBool}, {"robot_id", kString}, {"error", kString}}).dump()},
+  };
+}
+
+std::string base64(std::string_view bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const auto n = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                   static_cast<unsigned char>(bytes[i + 2]);
+    out += {kAlphabet[(n >> 18) & 63], kAlphabet[(n >> 12) & 63], kAlphabet[(n >> 6) & 63], kAlphabet[n & 63]};
+  }
+  if (const std::size_t left = bytes.size() - i; left) {
+    const auto n = (static_cast<unsigned char>(bytes[i]) << 16) |
+                   (left == 2 ? static_cast<unsigned char>(bytes[i + 1]) << 8 : 0);
+    out += kAlphabet[(n >> 18) & 63];
+    out += kAlphabet[(n >> 12) & 63];
+    out += left == 2 ? kAlphabet[(n >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+std::string map_message(const OccupancyMap& map, std::uint64_t time_ns) {
+  const GridGeometry& g = map.geometry();
+  std::string cells(g.cell_count(), '\0');
+  const auto& explored = map.explored().data();
+  const auto& occupied = map.occupied().data();
+  for (std::size_t i = 0; i < cells.size(); ++i)
+    cells[i] = static_cast<char>(explored[i] ? (occupied[i] ? 2 : 1) : 0);
+  constexpr int kUint8 = 1;  // foxglove.NumericType.UINT8
+  return json{{"timestamp", {{"sec", time_ns / 1000000000ULL}, {"nsec", time_ns % 1000000000ULL}}},
+              {"frame_id", "map"},
+              {"pose", {{"position", {{"x", g.origin.x}, {"y", g.origin.y}, {"z", 0.0}}},
+                        {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}},
+              {"column_count", g.width},
+              {"cell_size", {{"x", g.resolution}, {"y", g.resolution}}},
+              {"row_stride", g.width},
+              {"cell_stride", 1},
+              {"fields", json::array({{{"name", "state"}, {"offset", 0}, {"type", kUint8}}})},
+              {"data", base64(cells)}}
+      .dump();
+}
+
+std::string robots_message(int step, const std::vector<RobotState>& robots) {
+  json list = json::array();
+  for (const RobotState& r : robots)
+    list.push_back({{"id", r.id},
+                    {"x", r.pose.x},
+                    {"y", r.pose.y},
+                    {"theta", r.pose.theta},
+                    {"goal", r.goal ? json{{"x", r.goal->x}, {"y", r.goal->y}} : json(nullptr)},
+                    {"source", r.source},
+                    {"colour", r.colour}});
+  return json{{"step", step}, {"robots", list}}.dump();
+}
+
+std::string trajectories_message(const std::vector<RobotPath>& paths) {
+  json list = json::array();
+  for (const RobotPath& p : paths) {
+    json points = json::array();
+    for (const Point2& q : p.points) points.push_back(xy(q));
+    list.push_back({{"id", p.id}, {"points", points}});
+  }
+  return json{{"paths", list}}.dump();
+}
+
+std::string frontiers_message(const std::vector<Point2>& nodes) {
+  json list = json::array();
+  for (const Point2& p : nodes) list.push_back(xy(p));
+  return json{{"nodes", list}}.dump();
+}
+
+std::string episode_message(const EpisodeState& e) {
+  json curve = json::array();
+  for (const auto& [step, pct] : e.coverage) curve.push_back(json::array({step, pct}));
+  return json{{"episode", e.episode},       {"scene", e.scene},
+              {"step", e.step},             {"max_steps", e.max_steps},
+              {"coverage_pct", e.coverage_pct}, {"explored_m2", e.explored_m2},
+              {"scene_area_m2", e.scene_area_m2}, {"done", e.done},
+              {"reason", e.reason},         {"coverage", curve}}
+      .dump();
+}
+
+std::string services_message(const std::vector<ServiceState>& services, std::uint32_t policy_version) {
+  json list = json::array();
+  for (const ServiceState& s : services)
+    list.push_back({{"service", s.service},
+                    {"kind", s.kind},
+                    {"state", s.state},
+                    {"detail", s.detail},
+                    {"pid", s.pid},
+                    {"step", s.step},
+                    {"restarts", s.restarts},
+                    {"rejected", s.rejected}});
+  return json{{"policy_version", policy_version}, {"services", list}}.dump();
+}
+
+std::string fleet_reply_message(const std::string& action, bool ok, const std::string& robot_id, const std::string& error) {
+  return json{{"action", action}, {"ok", ok}, {"robot_id", robot_id}, {"error", error}}.dump();
+}
+
+void thin_append(std::vector<Point2>& path, Point2 p, double spacing) {
+  if (!path.empty() && std::hypot(p.x - path.back().x, p.y - path.back().y) < spacing) return;
+  path.push_back(p);
+}
+
+std::vector<std::pair<int, double>> thin_curve(const std::vector<std::pair<int, double>>& curve, std::size_t max_points) {
+  if (curve.size() <= max_points || max_points < 2) return curve;
+  std::vector<std::pair<int, double>> out;
+  out.reserve(max_points);
+  for (std::size_t k = 0; k + 1 < max_points; ++k) out.push_back(curve[k * (curve.size() - 1) / (max_points - 1)]);
+  out.push_back(curve.back());
+  return out;
+}
+
+}  // namespace comap::view

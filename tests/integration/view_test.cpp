@@ -1,0 +1,371 @@
+// `comap view` on a running fleet, spoken to as Foxglove Studio would: the
+// real programs from build/bin (`comap up` in real time, `comap view`), a
+// WebSocket client in foxglove.websocket.v1. It checks the page, the server's
+// info and advertised schemas, one message of every channel against what the
+// fleet is, a robot added and removed through the socket, and that bad input
+// (unknown ops, malformed or oversized messages, channels that do not exist,
+// a flood) gets a protocol error while the view and the fleet keep running.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <utility>  // before asio: boost 1.74 uses std::exchange without it
+
+#include <boost/asio.hpp>
+#include <boost/beast.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <regex>
+#include <thread>
+
+#include "comap/dds/domain_lease.hpp"
+#include "../file_contents.hpp"
+#include "services.hpp"
+
+namespace comap {
+namespace {
+
+namespace fs = std::filesystem;
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using nlohmann::json;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+/// A Foxglove WebSocket client with blocking reads that give up after a while.
+class FoxgloveClient {
+ public:
+  explicit FoxgloveClient(std::uint16_t port) : ws_(io_) {
+    tcp::resolver resolver(io_);
+    asio::connect(ws_.next_layer(), resolver.resolve("127.0.0.1", std::to_string(port)));
+    // Channels stream at 5 Hz: a read that waits this long means the view is
+    // stuck (Beast's stream is unusable after a timed-out read anyway).
+    timeval timeout{20, 0};
+    setsockopt(ws_.next_layer().native_handle(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    ws_.set_option(websocket::stream_base::decorator(
+        [](websocket::request_type& req) { req.set(http::field::sec_websocket_protocol, "foxglove.websocket.v1"); }));
+    websocket::response_type res;
+    ws_.handshake(res, "127.0.0.1", "/");
+    subprotocol_ = std::string(res[http::field::sec_websocket_protocol]);
+    ws_.read_message_max(64 << 20);
+  }
+
+  struct Frame {
+    bool text{false};
+    std::string data;
+  };
+  /// The next frame, or nullopt when the connection ended (closed by the
+    /// server, or nothing came for 20 s).
+  std::optional<Frame> read() {
+    if (closed_) return std::nullopt;
+    beast::flat_buffer buffer;
+    beast::error_code ec;
+    ws_.read(buffer, ec);
+    if (ec) {
+      closed_ = true;
+      last_error_ = ec.message();
+      if (ec == websocket::error::closed) close_code_ = ws_.reason().code;
+      return std::nullopt;
+    }
+    return Frame{ws_.got_text(), beast::buffers_to_string(buffer.data())};
+  }
+  /// The next JSON text message (binary frames are kept for read_message).
+  std::optional<json> read_text(std::chrono::seconds within = 10s) {
+    const auto deadline = Clock::now() + within;
+    while (Clock::now() < deadline) {
+      auto f = read();
+      if (!f) return std::nullopt;
+      if (f->text) return json::parse(f->data);
+      binary_.push_back(std::move(f->data));
+    }
+    return std::nullopt;
+  }
+  /// False when the connection broke while writing (the server may close
+  /// it in the middle of a frame over its limit).
+  bool send_text(const std::string& text) {
+    ws_.text(true);
+    beast::error_code ec;
+    ws_.write(asio::buffer(text), ec);
+    return !ec;
+  }
+  void send_binary(const std::string& bytes) {
+    ws_.binary(true);
+    ws_.write(asio::buffer(bytes));
+  }
+  /// Messages by subscription id, read until `done` holds or time runs out.
+  template <class Done>
+  bool collect(std::map<std::uint32_t, json>& latest, std::vector<json>& statuses, Done done,
+               std::chrono::seconds within = 60s) {
+    const auto deadline = Clock::now() + within;
+    auto take = [&](const std::string& d) {
+      ASSERT_GE(d.size(), 13u);
+      ASSERT_EQ(static_cast<unsigned char>(d[0]), 0x01);
+      std::uint32_t sub = 0;
+      for (int i = 3; i >= 0; --i) sub = (sub << 8) | static_cast<unsigned char>(d[1 + i]);
+      latest[sub] = json::parse(d.substr(13));
+    };
+    for (auto& d : binary_) take(d);
+    binary_.clear();
+    while (Clock::now() < deadline) {
+      if (done()) return true;
+      auto f = read();
+      if (!f) return false;
+      if (f->text) statuses.push_back(json::parse(f->data));
+      else take(f->data);
+    }
+    return false;
+  }
+  bool closed() const { return closed_; }
+  const std::string& last_error() const { return last_error_; }
+  /// The close code the server sent, once it closed.
+  int close_code() const { return close_code_; }
+  const std::string& subprotocol() const { return subprotocol_; }
+
+ private:
+  asio::io_context io_;
+  websocket::stream<tcp::socket> ws_;
+  std::string subprotocol_;
+  std::vector<std::string> binary_;
+  bool closed_{false};
+  std::string last_error_;
+  int close_code_{0};
+};
+
+std::string client_message(std::uint32_t channel, const json& payload) {
+  std::string out(1, '\x01');
+  for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((channel >> (8 * i)) & 0xFF));
+  return out + payload.dump();
+}
+
+/// GET `target`: the status and the body.
+std::pair<int, std::string> http_get(std::uint16_t port, const std::string& target, bool upgrade_without_subprotocol = false) {
+  asio::io_context io;
+  beast::tcp_stream stream(io);
+  tcp::resolver resolver(io);
+  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+  http::request<http::empty_body> req(http::verb::get, target, 11);
+  req.set(http::field::host, "127.0.0.1");
+  if (upgrade_without_subprotocol) {
+    req.set(http::field::connection, "Upgrade");
+    req.set(http::field::upgrade, "websocket");
+    req.set(http::field::sec_websocket_version, "13");
+    req.set(http::field::sec_websocket_key, "dGhlIHNhbXBsZSBub25jZQ==");
+  }
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  return {static_cast<int>(res.result_int()), res.body()};
+}
+
+class View : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("comap-view-test-" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    lease_ = dds::DomainLease::acquire(1, 200);
+    ASSERT_TRUE(lease_) << "every DDS domain in 1..200 is held by another test";
+    const std::string domain = std::to_string(lease_->domain());
+    const std::string comap = std::string(COMAP_BIN_DIR) + "/comap";
+    // Real time, slow enough that the episode outlasts the test.
+    fleet_.emplace("comap up", comap,
+                   std::vector<std::string>{"up", "--domain", domain, "--out", (dir_ / "up").string(), "--scene",
+                                            "gibson-large:1", "--planner", "greedy", "--rate-hz", "10", "--seed", "2",
+                                            "--no-restart"},
+                   (dir_ / "up.log").string());
+    view_.emplace("comap view", comap, std::vector<std::string>{"view", "--domain", domain, "--port", "0"},
+                  (dir_ / "view.log").string());
+    const std::regex address(R"(http://127\.0\.0\.1:([0-9]+)/)");
+    const auto deadline = Clock::now() + 30s;
+    while (port_ == 0 && Clock::now() < deadline && view_->running()) {
+      std::smatch m;
+      const std::string log = testing::read_text(dir_ / "view.log");
+      if (std::regex_search(log, m, address)) port_ = static_cast<std::uint16_t>(std::stoi(m[1]));
+      else std::this_thread::sleep_for(100ms);
+    }
+    ASSERT_NE(port_, 0) << "comap view printed no address:\n" << testing::read_text(dir_ / "view.log");
+  }
+  void TearDown() override {
+    if (view_) view_->stop();
+    if (fleet_) fleet_->stop();
+    fs::remove_all(dir_);
+  }
+
+  /// Connects, checks the handshake, subscribes to every advertised channel
+  /// (subscription id = channel id) and returns the channels by topic.
+  std::map<std::string, json> connect_and_subscribe(FoxgloveClient& client) {
+    std::map<std::string, json> channels;
+    EXPECT_EQ(client.subprotocol(), "foxglove.websocket.v1");
+    const auto info = client.read_text();
+    EXPECT_TRUE(info && (*info)["op"] == "serverInfo") << (info ? info->dump() : "nothing");
+    if (info) {
+      const json& caps = (*info)["capabilities"];
+      EXPECT_NE(std::find(caps.begin(), caps.end(), "clientPublish"), caps.end()) << info->dump();
+    }
+    const auto ad = client.read_text();
+    EXPECT_TRUE(ad && (*ad)["op"] == "advertise") << (ad ? ad->dump() : "nothing");
+    if (!ad) return channels;
+    json subscriptions = json::array();
+    for (const json& c : (*ad)["channels"]) {
+      channels[c["topic"]] = c;
+      subscriptions.push_back({{"id", c["id"]}, {"channelId", c["id"]}});
+    }
+    client.send_text(json{{"op", "subscribe"}, {"subscriptions", subscriptions}}.dump());
+    return channels;
+  }
+
+  fs::path dir_;
+  std::optional<dds::DomainLease> lease_;
+  std::optional<cli::ChildProcess> fleet_, view_;
+  std::uint16_t port_{0};
+};
+
+TEST_F(View, ServesThePageAndEveryChannelAsFoxgloveStudioReadsThem) {
+  const auto [status, page] = http_get(port_, "/");
+  EXPECT_EQ(status, 200);
+  EXPECT_NE(page.find("foxglove.websocket.v1"), std::string::npos) << "the page is a client of the protocol";
+  EXPECT_EQ(http_get(port_, "/no-such-page").first, 404);
+  EXPECT_EQ(http_get(port_, "/", /*upgrade_without_subprotocol=*/true).first, 400);
+
+  FoxgloveClient client(port_);
+  auto channels = connect_and_subscribe(client);
+  for (const char* topic : {"map", "robots", "trajectories", "frontiers", "episode", "services", "fleet/reply"}) {
+    ASSERT_TRUE(channels.count(topic)) << "no channel " << topic;
+    EXPECT_EQ(channels[topic]["encoding"], "json");
+    EXPECT_EQ(channels[topic]["schemaEncoding"], "jsonschema");
+    const json schema = json::parse(channels[topic]["schema"].get<std::string>());
+    EXPECT_EQ(schema["type"], "object") << topic;
+  }
+  EXPECT_EQ(channels["map"]["schemaName"], "foxglove.Grid");
+  auto id = [&](const char* topic) { return channels[topic]["id"].get<std::uint32_t>(); };
+
+  std::map<std::uint32_t, json> latest;
+  std::vector<json> statuses;
+  auto robots = [&]() -> std::size_t { return latest.count(id("robots")) ? latest[id("robots")]["robots"].size() : 0; };
+  auto service_kinds = [&] {
+    std::set<std::string> kinds;
+    if (latest.count(id("services")))
+      for (const json& s : latest[id("services")]["services"]) kinds.insert(s["kind"].get<std::string>());
+    return kinds;
+  };
+  // One message of every channel but the replies, with the fleet's three robots and a map with free cells.
+  ASSERT_TRUE(client.collect(latest, statuses, [&] {
+    for (const char* t : {"map", "robots", "trajectories", "frontiers", "episode", "services"})
+      if (!latest.count(id(t))) return false;
+    return robots() == 3 && latest[id("episode")]["step"].get<int>() > 0 && service_kinds().size() == 3;
+  })) << "channels seen: " << latest.size() << "\n" << testing::read_text(dir_ / "view.log");
+  const json& grid = latest[id("map")];
+  const int columns = grid["column_count"];
+  EXPECT_GT(columns, 0);
+  EXPECT_EQ(grid["fields"][0]["name"], "state");
+  const std::string data = grid["data"];
+  EXPECT_EQ(data.size() % 4, 0u);
+  EXPECT_EQ((data.size() / 4 * 3 - (data.size() && data.back() == '=') - (data.size() > 1 && data[data.size() - 2] == '=')) %
+                static_cast<std::size_t>(columns),
+            0u)
+      << "the grid's cells fill whole rows";
+  for (const json& r : latest[id("robots")]["robots"]) {
+    EXPECT_TRUE(r["x"].is_number() && r["y"].is_number() && r["theta"].is_number()) << r.dump();
+    EXPECT_EQ(r["source"], "sim");
+  }
+  EXPECT_EQ(latest[id("episode")]["scene"], "gibson-large:1");
+  EXPECT_FALSE(latest[id("episode")]["coverage"].empty());
+  EXPECT_EQ(service_kinds(), (std::set<std::string>{"sim", "mapping", "planner"})) << latest[id("services")].dump();
+
+  // A robot added, then removed, through the socket.
+  client.send_text(json{{"op", "advertise"},
+                        {"channels", {{{"id", 1}, {"topic", "fleet/add"}, {"encoding", "json"}, {"schemaName", "a"}},
+                                      {{"id", 2}, {"topic", "fleet/remove"}, {"encoding", "json"}, {"schemaName", "r"}}}}}
+                       .dump());
+  client.send_binary(client_message(1, json{{"id", "visitor"}}));
+  ASSERT_TRUE(client.collect(latest, statuses, [&] {
+    if (!latest.count(id("fleet/reply")) || !latest.count(id("robots"))) return false;
+    for (const json& r : latest[id("robots")]["robots"])
+      if (r["id"] == "visitor") return true;
+    return false;
+  })) << "the added robot never showed; statuses: " << json(statuses).dump();
+  EXPECT_EQ(latest[id("fleet/reply")]["ok"], true) << latest[id("fleet/reply")].dump();
+  EXPECT_EQ(latest[id("fleet/reply")]["robot_id"], "visitor");
+  latest.erase(id("fleet/reply"));
+  client.send_binary(client_message(2, json{{"id", "visitor"}}));
+  ASSERT_TRUE(client.collect(latest, statuses, [&] {
+    return latest.count(id("fleet/reply")) && latest[id("fleet/reply")]["action"] == "remove" && robots() == 3;
+  })) << json(statuses).dump();
+  EXPECT_EQ(latest[id("fleet/reply")]["ok"], true) << latest[id("fleet/reply")].dump();
+  EXPECT_TRUE(statuses.empty()) << json(statuses).dump();
+}
+
+TEST_F(View, BadInputGetsAProtocolErrorAndTheViewAndTheFleetGoOn) {
+  FoxgloveClient client(port_);
+  auto channels = connect_and_subscribe(client);
+  const std::uint32_t episode = channels["episode"]["id"];
+  std::map<std::uint32_t, json> latest;
+  std::vector<json> statuses;
+  auto error_naming = [&](const std::string& words) {
+    return client.collect(latest, statuses, [&] {
+      for (const json& s : statuses)
+        if (s["op"] == "status" && s["level"] == 2 && s["message"].get<std::string>().find(words) != std::string::npos)
+          return true;
+      return false;
+    }, 10s);
+  };
+  client.send_text("{\"op\": \"dance\"}");
+  EXPECT_TRUE(error_naming("unknown op \"dance\"")) << json(statuses).dump();
+  client.send_text("{not json");
+  EXPECT_TRUE(error_naming("malformed JSON")) << json(statuses).dump();
+  client.send_text(json{{"op", "subscribe"}, {"subscriptions", {{{"id", 99}, {"channelId", 999}}}}}.dump());
+  EXPECT_TRUE(error_naming("no channel 999")) << json(statuses).dump();
+  client.send_text(std::string(100 * 1024, ' '));
+  EXPECT_TRUE(error_naming("bytes refused")) << json(statuses).dump();
+  client.send_binary(client_message(7, json::object()));
+  EXPECT_TRUE(error_naming("never advertised")) << json(statuses).dump();
+  client.send_text(json{{"op", "advertise"}, {"channels", {{{"id", 1}, {"topic", "fleet/teleport"}, {"encoding", "json"}}}}}.dump());
+  EXPECT_TRUE(error_naming("not \"fleet/teleport\"")) << json(statuses).dump();
+  client.send_text(json{{"op", "advertise"}, {"channels", {{{"id", 1}, {"topic", "fleet/add"}, {"encoding", "json"}}}}}.dump());
+  client.send_binary(client_message(1, json{{"near", "no robot/at all"}}));
+  EXPECT_TRUE(error_naming("fleet/add")) << json(statuses).dump();
+
+  // A flood: the replies are bounded (some dropped, with a warning), the session goes on.
+  for (int i = 0; i < 2000; ++i) client.send_text("{\"op\": \"flood\"}");
+  statuses.clear();
+  latest.clear();
+  const bool still_served = client.collect(latest, statuses, [&] { return latest.count(episode) > 0; }, 30s);
+  EXPECT_TRUE(still_served) << "no episode message after the flood";
+
+  // Over the hard limit the server closes this connection (1009); others are served.
+  client.send_text(std::string(2 << 20, 'x'));
+  const auto after = Clock::now() + 10s;
+  while (!client.closed() && Clock::now() < after) client.read();
+  // The close frame (1009, message too big) may be lost to the reset of a
+  // connection closed while the client still writes: either way it ends.
+  EXPECT_TRUE(client.closed()) << client.last_error();
+  if (client.close_code() != 0) {
+    EXPECT_EQ(client.close_code(), 1009);
+  }
+  ASSERT_TRUE(view_->running()) << testing::read_text(dir_ / "view.log");
+  FoxgloveClient second(port_);
+  connect_and_subscribe(second);
+  std::map<std::uint32_t, json> again;
+  std::vector<json> none;
+  int first_step = -1;
+  EXPECT_TRUE(second.collect(again, none, [&] {
+    if (!again.count(episode)) return false;
+    const int step = again[episode]["step"];
+    if (first_step < 0) first_step = step;
+    again.erase(episode);
+    return step > first_step;  // the fleet still steps
+  })) << "the fleet stopped stepping: " << second.last_error() << " closed " << second.closed();
+  EXPECT_TRUE(view_->running());
+  EXPECT_TRUE(fleet_->running());
+}
+
+}  // namespace
+}  // namespace comap

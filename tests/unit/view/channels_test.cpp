@@ -1,0 +1,87 @@
+// The live view's messages: the map as a foxglove.Grid whose cells decode to
+// the map's states, base64 against RFC 4648's vectors, and the thinning that
+// keeps paths and the coverage curve small.
+#include "comap/view/channels.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace comap::view {
+namespace {
+
+using nlohmann::json;
+
+std::string decode64(const std::string& text) {
+  static const std::string alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  int bits = 0, value = 0;
+  for (char c : text) {
+    if (c == '=') break;
+    value = (value << 6) | static_cast<int>(alphabet.find(c));
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(static_cast<char>((value >> bits) & 0xFF));
+    }
+  }
+  return out;
+}
+
+TEST(ViewChannels, Base64MatchesTheRfcVectors) {
+  EXPECT_EQ(base64(""), "");
+  EXPECT_EQ(base64("f"), "Zg==");
+  EXPECT_EQ(base64("fo"), "Zm8=");
+  EXPECT_EQ(base64("foo"), "Zm9v");
+  EXPECT_EQ(base64("foob"), "Zm9vYg==");
+  EXPECT_EQ(base64("fooba"), "Zm9vYmE=");
+  EXPECT_EQ(base64("foobar"), "Zm9vYmFy");
+}
+
+TEST(ViewChannels, TheMapIsAFoxgloveGridOfTheCellsStates) {
+  GridGeometry g;
+  g.width = 3;
+  g.height = 2;
+  g.resolution = 0.1;
+  g.origin = {-1.0, 2.0};
+  OccupancyMap map(g);
+  map.set({1, 0}, CellState::kFree);
+  map.set({2, 1}, CellState::kOccupied);
+  const json grid = json::parse(map_message(map, 1'500'000'000'250ULL));
+  EXPECT_EQ(grid["column_count"], 3);
+  EXPECT_EQ(grid["row_stride"], 3);
+  EXPECT_EQ(grid["cell_stride"], 1);
+  EXPECT_DOUBLE_EQ(grid["cell_size"]["x"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(grid["pose"]["position"]["x"].get<double>(), -1.0);
+  EXPECT_DOUBLE_EQ(grid["pose"]["position"]["y"].get<double>(), 2.0);
+  EXPECT_EQ(grid["timestamp"]["sec"], 1500);
+  EXPECT_EQ(grid["timestamp"]["nsec"], 250);
+  EXPECT_EQ(grid["fields"][0]["name"], "state");
+  EXPECT_EQ(decode64(grid["data"]), std::string("\x00\x01\x00\x00\x00\x02", 6)) << "row 0 first, along +x";
+}
+
+TEST(ViewChannels, EveryChannelHasAnObjectSchemaAndADistinctIdAndTopic) {
+  std::set<std::uint32_t> ids;
+  std::set<std::string> topics;
+  for (const Channel& c : view_channels()) {
+    EXPECT_EQ(json::parse(c.schema)["type"], "object") << c.topic;
+    EXPECT_TRUE(ids.insert(c.id).second) << c.topic;
+    EXPECT_TRUE(topics.insert(c.topic).second) << c.topic;
+  }
+  EXPECT_EQ(topics.size(), 7u);
+}
+
+TEST(ViewChannels, PathsAndTheCoverageCurveAreThinned) {
+  std::vector<Point2> path;
+  for (int i = 0; i <= 100; ++i) thin_append(path, {0.01 * i, 0.0}, 0.095);
+  EXPECT_EQ(path.size(), 11u);  // one every 10 cm of the metre
+  std::vector<std::pair<int, double>> curve;
+  for (int s = 0; s < 5000; ++s) curve.emplace_back(s, s / 50.0);
+  const auto thin = thin_curve(curve, 500);
+  ASSERT_EQ(thin.size(), 500u);
+  EXPECT_EQ(thin.front().first, 0);
+  EXPECT_EQ(thin.back().first, 4999);
+  EXPECT_EQ(thin_curve({{0, 1.0}, {1, 2.0}}, 500).size(), 2u);
+}
+
+}  // namespace
+}  // namespace comap::view
