@@ -68,5 +68,11 @@ comap_add_test(view_test
   DEPS comap::dds Boost::boost nlohmann_json::nlohmann_json
   LABELS integration)
 target_include_directories(view_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
-target_compile_definitions(view_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+# The page in a real browser: Debian's chromium, headless (./dev installs it).
+find_program(COMAP_CHROMIUM NAMES chromium chromium-browser)
+if(NOT COMAP_CHROMIUM)
+  set(COMAP_CHROMIUM "")
+endif()
+target_compile_definitions(view_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+  COMAP_CHROMIUM="${COMAP_CHROMIUM}" COMAP_TEST_ARTEFACTS="${CMAKE_BINARY_DIR}/test-artefacts")
 add_dependencies(view_test comap comap-sim comap-mapping comap-planner)

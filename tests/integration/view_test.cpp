@@ -20,6 +20,8 @@
 #include <map>
 #include <optional>
 #include <regex>
+#include <sstream>
+#include <cstdio>
 #include <thread>
 
 #include "comap/dds/domain_lease.hpp"
@@ -365,6 +367,51 @@ TEST_F(View, BadInputGetsAProtocolErrorAndTheViewAndTheFleetGoOn) {
   })) << "the fleet stopped stepping: " << second.last_error() << " closed " << second.closed();
   EXPECT_TRUE(view_->running());
   EXPECT_TRUE(fleet_->running());
+}
+
+/// Runs `command` through the shell; its standard output.
+std::string output_of(const std::string& command) {
+  std::string out;
+  if (FILE* pipe = ::popen(command.c_str(), "r")) {
+    char buf[4096];
+    while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+    ::pclose(pipe);
+  }
+  return out;
+}
+
+TEST_F(View, ThePageInAHeadlessBrowserShowsEveryRobotThatComapStatusLists) {
+  const std::string chromium = COMAP_CHROMIUM;
+  if (chromium.empty()) GTEST_SKIP() << "no chromium found when the build was configured (./dev installs it)";
+  const std::string domain = std::to_string(lease_->domain());
+  // The robots comap status lists, once the three are there.
+  std::vector<std::string> listed;
+  const auto deadline = Clock::now() + 60s;
+  while (listed.size() < 3 && Clock::now() < deadline) {
+    const std::string status = output_of(std::string(COMAP_BIN_DIR) + "/comap status --domain " + domain + " 2>&1");
+    std::smatch m;
+    listed.clear();
+    if (std::regex_search(status, m, std::regex(R"(robots alive: \d+((?: \S+)*))"))) {
+      std::istringstream words(m[1].str());
+      for (std::string w; words >> w;) listed.push_back(w);
+    }
+  }
+  ASSERT_EQ(listed.size(), 3u) << "comap status never listed the three robots";
+
+  // The page as Chromium renders it after its script ran for a while (virtual time).
+  const std::string browser = "'" + chromium + "' --headless=new --no-sandbox --disable-gpu --window-size=1280,800 " +
+                              "--virtual-time-budget=8000 ";
+  const std::string url = "http://127.0.0.1:" + std::to_string(port_) + "/";
+  const std::string dom = output_of(browser + "--dump-dom " + url + " 2>/dev/null");
+  EXPECT_NE(dom.find("connected to 127.0.0.1:" + std::to_string(port_)), std::string::npos) << dom.substr(0, 2000);
+  EXPECT_NE(dom.find("on gibson-large:1"), std::string::npos) << "no episode line";
+  for (const std::string& id : listed) EXPECT_NE(dom.find("<td>" + id + "</td>"), std::string::npos) << id << " not on the page";
+
+  // A screenshot, kept as the test's artefact.
+  const fs::path artefacts = fs::path(COMAP_TEST_ARTEFACTS);
+  fs::create_directories(artefacts);
+  output_of(browser + "--screenshot=" + (artefacts / "view_page.png").string() + " " + url + " >/dev/null 2>&1");
+  EXPECT_GT(fs::exists(artefacts / "view_page.png") ? fs::file_size(artefacts / "view_page.png") : 0u, 10000u);
 }
 
 }  // namespace
