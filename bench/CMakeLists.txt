@@ -72,3 +72,12 @@ target_compile_definitions(bench_policy_push PRIVATE COMAP_BIN_DIR="${CMAKE_BINA
   COMAP_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 add_dependencies(bench_policy_push comap comap-sim comap-mapping comap-planner)
 comap_warnings(bench_policy_push)
+
+find_package(Boost 1.74 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+add_executable(bench_view bench_view.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp)
+target_link_libraries(bench_view PRIVATE comap::dds Boost::boost nlohmann_json::nlohmann_json CLI11::CLI11)
+target_include_directories(bench_view PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
+target_compile_definitions(bench_view PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(bench_view comap comap-sim comap-mapping comap-planner)
+comap_warnings(bench_view)
