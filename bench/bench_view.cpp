@@ -174,16 +174,16 @@ int run(int argc, char** argv) {
   app.add_option("--robots", fleets, "fleet sizes")->delimiter(',');
   CLI11_PARSE(app, argc, argv);
   std::printf("comap view on comap up (mp3d-large:1, greedy, real time at 5 steps/s), one client subscribed to every channel\n\n");
-  std::printf("| robots | bytes/s to the client | messages/s | map bytes/s | robots bytes/s | pose on DDS -> robots message, median / p90 (ms) | view CPU (%% of a core) |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf("| robots | bytes/s to the client | messages/s | map bytes/s | map/tiles bytes/s | robots bytes/s | pose on DDS -> robots message, median / p90 (ms) | view CPU (%% of a core) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
   for (const int robots : fleets) {
     const Row r = measure(robots, seconds);
     double bytes = 0;
     int messages = 0;
     for (const auto& [topic, bm] : r.by_channel) bytes += bm.first, messages += bm.second;
     auto rate = [&](const char* topic) { return r.by_channel.count(topic) ? r.by_channel.at(topic).first / r.seconds : 0.0; };
-    std::printf("| %d | %.0f | %.1f | %.0f | %.0f | %.1f / %.1f (%zu steps) | %.1f |\n", robots, bytes / r.seconds,
-                messages / r.seconds, rate("map"), rate("robots"), percentile(r.latency_ms, 0.5),
+    std::printf("| %d | %.0f | %.1f | %.0f | %.0f | %.0f | %.1f / %.1f (%zu steps) | %.1f |\n", robots, bytes / r.seconds,
+                messages / r.seconds, rate("map"), rate("map/tiles"), rate("robots"), percentile(r.latency_ms, 0.5),
                 percentile(r.latency_ms, 0.9), r.latency_ms.size(), r.view_cpu_pct);
     std::fflush(stdout);
   }

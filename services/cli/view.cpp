@@ -203,14 +203,28 @@ class FleetState {
     return view::services_message(out, policy_version_);
   }
 
-  /// The map and its frontier nodes, when the map changed since the last call.
-  std::optional<std::pair<std::string, std::string>> map_if_new() {
+  /// What the map channels say now, if the map changed since the last call:
+  /// the whole map when it is due (`whole`, or a new episode), else the
+  /// tiles changed since the last whole one; and the frontier nodes.
+  struct MapMessages {
+    std::optional<std::string> whole, tiles;
+    std::string frontiers;
+  };
+  std::optional<MapMessages> map_if_new(bool whole) {
     if (!map_ || map_->replica().version() == 0 || map_->replica().version() == map_version_sent_) return std::nullopt;
     map_version_sent_ = map_->replica().version();
     const OccupancyMap& map = map_->replica().map();
+    MapMessages out;
+    if (whole || !base_ || base_->geometry() != map.geometry()) {
+      base_ = map;
+      out.whole = view::map_message(map, now_ns(), ++map_id_);
+    } else {
+      out.tiles = view::map_tiles_message(*base_, map, map_id_);
+    }
     std::vector<Point2> nodes;
     for (const auto& n : mapping::extract_frontiers(map).nodes) nodes.push_back(n.position);
-    return std::make_pair(view::map_message(map, now_ns()), view::frontiers_message(nodes));
+    out.frontiers = view::frontiers_message(nodes);
+    return out;
   }
 
  private:
@@ -220,6 +234,7 @@ class FleetState {
     map_.reset();
     map_.emplace(participant_, "view", *g, e.episode());
     map_version_sent_ = 0;
+    base_.reset();  // the next map message is whole
     coverage_.clear();
     paths_.clear();
     goals_.clear();
@@ -237,6 +252,8 @@ class FleetState {
   dds::Rejections rejected_;
   std::optional<dds::MapFollower> map_;
   std::uint32_t map_version_sent_{0};
+  std::optional<OccupancyMap> base_;  // the map of the last whole map message
+  std::uint32_t map_id_{0};
   std::optional<msg::EpisodeStatus> episode_;
   std::vector<std::pair<int, double>> coverage_;
   std::map<std::string, Pose2> poses_;
@@ -290,7 +307,7 @@ int run_view(const ViewOptions& o) {
   std::map<std::string, std::string> ours;  // request id -> "add" or "remove"
   int sent = 0;
   const auto period = std::chrono::duration<double>(1.0 / o.rate_hz);
-  auto next_fast = Clock::now(), next_slow = Clock::now();
+  auto next_fast = Clock::now(), next_slow = Clock::now(), next_whole = Clock::now();
   while (!dds::stop_requested()) {
     fleet.poll();
     std::deque<FleetRequest> now;
@@ -323,9 +340,16 @@ int run_view(const ViewOptions& o) {
     }
     if (t >= next_slow) {
       next_slow = t + std::chrono::seconds(1);
-      if (auto m = fleet.map_if_new()) {
-        server.publish(view::kMapChannel, std::move(m->first));
-        server.publish(view::kFrontiersChannel, std::move(m->second));
+      // The whole map every 5 s (Foxglove Studio and late clients need no
+      // more), what changed since then every second.
+      const bool whole = t >= next_whole;
+      if (auto m = fleet.map_if_new(whole)) {
+        if (m->whole) {
+          server.publish(view::kMapChannel, std::move(*m->whole));
+          next_whole = t + std::chrono::seconds(5);
+        }
+        if (m->tiles) server.publish(view::kMapTilesChannel, std::move(*m->tiles));
+        server.publish(view::kFrontiersChannel, std::move(m->frontiers));
       }
       server.publish(view::kTrajectoriesChannel, fleet.trajectories());
       server.publish(view::kServicesChannel, fleet.services());

@@ -137,7 +137,7 @@ TEST_F(View, ServesThePageAndEveryChannelAsFoxgloveStudioReadsThem) {
 
   FoxgloveClient client(port_);
   auto channels = connect_and_subscribe(client);
-  for (const char* topic : {"map", "robots", "trajectories", "frontiers", "episode", "services", "fleet/reply"}) {
+  for (const char* topic : {"map", "map/tiles", "robots", "trajectories", "frontiers", "episode", "services", "fleet/reply"}) {
     ASSERT_TRUE(channels.count(topic)) << "no channel " << topic;
     EXPECT_EQ(channels[topic]["encoding"], "json");
     EXPECT_EQ(channels[topic]["schemaEncoding"], "jsonschema");
@@ -158,9 +158,10 @@ TEST_F(View, ServesThePageAndEveryChannelAsFoxgloveStudioReadsThem) {
   };
   // One message of every channel but the replies, with the fleet's three robots and a map with free cells.
   ASSERT_TRUE(client.collect(latest, statuses, [&] {
-    for (const char* t : {"map", "robots", "trajectories", "frontiers", "episode", "services"})
+    for (const char* t : {"map", "map/tiles", "robots", "trajectories", "frontiers", "episode", "services"})
       if (!latest.count(id(t))) return false;
-    return robots() == 3 && latest[id("episode")]["step"].get<int>() > 0 && service_kinds().size() == 3;
+    return robots() == 3 && latest[id("episode")]["step"].get<int>() > 0 && service_kinds().size() == 3 &&
+           latest[id("map/tiles")]["map_id"] == latest[id("map")]["map_id"] && !latest[id("map/tiles")]["tiles"].empty();
   })) << "channels seen: " << latest.size() << "\n" << testing::read_text(dir_ / "view.log");
   const json& grid = latest[id("map")];
   const int columns = grid["column_count"];

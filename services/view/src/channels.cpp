@@ -2,7 +2,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
+
+#include "comap/core/result.hpp"
 
 namespace comap::view {
 
@@ -36,10 +39,17 @@ json grid_schema() {
       {"cell_stride", kInteger},
       {"fields", array_of(object_schema({{"name", kString}, {"offset", kInteger}, {"type", kInteger}}))},
       {"data", {{"type", "string"}, {"contentEncoding", "base64"}}},
+      {"map_id", kInteger},  // comap's: the map/tiles that follow name it
   });
 }
 
 json xy(Point2 p) { return json::array({p.x, p.y}); }
+
+/// A cell's value in the map messages: 0 unknown, 1 free, 2 occupied.
+char state_at(const OccupancyMap& map, std::size_t i) {
+  if (!map.explored().data()[i]) return 0;
+  return map.occupied().data()[i] ? 2 : 1;
+}
 
 }  // namespace
 
@@ -83,6 +93,14 @@ std::vector<Channel> view_channels() {
            .dump()},
       {kFleetReplyChannel, "fleet/reply", "comap.FleetReply",
        object_schema({{"action", kString}, {"ok", kBool}, {"robot_id", kString}, {"error", kString}}).dump()},
+      {kMapTilesChannel, "map/tiles", "comap.MapTiles",
+       object_schema({{"map_id", kInteger},
+                      {"tiles", array_of(object_schema({{"col", kInteger},
+                                                        {"row", kInteger},
+                                                        {"width", kInteger},
+                                                        {"height", kInteger},
+                                                        {"data", {{"type", "string"}, {"contentEncoding", "base64"}}}}))}})
+           .dump()},
   };
 }
 
@@ -107,13 +125,10 @@ std::string base64(std::string_view bytes) {
   return out;
 }
 
-std::string map_message(const OccupancyMap& map, std::uint64_t time_ns) {
+std::string map_message(const OccupancyMap& map, std::uint64_t time_ns, std::uint32_t map_id) {
   const GridGeometry& g = map.geometry();
   std::string cells(g.cell_count(), '\0');
-  const auto& explored = map.explored().data();
-  const auto& occupied = map.occupied().data();
-  for (std::size_t i = 0; i < cells.size(); ++i)
-    cells[i] = static_cast<char>(explored[i] ? (occupied[i] ? 2 : 1) : 0);
+  for (std::size_t i = 0; i < cells.size(); ++i) cells[i] = state_at(map, i);
   constexpr int kUint8 = 1;  // foxglove.NumericType.UINT8
   return json{{"timestamp", {{"sec", time_ns / 1000000000ULL}, {"nsec", time_ns % 1000000000ULL}}},
               {"frame_id", "map"},
@@ -124,8 +139,34 @@ std::string map_message(const OccupancyMap& map, std::uint64_t time_ns) {
               {"row_stride", g.width},
               {"cell_stride", 1},
               {"fields", json::array({{{"name", "state"}, {"offset", 0}, {"type", kUint8}}})},
-              {"data", base64(cells)}}
+              {"data", base64(cells)},
+              {"map_id", map_id}}
       .dump();
+}
+
+std::string map_tiles_message(const OccupancyMap& base, const OccupancyMap& now, std::uint32_t map_id, int tile) {
+  const GridGeometry& g = now.geometry();
+  if (base.geometry() != g) throw Exception(ErrorCode::kInvalidArgument, "map tiles: the base map has another grid");
+  json tiles = json::array();
+  std::string cells;
+  for (int ty = 0; ty * tile < g.height; ++ty)
+    for (int tx = 0; tx * tile < g.width; ++tx) {
+      const int x0 = tx * tile, y0 = ty * tile;
+      const int w = std::min(tile, g.width - x0), h = std::min(tile, g.height - y0);
+      bool changed = false;
+      for (int y = y0; y < y0 + h && !changed; ++y)
+        for (int x = x0; x < x0 + w && !changed; ++x) {
+          const std::size_t i = static_cast<std::size_t>(y) * g.width + x;
+          changed = state_at(base, i) != state_at(now, i);
+        }
+      if (!changed) continue;
+      cells.assign(static_cast<std::size_t>(w) * h, '\0');
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          cells[static_cast<std::size_t>(y) * w + x] = state_at(now, static_cast<std::size_t>(y0 + y) * g.width + x0 + x);
+      tiles.push_back({{"col", x0}, {"row", y0}, {"width", w}, {"height", h}, {"data", base64(cells)}});
+    }
+  return json{{"map_id", map_id}, {"tiles", tiles}}.dump();
 }
 
 std::string robots_message(int step, const std::vector<RobotState>& robots) {

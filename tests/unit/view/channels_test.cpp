@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "comap/core/result.hpp"
+
 namespace comap::view {
 namespace {
 
@@ -46,7 +48,8 @@ TEST(ViewChannels, TheMapIsAFoxgloveGridOfTheCellsStates) {
   OccupancyMap map(g);
   map.set({1, 0}, CellState::kFree);
   map.set({2, 1}, CellState::kOccupied);
-  const json grid = json::parse(map_message(map, 1'500'000'000'250ULL));
+  const json grid = json::parse(map_message(map, 1'500'000'000'250ULL, 7));
+  EXPECT_EQ(grid["map_id"], 7);
   EXPECT_EQ(grid["column_count"], 3);
   EXPECT_EQ(grid["row_stride"], 3);
   EXPECT_EQ(grid["cell_stride"], 1);
@@ -67,7 +70,33 @@ TEST(ViewChannels, EveryChannelHasAnObjectSchemaAndADistinctIdAndTopic) {
     EXPECT_TRUE(ids.insert(c.id).second) << c.topic;
     EXPECT_TRUE(topics.insert(c.topic).second) << c.topic;
   }
-  EXPECT_EQ(topics.size(), 7u);
+  EXPECT_EQ(topics.size(), 8u);
+}
+
+TEST(ViewChannels, TilesCarryEveryTileChangedSinceTheWholeMapAndRebuildIt) {
+  GridGeometry g;
+  g.width = 40;  // a 32-cell tile and an 8-cell one across
+  g.height = 33;
+  OccupancyMap base(g);
+  base.set({3, 3}, CellState::kFree);
+  OccupancyMap now = base;
+  now.set({35, 2}, CellState::kOccupied);  // tile (1, 0), 8 x 32 cells
+  now.set({0, 32}, CellState::kFree);      // tile (0, 1), 32 x 1
+  const json m = json::parse(map_tiles_message(base, now, 4));
+  EXPECT_EQ(m["map_id"], 4);
+  ASSERT_EQ(m["tiles"].size(), 2u) << m.dump();
+  // Applied onto the whole map's cells, they give the map now.
+  std::string cells = decode64(json::parse(map_message(base, 0, 4))["data"]);
+  for (const json& t : m["tiles"]) {
+    const std::string data = decode64(t["data"]);
+    const int w = t["width"], h = t["height"], col = t["col"], row = t["row"];
+    ASSERT_EQ(data.size(), static_cast<std::size_t>(w * h));
+    for (int y = 0; y < h; ++y) cells.replace(static_cast<std::size_t>((row + y) * g.width + col), w, data, y * w, w);
+  }
+  EXPECT_EQ(cells, decode64(json::parse(map_message(now, 0, 5))["data"]));
+  EXPECT_EQ(json::parse(map_tiles_message(now, now, 5))["tiles"].size(), 0u);
+  OccupancyMap other(GridGeometry{10, 10, 0.1, {}});
+  EXPECT_THROW(map_tiles_message(other, now, 5), Exception);
 }
 
 TEST(ViewChannels, PathsAndTheCoverageCurveAreThinned) {

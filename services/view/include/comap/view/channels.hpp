@@ -24,6 +24,7 @@ enum ChannelId : std::uint32_t {
   kEpisodeChannel = 5,       ///< "episode": step, coverage and its curve
   kServicesChannel = 6,      ///< "services": each service's health, the planners' policy
   kFleetReplyChannel = 7,    ///< "fleet/reply": the simulator's answers to this view's requests
+  kMapTilesChannel = 8,      ///< "map/tiles": what changed since the last "map", as tiles
 };
 
 /// Client topics: {"near": ID} or {"x": X, "y": Y, "theta": T} or {} (anywhere free), each with an optional "id".
@@ -37,8 +38,16 @@ std::vector<Channel> view_channels();
 std::string base64(std::string_view bytes);
 
 /// foxglove.Grid of the map: one uint8 field "state" per cell, rows along +y
-/// from the grid's origin, cell_size the resolution.
-std::string map_message(const OccupancyMap& map, std::uint64_t time_ns);
+/// from the grid's origin, cell_size the resolution; `map_id` (an extra
+/// field, "map_id") names it for the tiles sent after it.
+std::string map_message(const OccupancyMap& map, std::uint64_t time_ns, std::uint32_t map_id);
+
+/// The map as it changed since `base` (the map of the last map_message,
+/// same geometry): every tile of `tile` x `tile` cells in which a cell
+/// differs, with its cells' states. Cumulative, so that a client that
+/// missed the tiles before (the view drops intermediate messages for a slow
+/// client) still holds the whole map with the newest message alone.
+std::string map_tiles_message(const OccupancyMap& base, const OccupancyMap& now, std::uint32_t map_id, int tile = 32);
 
 struct RobotState {
   std::string id;
