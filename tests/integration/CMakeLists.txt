@@ -76,3 +76,11 @@ endif()
 target_compile_definitions(view_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   COMAP_CHROMIUM="${COMAP_CHROMIUM}" COMAP_TEST_ARTEFACTS="${CMAKE_BINARY_DIR}/test-artefacts")
 add_dependencies(view_test comap comap-sim comap-mapping comap-planner)
+
+# The page clicked in a real browser: Debian's Selenium and chromedriver (./dev
+# installs them) with Debian's python3, where python3-selenium lives.
+add_test(NAME ViewInABrowser.ARobotAddedAndRemovedFromThePageShowsInComapStatus
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/view_browser_test.py ${CMAKE_BINARY_DIR}/bin
+          ${CMAKE_BINARY_DIR}/test-artefacts)
+set_tests_properties(ViewInABrowser.ARobotAddedAndRemovedFromThePageShowsInComapStatus PROPERTIES
+  LABELS integration SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -1,0 +1,138 @@
+#!/usr/bin/python3
+"""The live view's page in a real browser, clicked: Debian's chromium driven
+headless by Debian's Selenium (python3-selenium, chromium-driver; ./dev
+installs them). With `comap up` on a DDS domain of its own and `comap view`
+on it, the page lists every robot `comap status` lists; a robot added with
+the page's button appears in `comap status` and on the page; removed with
+its button, it is gone from both. A screenshot is kept as the test's
+artefact.
+
+    view_browser_test.py BIN_DIR ARTEFACT_DIR
+Exit status 77 (ctest: skipped) when Selenium or chromedriver is missing.
+"""
+import fcntl
+import os
+import random
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+SKIP = 77
+
+try:
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.by import By
+except ImportError:
+    print("skipped: no python3-selenium (./dev installs it)")
+    sys.exit(SKIP)
+
+
+def lease_domain():
+    """A DDS domain in 1..200 no other test holds: the flock comap::dds::DomainLease takes."""
+    start = random.randrange(200)
+    for i in range(200):
+        domain = 1 + (start + i) % 200
+        f = open(os.path.join(tempfile.gettempdir(), f"comap-dds-domain-{domain}.lock"), "a+")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return domain, f
+        except OSError:
+            f.close()
+    raise SystemExit("every DDS domain in 1..200 is held by another test")
+
+
+def wait_for(what, check, seconds=60):
+    deadline = time.time() + seconds
+    while time.time() < deadline:
+        value = check()
+        if value:
+            return value
+        time.sleep(0.25)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def main():
+    bin_dir, artefacts = sys.argv[1], sys.argv[2]
+    chromedriver = shutil.which("chromedriver")
+    if not chromedriver:
+        print("skipped: no chromedriver (Debian's chromium-driver; ./dev installs it)")
+        return SKIP
+    comap = os.path.join(bin_dir, "comap")
+    domain, lock = lease_domain()
+    work = tempfile.mkdtemp(prefix="comap-view-browser-")
+    processes = []
+
+    def start(name, args):
+        log = open(os.path.join(work, name + ".log"), "w")
+        processes.append(subprocess.Popen([comap] + args, stdout=log, stderr=subprocess.STDOUT))
+
+    def status_robots():
+        out = subprocess.run([comap, "status", "--domain", str(domain)], capture_output=True, text=True).stdout
+        m = re.search(r"robots alive: \d+((?: \S+)*)", out)
+        return m.group(1).split() if m else []
+
+    def page_robots(driver):
+        return [td.text for td in driver.find_elements(By.CSS_SELECTOR, "#robots td:nth-child(2)")]
+
+    driver = None
+    try:
+        start("up", ["up", "--domain", str(domain), "--out", os.path.join(work, "up"), "--scene", "gibson-large:1",
+                     "--planner", "greedy", "--rate-hz", "10", "--seed", "3", "--no-restart"])
+        start("view", ["view", "--domain", str(domain), "--port", "0"])
+        view_log = os.path.join(work, "view.log")
+        port = wait_for("comap view's address",
+                        lambda: (re.search(r"http://127\.0\.0\.1:(\d+)/", open(view_log).read()) or [None, None])[1], 30)
+
+        options = webdriver.ChromeOptions()
+        for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1280,800"):
+            options.add_argument(arg)
+        driver = webdriver.Chrome(service=Service(executable_path=chromedriver), options=options)
+        driver.get(f"http://127.0.0.1:{port}/")
+
+        listed = wait_for("the three robots in comap status", lambda: (r := status_robots()) and len(r) == 3 and r)
+        wait_for(f"the page to list {listed}", lambda: sorted(page_robots(driver)) == sorted(listed))
+
+        # Added from the page: the simulator's answer shows, and the robot is in comap status and on the page.
+        driver.find_element(By.ID, "add-any").click()
+        reply = wait_for("the simulator's answer on the page",
+                         lambda: re.match(r"robot (\S+) added", driver.find_element(By.ID, "reply").text))
+        added = reply.group(1)
+        wait_for(f"{added} in comap status", lambda: added in status_robots())
+        wait_for(f"{added} on the page", lambda: added in page_robots(driver))
+        driver.save_screenshot(os.path.join(artefacts, "view_page_robot_added.png"))
+
+        # Removed with its button.
+        driver.find_element(By.CSS_SELECTOR, f'button[data-remove="{added}"]').click()
+        wait_for("the removal's answer", lambda: f"robot {added} removed" in driver.find_element(By.ID, "reply").text)
+        wait_for(f"{added} gone from comap status", lambda: added not in status_robots())
+        wait_for(f"{added} gone from the page", lambda: added not in page_robots(driver))
+        for p in processes:
+            assert p.poll() is None, f"{p.args[1]} exited with {p.returncode}"
+        print(f"ok: page listed {listed}, added and removed {added}")
+        return 0
+    except Exception:
+        for name in ("up", "view"):
+            path = os.path.join(work, name + ".log")
+            if os.path.exists(path):
+                print(f"--- {name}.log (last lines)\n" + "".join(open(path).readlines()[-20:]))
+        raise
+    finally:
+        if driver:
+            driver.quit()
+        for p in reversed(processes):
+            p.terminate()
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        shutil.rmtree(work, ignore_errors=True)
+        lock.close()
+
+
+if __name__ == "__main__":
+    os.makedirs(sys.argv[2], exist_ok=True)
+    sys.exit(main())
