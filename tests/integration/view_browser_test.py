@@ -15,6 +15,7 @@ import os
 import random
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
@@ -24,7 +25,6 @@ SKIP = 77
 
 try:
     from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
     from selenium.webdriver.common.by import By
 except ImportError:
     print("skipped: no python3-selenium (./dev installs it)")
@@ -87,10 +87,23 @@ def main():
         port = wait_for("comap view's address",
                         lambda: (re.search(r"http://127\.0\.0\.1:(\d+)/", open(view_log).read()) or [None, None])[1], 30)
 
+        # chromedriver started here on 127.0.0.1: Selenium's own Service looks
+        # for it at "localhost", which a bare root (no /etc/hosts) cannot resolve.
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            driver_port = s.getsockname()[1]
+        log = open(os.path.join(work, "chromedriver.log"), "w")
+        processes.append(subprocess.Popen([chromedriver, f"--port={driver_port}", "--allowed-ips=127.0.0.1"],
+                                          stdout=log, stderr=subprocess.STDOUT))
+
+        def driver_listens():
+            with socket.socket() as s:
+                return s.connect_ex(("127.0.0.1", driver_port)) == 0
+        wait_for("chromedriver", driver_listens, 30)
         options = webdriver.ChromeOptions()
         for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1280,800"):
             options.add_argument(arg)
-        driver = webdriver.Chrome(service=Service(executable_path=chromedriver), options=options)
+        driver = webdriver.Remote(command_executor=f"http://127.0.0.1:{driver_port}", options=options)
         driver.get(f"http://127.0.0.1:{port}/")
 
         listed = wait_for("the three robots in comap status", lambda: (r := status_robots()) and len(r) == 3 and r)
@@ -111,11 +124,11 @@ def main():
         wait_for(f"{added} gone from comap status", lambda: added not in status_robots())
         wait_for(f"{added} gone from the page", lambda: added not in page_robots(driver))
         for p in processes:
-            assert p.poll() is None, f"{p.args[1]} exited with {p.returncode}"
+            assert p.poll() is None, f"{' '.join(p.args[:2])} exited with {p.returncode}"
         print(f"ok: page listed {listed}, added and removed {added}")
         return 0
     except Exception:
-        for name in ("up", "view"):
+        for name in ("up", "view", "chromedriver"):
             path = os.path.join(work, name + ".log")
             if os.path.exists(path):
                 print(f"--- {name}.log (last lines)\n" + "".join(open(path).readlines()[-20:]))
