@@ -61,6 +61,13 @@ def main():
     if not chromedriver:
         print("skipped: no chromedriver (Debian's chromium-driver; ./dev installs it)")
         return SKIP
+    try:
+        socket.gethostbyname("localhost")
+    except OSError:
+        # chromedriver reaches the browser's DevTools at "localhost" (seen in
+        # a bare debootstrap root, which has no /etc/hosts).
+        print("skipped: \"localhost\" does not resolve here (no /etc/hosts?); chromedriver needs it")
+        return SKIP
     comap = os.path.join(bin_dir, "comap")
     domain, lock = lease_domain()
     work = tempfile.mkdtemp(prefix="comap-view-browser-")
