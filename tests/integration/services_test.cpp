@@ -880,7 +880,9 @@ TEST(Services, ARandomFuzzerOverEveryTopicChangesNothing) {
   Stranger stranger(run.domain());
   run.start_all("gibson-middle:1", seed, "coscan");
   ASSERT_TRUE(stranger.matched(30s));
-  ASSERT_TRUE(run.wait([&] { return run.step() >= 3; }, 60s));
+  // The recorder follows the first planner it hears: the fuzzer's forged
+  // statuses must not come first (seen once: a late match of plan/status).
+  ASSERT_TRUE(run.wait([&] { return run.step() >= 3 && run.recorder().heard_planner(); }, 60s));
   Fuzzer fuzzer(seed);
   const auto until = Clock::now() + 20s;
   int sent = 0;
