@@ -17,7 +17,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -80,13 +79,7 @@ Row measure(int robots, double seconds) {
                         "greedy", "--robots", std::to_string(robots), "--seed", "1", "--no-restart", "--log-level", "warn"},
                        (dir / "up.log").string());
   cli::ChildProcess view("comap view", comap, {"view", "--domain", domain, "--port", "0"}, (dir / "view.log").string());
-  std::uint16_t port = 0;
-  for (auto until = Clock::now() + 30s; port == 0 && Clock::now() < until;) {
-    std::smatch m;
-    const std::string log = testing::read_text(dir / "view.log");
-    if (std::regex_search(log, m, std::regex(R"(http://127\.0\.0\.1:([0-9]+)/)"))) port = static_cast<std::uint16_t>(std::stoi(m[1]));
-    else std::this_thread::sleep_for(100ms);
-  }
+  const std::uint16_t port = testing::view_port_from_log((dir / "view.log").string(), [&] { return view.running(); });
   if (port == 0) throw Exception(ErrorCode::kInternal, "comap view printed no address");
 
   testing::FoxgloveClient client(port);
@@ -133,10 +126,8 @@ Row measure(int robots, double seconds) {
   for (auto until = Clock::now() + 120s; Clock::now() < until && row.seen_robots < robots;) {
     auto f = client.read();
     if (!f) throw Exception(ErrorCode::kInternal, "the view closed the connection");
-    if (f->text || f->data.size() < 13) continue;
-    std::uint32_t sub = 0;
-    for (int i = 3; i >= 0; --i) sub = (sub << 8) | static_cast<unsigned char>(f->data[1 + i]);
-    if (topic_of[sub] == "robots") row.seen_robots = static_cast<int>(json::parse(f->data.substr(13))["robots"].size());
+    const auto m = f->text ? std::nullopt : testing::message_of(f->data);
+    if (m && topic_of[m->first] == "robots") row.seen_robots = static_cast<int>(json::parse(m->second)["robots"].size());
   }
   const double cpu0 = cpu_seconds(view.pid());
   const auto t0 = Clock::now();
@@ -144,15 +135,14 @@ Row measure(int robots, double seconds) {
     auto f = client.read();
     if (!f) throw Exception(ErrorCode::kInternal, "the view closed the connection");
     const auto arrived = Clock::now();
-    if (f->text || f->data.size() < 13) continue;
-    std::uint32_t sub = 0;
-    for (int i = 3; i >= 0; --i) sub = (sub << 8) | static_cast<unsigned char>(f->data[1 + i]);
+    const auto m = f->text ? std::nullopt : testing::message_of(f->data);
+    if (!m) continue;
+    const std::uint32_t sub = m->first;
     auto& [bytes, count] = row.by_channel[topic_of[sub]];
     bytes += static_cast<double>(f->data.size());
     ++count;
     if (topic_of[sub] == "robots") {
-      const json m = json::parse(f->data.substr(13));
-      const int step = m["step"];
+      const int step = json::parse(m->second)["step"];
       std::lock_guard lock(mutex);
       if (auto it = pose_arrival.find(step); it != pose_arrival.end() && poses_of_step[step] >= robots)
         row.latency_ms.push_back(std::chrono::duration<double, std::milli>(arrived - it->second).count());

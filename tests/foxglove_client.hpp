@@ -11,10 +11,14 @@
 #include <boost/beast.hpp>
 #include <nlohmann/json.hpp>
 
+#include "file_contents.hpp"
+
 #include <chrono>
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <regex>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -29,6 +33,28 @@ using tcp = asio::ip::tcp;
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
+
+/// A Message Data frame's subscription id and payload; nullopt for any other frame.
+inline std::optional<std::pair<std::uint32_t, std::string>> message_of(const std::string& frame) {
+  if (frame.size() < 13 || static_cast<unsigned char>(frame[0]) != 0x01) return std::nullopt;
+  std::uint32_t sub = 0;
+  for (int i = 3; i >= 0; --i) sub = (sub << 8) | static_cast<unsigned char>(frame[1 + static_cast<std::size_t>(i)]);
+  return std::make_pair(sub, frame.substr(13));
+}
+
+/// The port `comap view --port 0` printed in its log, waiting up to
+/// `within` while `alive()` holds; 0 if it printed none.
+template <class Alive>
+std::uint16_t view_port_from_log(const std::string& log_path, Alive alive, std::chrono::seconds within = 30s) {
+  const std::regex address(R"(http://127\.0\.0\.1:([0-9]+)/)");
+  for (const auto until = Clock::now() + within; Clock::now() < until && alive();) {
+    std::smatch m;
+    const std::string log = read_text(log_path);
+    if (std::regex_search(log, m, address)) return static_cast<std::uint16_t>(std::stoi(m[1]));
+    std::this_thread::sleep_for(100ms);
+  }
+  return 0;
+}
 
 /// A client on 127.0.0.1:`port` with blocking reads that give up after 20 s.
 class FoxgloveClient {
@@ -96,13 +122,8 @@ class FoxgloveClient {
                std::chrono::seconds within = 60s) {
     const auto deadline = Clock::now() + within;
     auto take = [&](const std::string& d) {
-      if (d.size() < 13 || static_cast<unsigned char>(d[0]) != 0x01) {
-        ++malformed_;
-        return;
-      }
-      std::uint32_t sub = 0;
-      for (int i = 3; i >= 0; --i) sub = (sub << 8) | static_cast<unsigned char>(d[1 + i]);
-      latest[sub] = json::parse(d.substr(13));
+      if (auto m = message_of(d)) latest[m->first] = json::parse(m->second);
+      else ++malformed_;
     };
     for (auto& d : binary_) take(d);
     binary_.clear();
@@ -143,6 +164,8 @@ inline std::string client_message(std::uint32_t channel, const json& payload) {
 }  // namespace foxglove_client_detail
 
 using foxglove_client_detail::client_message;
+using foxglove_client_detail::message_of;
+using foxglove_client_detail::view_port_from_log;
 using foxglove_client_detail::FoxgloveClient;
 
 }  // namespace comap::testing

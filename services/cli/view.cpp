@@ -51,11 +51,6 @@ std::string make_token() {
   return buf;
 }
 
-std::uint64_t now_ns() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
-}
-
 /// A client's robot request, checked, waiting for the DDS loop to send it.
 struct FleetRequest {
   bool add{true};
@@ -217,7 +212,7 @@ class FleetState {
     MapMessages out;
     if (whole || !base_ || base_->geometry() != map.geometry()) {
       base_ = map;
-      out.whole = view::map_message(map, now_ns(), ++map_id_);
+      out.whole = view::map_message(map, view::wall_clock_ns(), ++map_id_);
     } else {
       out.tiles = view::map_tiles_message(*base_, map, map_id_);
     }

@@ -83,14 +83,7 @@ class View : public ::testing::Test {
                    (dir_ / "up.log").string());
     view_.emplace("comap view", comap, std::vector<std::string>{"view", "--domain", domain, "--port", "0"},
                   (dir_ / "view.log").string());
-    const std::regex address(R"(http://127\.0\.0\.1:([0-9]+)/)");
-    const auto deadline = Clock::now() + 30s;
-    while (port_ == 0 && Clock::now() < deadline && view_->running()) {
-      std::smatch m;
-      const std::string log = testing::read_text(dir_ / "view.log");
-      if (std::regex_search(log, m, address)) port_ = static_cast<std::uint16_t>(std::stoi(m[1]));
-      else std::this_thread::sleep_for(100ms);
-    }
+    port_ = testing::view_port_from_log((dir_ / "view.log").string(), [&] { return view_->running(); });
     ASSERT_NE(port_, 0) << "comap view printed no address:\n" << testing::read_text(dir_ / "view.log");
   }
   void TearDown() override {

@@ -25,6 +25,7 @@ const json kNumber = {{"type", "number"}};
 const json kInteger = {{"type", "integer"}};
 const json kString = {{"type", "string"}};
 const json kBool = {{"type", "boolean"}};
+const json kBase64 = {{"type", "string"}, {"contentEncoding", "base64"}};
 
 json grid_schema() {
   const json vec3 = object_schema({{"x", kNumber}, {"y", kNumber}, {"z", kNumber}});
@@ -38,7 +39,7 @@ json grid_schema() {
       {"row_stride", kInteger},
       {"cell_stride", kInteger},
       {"fields", array_of(object_schema({{"name", kString}, {"offset", kInteger}, {"type", kInteger}}))},
-      {"data", {{"type", "string"}, {"contentEncoding", "base64"}}},
+      {"data", kBase64},
       {"map_id", kInteger},  // comap's: the map/tiles that follow name it
   });
 }
@@ -99,7 +100,7 @@ std::vector<Channel> view_channels() {
                                                         {"row", kInteger},
                                                         {"width", kInteger},
                                                         {"height", kInteger},
-                                                        {"data", {{"type", "string"}, {"contentEncoding", "base64"}}}}))}})
+                                                        {"data", kBase64}}))}})
            .dump()},
   };
 }

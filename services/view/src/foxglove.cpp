@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 
 namespace comap::view {
@@ -38,6 +39,11 @@ const json* array_field(const json& request, const char* name) {
 }
 
 }  // namespace
+
+std::uint64_t wall_clock_ns() {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
 
 std::string status_text(StatusLevel level, const std::string& message) {
   return json{{"op", "status"}, {"level", static_cast<int>(level)}, {"message", message}}.dump();

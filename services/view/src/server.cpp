@@ -30,11 +30,6 @@ namespace {
 constexpr std::size_t kHardFrameLimit = 1 << 20;
 constexpr std::size_t kRequestLimit = 8 * 1024;  // an HTTP request's header and body
 
-std::uint64_t now_ns() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
-}
-
 bool offers_subprotocol(const http::request<http::string_body>& req) {
   const std::string offered(req[http::field::sec_websocket_protocol]);
   std::size_t at = 0;
@@ -171,7 +166,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       auto it = pending_.upper_bound(last_channel_);
       if (it == pending_.end()) it = pending_.begin();
       last_channel_ = it->first;
-      const std::uint64_t t = now_ns();
+      const std::uint64_t t = wall_clock_ns();
       for (const std::uint32_t sub : protocol_.subscriptions_of(it->first)) frames_.push_back(message_data(sub, t, *it->second));
       pending_.erase(it);
       return write_next();  // its frames (none if it was unsubscribed meanwhile)

@@ -57,6 +57,9 @@ enum class StatusLevel : int { kInfo = 0, kWarning = 1, kError = 2 };
 /// {"op": "status", "level": L, "message": M}
 std::string status_text(StatusLevel level, const std::string& message);
 
+/// Nanoseconds since the Unix epoch: the protocol's timestamps.
+std::uint64_t wall_clock_ns();
+
 /// The binary Message Data frame: opcode 0x01, subscription id (uint32 LE),
 /// receive time (uint64 LE nanoseconds), the payload.
 std::string message_data(std::uint32_t subscription, std::uint64_t time_ns, std::string_view payload);
