@@ -28,13 +28,6 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 constexpr const char* kCheckpointFormat = "comap.training.checkpoint";
 constexpr std::int64_t kCheckpointVersion = 1;
 
-/// The seed of one random stream of update `update` (the streams: episodes,
-/// actions, minibatches), so that a resumed run draws what an unbroken one does.
-std::uint64_t stream_seed(std::uint64_t seed, int update, std::uint64_t stream) {
-  return Rng(seed).fork(static_cast<std::uint64_t>(update) * 16 + stream).next_u64();
-}
-enum Stream : std::uint64_t { kEpisodes = 1, kActions = 2, kMinibatches = 3 };
-
 neural::CriticKind critic_kind(const std::string& name) {
   return name == "authors" ? neural::CriticKind::kAuthors : neural::CriticKind::kLight;
 }
@@ -109,42 +102,7 @@ std::vector<std::string> training_scenes(const TrainingConfig& config) {
   return out;
 }
 
-torch::Tensor critic_channels(const planning::Observation& ob) {
-  const int w = ob.pooled.width, h = ob.pooled.height;
-  const GridMap<float>* grids[neural::kCriticChannels] = {&ob.obstacle, &ob.frontier, &ob.robots,
-                                                           &ob.trajectory, &ob.explored, &ob.explorable};
-  torch::Tensor full = torch::empty({neural::kCriticChannels, h, w});
-  for (int c = 0; c < neural::kCriticChannels; ++c)
-    std::copy(grids[c]->data().begin(), grids[c]->data().end(), full[c].data_ptr<float>());
-  constexpr int S = neural::kPooledSize;
-  if (w > S || h > S) full = std::get<0>(torch::adaptive_max_pool2d(full.unsqueeze(0), {S, S})).squeeze(0);
-  torch::Tensor out = torch::zeros({neural::kCriticChannels, S, S});
-  const int64_t hh = std::min<int64_t>(full.size(1), S), ww = std::min<int64_t>(full.size(2), S);
-  out.slice(1, 0, hh).slice(2, 0, ww).copy_(full.slice(1, 0, hh).slice(2, 0, ww));
-  return out;
-}
-
 // ---------------------------------------------------------------------------
-
-struct Trainer::Sample {
-  neural::Graph graph;
-  std::vector<int> actions;
-  float log_prob{0};
-  float value{0};
-  torch::Tensor channels;  ///< [6, 120, 120] uint8 (the channels are 0 or 1)
-};
-
-struct Trainer::Rollout {
-  struct Trace {
-    std::vector<Sample> samples;
-    std::vector<float> rewards;  ///< rewards[k]: what the action at sample k earned
-    bool terminated{false};
-    float bootstrap{0};
-    episode::EpisodeResult result;
-  };
-  std::vector<Trace> traces;
-  double observe_s{0}, forward_s{0};
-};
 
 Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
   const Config& c = options_.config;
@@ -152,8 +110,8 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
   // libtorch runs while the pool waits: each may take every core in turn.
   neural::use_threads(c.training.torch_threads > 0 ? c.training.torch_threads
                                                   : static_cast<int>(std::max(1U, std::thread::hardware_concurrency())));
-  scene_specs_ = training_scenes(c.training);
-  for (const auto& spec : scene_specs_) scenes_.push_back(sim::resolve_scene(spec, c).build());
+  // A scene name that cannot be resolved fails here, before any round.
+  for (const auto& spec : training_scenes(c.training)) (void)sim::resolve_scene(spec, c);
   torch::manual_seed(c.seed);
   actor_ = neural::Actor(neural::ActorConfig{});
   critic_ = neural::Critic(critic_kind(c.training.critic));
@@ -163,16 +121,6 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
                                                           torch::optim::AdamOptions(t.actor_lr).eps(t.adam_eps));
   critic_optimizer_ = std::make_unique<torch::optim::Adam>(critic_->parameters(),
                                                            torch::optim::AdamOptions(t.critic_lr).eps(t.adam_eps));
-  episode::EpisodeOptions eo;
-  eo.config = c;
-  // Never asked to plan (the trainer answers every decision itself), the
-  // policy being trained tells the episodes how far its observation reads the
-  // distance fields, so that they are marched no farther.
-  eo.planner = std::make_shared<neural::NeuralPlanner>(actor_, neural::NeuralPlannerOptions::from(c));
-  eo.max_steps = t.max_steps;
-  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(t.environments));
-  for (std::size_t k = 0; k < seeds.size(); ++k) seeds[k] = c.seed + k;
-  environments_ = std::make_unique<episode::Environments>(scenes_.front(), eo, seeds);
 }
 
 Trainer::~Trainer() = default;
@@ -200,101 +148,48 @@ std::unique_ptr<Trainer> Trainer::resume(TrainerOptions options) {
   return t;
 }
 
-Trainer::Rollout Trainer::collect(int u) {
-  const Config& c = options_.config;
-  episode::Environments& envs = *environments_;
-  const std::size_t K = envs.size();
-  Rng episode_rng(stream_seed(c.seed, u, kEpisodes));
-  for (std::size_t k = 0; k < K; ++k) {
-    const std::size_t s = (static_cast<std::size_t>(u) * K + k) % scenes_.size();
-    const std::uint64_t seed = episode_rng.next_u64() >> 1;
-    if (envs[k].scene().name == scenes_[s].name) envs[k].reset(seed);
-    else envs[k].reset(scenes_[s], seed);
-  }
-  at::Generator generator = neural::make_generator(stream_seed(c.seed, u, kActions));
-  const planning::ObservationOptions obs_options = planning::ObservationOptions::from(c);
-
-  Rollout rollout;
-  rollout.traces.resize(K);
-  std::vector<bool> finished(K, false);
+/// The critic's estimates of `inputs` ([6, 120, 120] uint8 each), in chunks
+/// of a fixed size: the same inputs give the same values however they came in.
+std::vector<float> Trainer::values_of(const std::vector<const torch::Tensor*>& inputs) {
+  constexpr std::size_t kChunk = 32;
   torch::NoGradGuard no_grad;
-  while (std::find(finished.begin(), finished.end(), false) != finished.end()) {
-    const auto decisions = envs.step_until_decisions();
-    std::vector<std::size_t> acting;
-    std::vector<planning::Observation> observations;
-    std::vector<neural::Graph> graphs;
-    std::vector<torch::Tensor> channels;
-    const auto t_observe = Clock::now();
-    for (std::size_t k = 0; k < K; ++k) {
-      if (finished[k]) continue;
-      const episode::Decision& d = *decisions[k];
-      Rollout::Trace& trace = rollout.traces[k];
-      if (trace.samples.size() > trace.rewards.size()) trace.rewards.push_back(static_cast<float>(d.reward));
-      if (d.done()) {
-        finished[k] = true;
-        trace.terminated = d.terminated;
-        trace.result = envs[k].result();
-        if (!d.terminated && !trace.samples.empty()) {
-          // Cut by the horizon: the return goes on, estimated by the critic from where the episode stopped.
-          std::vector<planning::RobotInput> robots;
-          for (const RobotId& id : envs[k].sim().robot_ids()) robots.push_back({id, envs[k].sim().robot(id)->pose});
-          planning::PrepareOptions prep;
-          prep.robot_radius_m = c.robot.radius_m;
-          prep.mapping = c.mapping;
-          const auto input = planning::prepare_planning_input(envs[k].map(), std::move(robots), prep);
-          const auto ob = planning::make_observation(input, {envs[k].trajectory(), &envs[k].scene().explorable},
-                                                     obs_options);
-          trace.bootstrap = critic_->forward(critic_channels(ob).unsqueeze(0)).item<float>();
-        }
-        continue;
-      }
-      acting.push_back(k);
-      observations.push_back(
-          planning::make_observation(*d.input, {envs[k].trajectory(), &envs[k].scene().explorable}, obs_options));
-      graphs.push_back(neural::graph_of(observations.back()));
-      channels.push_back(critic_channels(observations.back()));
-    }
-    rollout.observe_s += seconds_since(t_observe);
-    if (acting.empty()) continue;
-    const auto t_forward = Clock::now();
-    const neural::GraphBatch batch = neural::make_batch(graphs);
-    const torch::Tensor logits = actor_->forward(batch).logits;
-    const torch::Tensor actions = neural::sample(logits, batch.robot_mask, generator);
-    const torch::Tensor log_probs = neural::log_prob(logits, actions, batch.robot_mask);
-    const torch::Tensor values = critic_->forward(torch::stack(channels));
-    rollout.forward_s += seconds_since(t_forward);
-    const auto aa = actions.accessor<int64_t, 2>();
-    for (std::size_t i = 0; i < acting.size(); ++i) {
-      const std::size_t k = acting[i];
-      Sample s;
-      s.graph = std::move(graphs[i]);
-      for (int r = 0; r < s.graph.robot_count(); ++r) s.actions.push_back(static_cast<int>(aa[static_cast<int64_t>(i)][r]));
-      s.log_prob = log_probs[static_cast<int64_t>(i)].item<float>();
-      s.value = values[static_cast<int64_t>(i)].item<float>();
-      s.channels = channels[i].to(torch::kUInt8);
-      const auto assignment = neural::assignment_of(*decisions[k]->input, observations[i], s.actions);
-      rollout.traces[k].samples.push_back(std::move(s));
-      envs[k].apply(assignment).value();
-    }
+  std::vector<float> out;
+  out.reserve(inputs.size());
+  for (std::size_t at = 0; at < inputs.size(); at += kChunk) {
+    std::vector<torch::Tensor> chunk;
+    for (std::size_t i = at; i < std::min(inputs.size(), at + kChunk); ++i) chunk.push_back(*inputs[i]);
+    const torch::Tensor v = critic_->forward(torch::stack(chunk).to(torch::kFloat32)).contiguous();
+    out.insert(out.end(), v.data_ptr<float>(), v.data_ptr<float>() + v.numel());
   }
-  return rollout;
+  return out;
 }
 
 void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
   const TrainingConfig& t = options_.config.training;
+  // The critic's estimates at collection: the critic has not changed since.
+  std::vector<const torch::Tensor*> inputs;
+  for (const auto& trace : rollout.traces) {
+    for (const auto& s : trace.samples) inputs.push_back(&s.channels);
+    if (trace.bootstrap_channels.defined()) inputs.push_back(&trace.bootstrap_channels);
+  }
+  const std::vector<float> estimates = values_of(inputs);
+  std::size_t next_estimate = 0;
+
   std::vector<const Sample*> samples;
   std::vector<float> advantages, returns, old_values, old_log_probs;
   for (auto& trace : rollout.traces) {
+    std::vector<float> values(estimates.begin() + static_cast<std::ptrdiff_t>(next_estimate),
+                              estimates.begin() + static_cast<std::ptrdiff_t>(next_estimate + trace.samples.size()));
+    next_estimate += trace.samples.size();
+    const float bootstrap = trace.bootstrap_channels.defined() ? estimates[next_estimate++] : 0.0F;
     if (trace.samples.empty()) continue;
-    std::vector<float> values;
-    for (const auto& s : trace.samples) values.push_back(s.value);
     trace.rewards.resize(trace.samples.size(), 0.0f);  // a sample whose period never closed earns nothing
-    const Advantages a = gae(trace.rewards, values, trace.bootstrap, trace.terminated, t.gamma, t.gae_lambda);
+    const Advantages a = gae(trace.rewards, values, bootstrap, trace.terminated, t.gamma, t.gae_lambda);
     for (std::size_t k = 0; k < trace.samples.size(); ++k) {
       samples.push_back(&trace.samples[k]);
       advantages.push_back(a.advantages[k]);
       returns.push_back(a.returns[k]);
-      old_values.push_back(trace.samples[k].value);
+      old_values.push_back(values[k]);
       old_log_probs.push_back(trace.samples[k].log_prob);
     }
   }
@@ -310,7 +205,7 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
     record.explained_variance = var_ret > 0 ? 1.0 - (ret_all - old_v_all).var(false).item<double>() / var_ret : 0.0;
   }
 
-  Rng rng(stream_seed(options_.config.seed, u, kMinibatches));
+  Rng rng(stream_seed(options_.config.seed, u, Stream::kMinibatches));
   int steps = 0;
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
     for (const auto& mb : minibatches(n, t.minibatches, rng)) {
@@ -361,28 +256,40 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
 
 UpdateRecord Trainer::update() {
   const auto t0 = Clock::now();
-  const int u = updates_ + 1;
+  if (!worker_) worker_ = std::make_unique<RolloutWorker>(options_.config);
+  Rollout rollout = worker_->collect(actor_, round_tasks(options_.config, next_update()));
+  return finish_update(rollout, seconds_since(t0));
+}
+
+UpdateRecord Trainer::update_with(Rollout rollout, double rollout_s) {
+  std::sort(rollout.traces.begin(), rollout.traces.end(),
+            [](const Trace& a, const Trace& b) { return a.slot < b.slot; });
+  return finish_update(rollout, rollout_s);
+}
+
+UpdateRecord Trainer::finish_update(Rollout& rollout, double rollout_s) {
+  const int u = next_update();
   UpdateRecord record;
   record.update = u;
-  Rollout rollout = collect(u);
-  record.rollout_s = seconds_since(t0);
+  record.rollout_s = rollout_s;
   record.observe_s = rollout.observe_s;
   record.forward_s = rollout.forward_s;
   for (const auto& trace : rollout.traces) {
     ++record.episodes;
-    record.env_steps += trace.result.steps;
-    record.episode_return += trace.result.reward;
-    record.coverage_pct += trace.result.coverage_pct;
-    record.steps += trace.result.steps;
-    record.truncated += trace.result.terminated_by == "horizon";
+    record.env_steps += trace.steps;
+    record.episode_return += trace.reward;
+    record.coverage_pct += trace.coverage_pct;
+    record.steps += trace.steps;
+    record.truncated += !trace.terminated;
   }
-  record.episode_return /= record.episodes, record.coverage_pct /= record.episodes, record.steps /= record.episodes;
+  if (record.episodes > 0)
+    record.episode_return /= record.episodes, record.coverage_pct /= record.episodes, record.steps /= record.episodes;
   const auto t1 = Clock::now();
   learn(rollout, u, record);
   record.update_s = seconds_since(t1);
   updates_ = u;
   total_env_steps_ += record.env_steps;
-  wall_s_ += seconds_since(t0);
+  wall_s_ += rollout_s + record.update_s;
   record.total_env_steps = total_env_steps_;
   record.wall_s = wall_s_;
   log_.push_back(record);

@@ -1,9 +1,11 @@
 #pragma once
 // PPO training of the NeuralCoMapping actor (NEURAL.md "PPO"): every update
-// runs a round of episodes side by side to their ends (the authors' one update
-// per episode), the sampling policy choosing every robot's frontier at every
+// runs a round of episodes to their ends (the authors' one update per
+// episode), the sampling policy choosing every robot's frontier at every
 // decision, then 4 epochs x 12 minibatches of the clipped losses over all of
-// the round's decisions.
+// the round's decisions. The round is collected in process (update()) or by
+// rollout workers elsewhere (update_with(): comap-trainer over DDS); the same
+// traces give the same update.
 //
 // A run lives in one directory: config.yaml (the effective config), log.csv
 // and log.jsonl (one row per update), learning_curves.png, model.pt (the
@@ -25,6 +27,7 @@
 #include "comap/episode/environments.hpp"
 #include "comap/neural/network.hpp"
 #include "comap/planning/observation.hpp"
+#include "comap/training/rollout.hpp"
 
 namespace comap::training {
 
@@ -45,11 +48,6 @@ struct UpdateRecord {
   double update_s{0};              ///< the PPO epochs
   double wall_s{0};                ///< the run's wall time after this update, over every resume
 };
-
-/// The critic's input of an observation, [6, 120, 120] float: obstacle,
-/// frontier, robots, trajectory, explored, explorable. A pooled map smaller
-/// than 120 x 120 is padded with zeros, a larger one max-pooled to fit.
-torch::Tensor critic_channels(const planning::Observation& observation);
 
 struct TrainerOptions {
   Config config;                      ///< training.*, the episode's and the planner's sections
@@ -77,8 +75,13 @@ class Trainer final {
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;
 
-  /// One round of episodes and one PPO update.
+  /// One round of episodes (round_tasks(config, next_update())), collected
+  /// in this process, and one PPO update.
   UpdateRecord update();
+  /// One PPO update from a round collected elsewhere with actor(): the
+  /// traces of round_tasks(config, next_update()) that came in, in any order
+  /// (the learner takes them by slot); `rollout_s` is how long the round took.
+  UpdateRecord update_with(Rollout rollout, double rollout_s);
   /// Updates until training.updates are done, a checkpoint every
   /// training.checkpoint_every and after the last (with none to do, one of
   /// the weights as they are: training.updates 0 writes the initial model);
@@ -88,6 +91,9 @@ class Trainer final {
   void save_checkpoint() const;
 
   int updates_done() const { return updates_; }
+  /// The update the next round is for (1-based): the version of the policy
+  /// that collects it.
+  int next_update() const { return updates_ + 1; }
   const Config& config() const { return options_.config; }
   neural::Actor actor() const { return actor_; }
   neural::Critic critic() const { return critic_; }
@@ -95,20 +101,17 @@ class Trainer final {
 
  private:
   explicit Trainer(TrainerOptions options);
-  struct Sample;
-  struct Rollout;
-  Rollout collect(int update_index);
+  UpdateRecord finish_update(Rollout& rollout, double rollout_s);
   void learn(Rollout& rollout, int update_index, UpdateRecord& record);
+  std::vector<float> values_of(const std::vector<const torch::Tensor*>& inputs);
   void append_log(const UpdateRecord& record) const;
   void load_checkpoint(const std::filesystem::path& file);
 
   TrainerOptions options_;
-  std::vector<std::string> scene_specs_;
-  std::vector<Scene> scenes_;
   neural::Actor actor_{nullptr};
   neural::Critic critic_{nullptr};
   std::unique_ptr<torch::optim::Adam> actor_optimizer_, critic_optimizer_;
-  std::unique_ptr<episode::Environments> environments_;
+  std::unique_ptr<RolloutWorker> worker_;  // the in-process rounds', made at the first
   int updates_{0};
   std::int64_t total_env_steps_{0};
   double wall_s_{0};

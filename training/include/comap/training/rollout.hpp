@@ -1,0 +1,107 @@
+#pragma once
+// The collecting half of PPO: a round's episodes, each named by a task
+// (scene, spawn seed, action seed), run to their ends with the sampling
+// policy, and what the learner needs of them (the samples, the rewards, how
+// each ended).
+//
+// An episode's trace depends on its task and the actor's weights only: every
+// episode draws its actions from a generator of its own, and the actor sees
+// one graph per forward pass. So a round split among any number of rollout
+// workers, in one process or over DDS, gives the traces one worker gives
+// alone, bit for bit, and the learner the same update. The critic is not
+// run here: the learner estimates the values of the samples it learns from.
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "comap/core/config.hpp"
+#include "comap/core/scene.hpp"
+#include "comap/episode/environments.hpp"
+#include "comap/neural/graph.hpp"
+#include "comap/neural/network.hpp"
+#include "comap/planning/observation.hpp"
+
+namespace comap::training {
+
+/// One episode of a round.
+struct EpisodeTask {
+  int slot{0};                   ///< its place in the round: the learner takes traces in slot order
+  std::string scene;             ///< a scene spec of training.scenes
+  std::uint64_t seed{0};         ///< the episode's (spawns)
+  std::uint64_t action_seed{0};  ///< of its stream of sampled actions
+};
+
+/// The episodes of update `update` (1-based): training.environments of them,
+/// slot k on scene (update x K + k) mod the scene count, seeds drawn from
+/// (config.seed, update).
+std::vector<EpisodeTask> round_tasks(const Config& config, int update);
+
+/// The seed of one random stream of update `update` (episodes, actions,
+/// minibatches), so that a resumed run draws what an unbroken one does.
+enum class Stream : std::uint64_t { kEpisodes = 1, kActions = 2, kMinibatches = 3 };
+std::uint64_t stream_seed(std::uint64_t seed, int update, Stream stream);
+
+/// One decision: the graph the actor saw, what it sampled, and the critic's
+/// input at that moment.
+struct Sample {
+  neural::Graph graph;
+  std::vector<int> actions;  ///< a frontier per robot
+  float log_prob{0};         ///< of the actions, summed over the robots
+  torch::Tensor channels;    ///< [6, 120, 120] uint8 (every channel is 0 or 1): critic_channels()
+};
+
+/// One episode, collected.
+struct Trace {
+  int slot{0};
+  std::vector<Sample> samples;
+  std::vector<float> rewards;  ///< rewards[k]: what the action at sample k earned (may be one short)
+  bool terminated{false};      ///< exploration finished; otherwise the horizon cut it
+  /// Cut by the horizon after a decision: the critic's input where it
+  /// stopped, whose value the return is bootstrapped from; else undefined.
+  torch::Tensor bootstrap_channels;
+  // How it went (the learning log's columns).
+  int steps{0};
+  double reward{0};
+  double coverage_pct{0};
+};
+
+struct Rollout {
+  std::vector<Trace> traces;  ///< in the order of the tasks
+  double observe_s{0};        ///< building observations and graphs
+  double forward_s{0};        ///< the actor's forward passes and the sampling
+};
+
+/// The critic's input of an observation, [6, 120, 120] float: obstacle,
+/// frontier, robots, trajectory, explored, explorable. A pooled map smaller
+/// than 120 x 120 is padded with zeros, a larger one max-pooled to fit.
+torch::Tensor critic_channels(const planning::Observation& observation);
+
+/// Runs tasks' episodes side by side (episode::Environments) with a given
+/// actor. Keeps its environments and built scenes from one round to the next.
+class RolloutWorker final {
+ public:
+  /// `config`: the run's (episode, robots, observation, training.max_steps).
+  explicit RolloutWorker(Config config);
+  ~RolloutWorker();
+  RolloutWorker(const RolloutWorker&) = delete;
+  RolloutWorker& operator=(const RolloutWorker&) = delete;
+
+  /// Every task's episode to its end, sampling each decision from `actor`
+  /// (only read). Throws comap::Exception for a scene it cannot build.
+  Rollout collect(neural::Actor actor, const std::vector<EpisodeTask>& tasks);
+  const Config& config() const { return config_; }
+
+ private:
+  const Scene& scene(const std::string& spec);
+
+  Config config_;
+  std::map<std::string, Scene> scenes_;
+  std::unique_ptr<episode::Environments> environments_;
+};
+
+}  // namespace comap::training
