@@ -81,3 +81,12 @@ target_include_directories(bench_view PRIVATE ${PROJECT_SOURCE_DIR}/services/cli
 target_compile_definitions(bench_view PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(bench_view comap comap-sim comap-mapping comap-planner)
 comap_warnings(bench_view)
+
+# The training service over DDS (comap-trainer + 2 comap-rollout) against the in-process trainer.
+add_executable(bench_training bench_training.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp)
+target_link_libraries(bench_training PRIVATE comap::training comap::dds)
+target_include_directories(bench_training PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
+target_compile_definitions(bench_training PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+  COMAP_LOOPBACK_PROFILE="${COMAP_LOOPBACK_PROFILE}")
+add_dependencies(bench_training comap-trainer comap-rollout)
+comap_warnings(bench_training)

@@ -8,7 +8,7 @@
 //   comap robot remove ID
 //   comap status                                     services, episode, robots on the domain
 //   comap plot RESULTS.json... [--out DIR]           the figures of evaluations, drawn again
-//   comap train [--out DIR | --resume DIR] [--init MODEL.pt]  PPO for the neural planner
+//   comap train [--out DIR | --resume DIR] [--init MODEL.pt] [--workers N]  PPO for the neural planner
 //   comap policy push MODEL.pt [--version N]          a policy to the learned planners of a running fleet
 // Every subcommand that talks DDS takes --domain and --profile (default: the
 // loopback profile, which keeps all traffic on 127.0.0.1). demo, eval and up
@@ -676,6 +676,15 @@ int main(int argc, char** argv) {
   auto* train_resume = train_cmd->add_option("--resume", train.resume, "continue the run in this directory from its checkpoint");
   train_out->excludes(train_resume);
   train_cmd->add_option("--init", train.init, "a model file the actor starts from (a new run)")->excludes(train_resume);
+  bool train_inproc = false;
+  auto* train_workers =
+      train_cmd->add_option("--workers", train.workers,
+                            "collect the rounds by N rollout workers (comap-rollout) over DDS, a learner "
+                            "(comap-trainer) updating; the same run as in process")
+          ->check(CLI::Range(1, 256));
+  train_cmd->add_flag("--inproc", train_inproc, "collect and learn in this process (the default)")->excludes(train_workers);
+  DdsOptions train_dds;
+  train_dds.add(train_cmd, "DDS domain of the learner and its workers (default: a free one of 201..219)");
   train_common.add(train_cmd);
 
   cli::PolicyPush policy_push;
@@ -739,7 +748,12 @@ int main(int argc, char** argv) {
     if (*train_cmd) {
       if (train.resume.empty()) train.config = train_common.load();
       train.overrides = train_common.overrides;
-      return cli::run_train(train);
+      if (train.workers == 0) return cli::run_train(train);
+      std::optional<comap::dds::DomainLease> lease;
+      if (train_cmd->get_option("--domain")->count()) train.domain = train_dds.domain;
+      else lease.emplace(private_domain()), train.domain = lease->domain();
+      train.profile = train_dds.profile;
+      return cli::run_train_over_dds(train);
     }
     if (scenes.empty() && suite.empty()) throw Exception(ErrorCode::kInvalidArgument, "comap eval: give --scene or --suite");
     return run_eval(eval_common, scenes, suite, split_commas(planners), robots, episodes, seed, max_steps, jobs,

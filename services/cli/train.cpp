@@ -7,8 +7,12 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <fstream>
+#include <thread>
+
 #include "comap/core/result.hpp"
 #include "comap/training/trainer.hpp"
+#include "services.hpp"
 
 namespace comap::cli {
 
@@ -17,51 +21,17 @@ namespace {
 std::atomic<bool> g_stop{false};
 void on_interrupt(int) { g_stop = true; }
 
-std::string duration(double s) {
-  char buf[32];
-  const long t = static_cast<long>(s);
-  if (t >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, t / 60 % 60);
-  else std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
-  return buf;
-}
-
-/// A resumed run keeps its config: its results would mean nothing otherwise.
-/// Only how long it goes on and how often it checkpoints may change.
-Config resumed_config(const std::filesystem::path& dir, const std::vector<std::string>& overrides) {
-  const Config saved = load_config((dir / "config.yaml").string());
-  Config c = saved;
-  for (const auto& o : overrides) apply_override(c, o);
-  Config same = c;
-  same.training.updates = saved.training.updates;
-  same.training.checkpoint_every = saved.training.checkpoint_every;
-  same.log = saved.log;
-  if (to_yaml(same) != to_yaml(saved))
-    throw Exception(ErrorCode::kInvalidArgument,
-                    "comap train --resume " + dir.string() +
-                        ": a resumed run keeps the config in its config.yaml; --set may change only training.updates, "
-                        "training.checkpoint_every and log.level");
-  return c;
-}
-
 }  // namespace
 
 int run_train(const TrainRequest& request) {
   training::TrainerOptions o;
   const bool resuming = !request.resume.empty();
   o.run_dir = resuming ? request.resume : request.out;
-  o.config = resuming ? resumed_config(o.run_dir, request.overrides) : request.config;
+  o.config = resuming ? training::resumed_config(o.run_dir, request.overrides) : request.config;
   o.warm_start = request.init;
   const int total = o.config.training.updates;
   o.on_update = [total](const training::UpdateRecord& r) {
-    const double per_update = r.wall_s / r.update;
-    std::fprintf(stderr,
-                 "update %d/%d | %d episodes, %lld steps, %d decisions | return %+.3f, coverage %.1f %%, %.0f steps%s | "
-                 "entropy %.3f, kl %+.4f, explained variance %+.2f | rollout %.1f s (forward %.1f s), update %.1f s | "
-                 "%.0f steps/s | eta %s\n",
-                 r.update, total, r.episodes, static_cast<long long>(r.env_steps), r.decisions, r.episode_return,
-                 r.coverage_pct, r.steps, r.truncated ? (" (" + std::to_string(r.truncated) + " cut)").c_str() : "",
-                 r.entropy, r.approx_kl, r.explained_variance, r.rollout_s, r.forward_s, r.update_s,
-                 r.env_steps / (r.rollout_s + r.update_s), duration(per_update * std::max(0, total - r.update)).c_str());
+    std::fprintf(stderr, "%s\n", training::progress_line(r, total).c_str());
   };
   std::fprintf(stderr, "comap train: %s %s, %d environments, %s critic, up to update %d (scenes: %s)\n",
                resuming ? "resuming" : "new run in", o.run_dir.c_str(), o.config.training.environments,
@@ -84,6 +54,86 @@ int run_train(const TrainRequest& request) {
   std::fprintf(stderr, "comap train: %d updates done; checkpoint, model.pt and logs in %s\n", trainer->updates_done(),
                o.run_dir.c_str());
   return 0;
+}
+
+namespace {
+
+/// What `file` gained since `offset`, copied to stderr.
+void copy_new_lines(const std::string& file, std::streamoff& offset) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return;
+  in.seekg(0, std::ios::end);
+  const std::streamoff end = in.tellg();
+  if (end <= offset) return;
+  in.seekg(offset);
+  std::string text(static_cast<std::size_t>(end - offset), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  std::fwrite(text.data(), 1, text.size(), stderr);
+  offset = end;
+}
+
+}  // namespace
+
+int run_train_over_dds(const TrainRequest& request) {
+  namespace fs = std::filesystem;
+  const bool resuming = !request.resume.empty();
+  const fs::path run = resuming ? request.resume : request.out;
+  if (!resuming && fs::exists(run / "checkpoint.pt"))
+    throw Exception(ErrorCode::kAlreadyExists, "training run '" + run.string() +
+                                                   "' has a checkpoint already: resume it (comap train --resume " +
+                                                   run.string() + ") or name another directory");
+  const fs::path logs = run / "logs";
+  fs::create_directories(logs);
+  std::vector<std::string> dds = {"--domain", std::to_string(request.domain)};
+  if (!request.profile.empty()) dds.insert(dds.end(), {"--profile", request.profile});
+
+  std::vector<std::string> learner = dds;
+  learner.insert(learner.end(), {"--min-workers", std::to_string(request.workers)});
+  if (resuming) {
+    learner.insert(learner.end(), {"--resume", run.string()});
+    for (const auto& o : request.overrides) learner.insert(learner.end(), {"--set", o});
+  } else {
+    const fs::path config = logs / "requested.yaml";  // the effective config, as comap train read it
+    std::ofstream(config, std::ios::trunc) << to_yaml(request.config);
+    learner.insert(learner.end(), {"--out", run.string(), "--config", config.string()});
+    if (!request.init.empty()) learner.insert(learner.end(), {"--init", request.init});
+  }
+  // The workers share the cores; each steps its episodes and runs the actor on its share.
+  const int cores = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  const int threads = std::max(1, cores / request.workers);
+  std::vector<ServiceLaunch> workers;
+  for (int k = 1; k <= request.workers; ++k) {
+    const std::string id = "worker-" + std::to_string(k);
+    std::vector<std::string> args = dds;
+    args.insert(args.end(), {"--id", id, "--threads", std::to_string(threads)});
+    workers.push_back({id, program_dir() + "/comap-rollout", (logs / (id + ".log")).string(), [args] { return args; }});
+  }
+  std::fprintf(stderr, "comap train: %s %s over DDS on domain %u: comap-trainer and %d comap-rollout worker(s), logs in %s\n",
+               resuming ? "resuming" : "new run in", run.c_str(), request.domain, request.workers, logs.c_str());
+
+  Supervisor supervisor(std::move(workers), RestartPolicy{},
+                        [](const std::string& line) { std::fprintf(stderr, "comap train: %s\n", line.c_str()); });
+  supervisor.start();
+  ChildProcess trainer("trainer", program_dir() + "/comap-trainer", learner, (logs / "trainer.log").string());
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  std::streamoff shown = 0;
+  while (trainer.running()) {
+    copy_new_lines(trainer.log_path(), shown);
+    if (g_stop) {
+      std::fprintf(stderr, "comap train: stopping: the learner checkpoints the updates done\n");
+      trainer.stop(std::chrono::minutes(5));  // an update under way ends first
+      break;
+    }
+    if (auto why = supervisor.poll()) std::fprintf(stderr, "comap train: %s\n", why->c_str());
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  copy_new_lines(trainer.log_path(), shown);
+  supervisor.stop();
+  if (trainer.exit_code() != 0)
+    std::fprintf(stderr, "comap train: the learner %s; its log: %s\n", trainer.describe_exit().c_str(),
+                 trainer.log_path().c_str());
+  return trainer.exit_code();
 }
 
 }  // namespace comap::cli

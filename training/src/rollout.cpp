@@ -59,7 +59,8 @@ const Scene& RolloutWorker::scene(const std::string& spec) {
   return it->second;
 }
 
-Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTask>& tasks) {
+Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTask>& tasks,
+                               const std::function<bool()>& cancelled) {
   const Config& c = config_;
   const std::size_t K = tasks.size();
   Rollout rollout;
@@ -91,6 +92,7 @@ Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTas
   std::vector<bool> finished(K, false);
   torch::NoGradGuard no_grad;
   while (std::find(finished.begin(), finished.end(), false) != finished.end()) {
+    if (cancelled && cancelled()) return {};
     const auto decisions = envs.step_until_decisions();
     for (std::size_t k = 0; k < K; ++k) {
       if (finished[k]) continue;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -87,6 +88,50 @@ void cut_log(const std::filesystem::path& file, int updates, bool csv) {
 }
 
 }  // namespace
+
+Config resumed_config(const std::filesystem::path& dir, const std::vector<std::string>& overrides) {
+  const Config saved = load_config((dir / "config.yaml").string());
+  Config c = saved;
+  for (const auto& o : overrides) apply_override(c, o);
+  Config same = c;
+  same.training.updates = saved.training.updates;
+  same.training.checkpoint_every = saved.training.checkpoint_every;
+  same.log = saved.log;
+  if (to_yaml(same) != to_yaml(saved))
+    throw Exception(ErrorCode::kInvalidArgument,
+                    "resuming " + dir.string() +
+                        ": a resumed run keeps the config in its config.yaml; --set may change only training.updates, "
+                        "training.checkpoint_every and log.level");
+  return c;
+}
+
+namespace {
+std::string duration(double s) {
+  char buf[32];
+  const long t = static_cast<long>(s);
+  if (t >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, t / 60 % 60);
+  else std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
+  return buf;
+}
+}  // namespace
+
+std::string progress_line(const UpdateRecord& r, int total) {
+  const double per_update = r.wall_s / r.update;
+  // A round collected elsewhere: the workers know where its time went.
+  char forward[48] = "";
+  if (r.forward_s > 0) std::snprintf(forward, sizeof forward, " (forward %.1f s)", r.forward_s);
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "update %d/%d | %d episodes, %lld steps, %d decisions | return %+.3f, coverage %.1f %%, %.0f steps%s | "
+                "entropy %.3f, kl %+.4f, explained variance %+.2f | rollout %.1f s%s, update %.1f s | "
+                "%.0f steps/s | eta %s",
+                r.update, total, r.episodes, static_cast<long long>(r.env_steps), r.decisions, r.episode_return,
+                r.coverage_pct, r.steps, r.truncated ? (" (" + std::to_string(r.truncated) + " cut)").c_str() : "",
+                r.entropy, r.approx_kl, r.explained_variance, r.rollout_s, forward, r.update_s,
+                r.env_steps / std::max(1e-9, r.rollout_s + r.update_s),
+                duration(per_update * std::max(0, total - r.update)).c_str());
+  return line;
+}
 
 std::vector<std::string> training_scenes(const TrainingConfig& config) {
   std::vector<std::string> out;

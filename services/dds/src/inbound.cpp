@@ -233,6 +233,44 @@ Checked check(const msg::PolicyUpdate& m) {
       .result();
 }
 
+Checked check(const msg::TrainingRound& m) {
+  Check c("train/round " + std::to_string(m.round()));
+  c.that(m.round() > 0, reason::kOutOfRange, "round 0; rounds count from 1")
+      .text("config", m.config(), kMaxConfigText)
+      .count("tasks", m.tasks().size(), kMaxRoundTasks);
+  for (std::size_t k = 0; k < m.tasks().size(); ++k) {
+    const auto& t = m.tasks()[k];
+    const std::string task = "tasks[" + std::to_string(k) + "]";
+    c.text(task + ".scene", t.scene()).text(task + ".worker_id", t.worker_id(), 128)
+        .that(t.slot() == k, reason::kOutOfRange, task + " has slot " + std::to_string(t.slot()));
+  }
+  return c.result();
+}
+
+Checked check(const msg::ExperienceBatch& m) {
+  Check c("train/experience from '" + shown(m.worker_id()) + "', round " + std::to_string(m.round()) + ", slot " +
+          std::to_string(m.slot()));
+  return c.text("worker_id", m.worker_id(), 128)
+      .that(!m.payload().empty(), reason::kBadSize, "the payload is empty")
+      .count("payload", m.payload().size(), kMaxExperienceBytes)
+      .result();
+}
+
+Checked check(const msg::RolloutWorkerStatus& m) {
+  Check c("train/workers '" + shown(m.worker_id()) + "'");
+  return c.text("worker_id", m.worker_id(), 128).that(!m.worker_id().empty(), reason::kBadId, "an empty worker id")
+      .text("state", m.state(), 64).result();
+}
+
+Checked check(const msg::TrainingStatus& m) {
+  Check c("train/status of '" + shown(m.run()) + "'");
+  c.text("run", m.run(), 4096).text("state", m.state(), 64).count("workers", m.workers().size(), kMaxRoundTasks);
+  for (const auto& w : m.workers()) c.text("a worker id", w, 128);
+  return c.finite("episode_return", m.episode_return()).finite("coverage_pct", m.coverage_pct())
+      .finite("policy_loss", m.policy_loss()).finite("value_loss", m.value_loss()).finite("entropy", m.entropy())
+      .finite("explained_variance", m.explained_variance()).result();
+}
+
 std::uint64_t Rejections::count(const std::string& reason) const {
   auto it = by_reason_.find(reason);
   return it == by_reason_.end() ? 0 : it->second;

@@ -61,6 +61,21 @@ void save_actor(const Actor& actor, const std::filesystem::path& file) {
   save_archive(archive, file, quoted(file));
 }
 
+std::vector<std::uint8_t> model_bytes(const Actor& actor) {
+  torch::serialize::OutputArchive archive;
+  archive.write(kFormatKey, c10::IValue(std::string(kModelFormat)));
+  archive.write(kVersionKey, c10::IValue(kModelFormatVersion));
+  archive.write(kArchitectureKey, c10::IValue(actor->config().architecture()));
+  actor->save(archive);
+  std::vector<std::uint8_t> bytes;
+  archive.save_to([&bytes](const void* data, std::size_t n) {
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    bytes.insert(bytes.end(), p, p + n);
+    return n;
+  });
+  return bytes;
+}
+
 ModelFileHeader read_model_header(const std::filesystem::path& file) {
   auto archive = open_archive(file);
   return header_of(archive, quoted(file));

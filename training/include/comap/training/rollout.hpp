@@ -14,6 +14,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -92,8 +93,11 @@ class RolloutWorker final {
   RolloutWorker& operator=(const RolloutWorker&) = delete;
 
   /// Every task's episode to its end, sampling each decision from `actor`
-  /// (only read). Throws comap::Exception for a scene it cannot build.
-  Rollout collect(neural::Actor actor, const std::vector<EpisodeTask>& tasks);
+  /// (only read). `cancelled` (may be empty) is asked between decisions; once
+  /// it says yes, no traces come back. Throws comap::Exception for a scene
+  /// it cannot build.
+  Rollout collect(neural::Actor actor, const std::vector<EpisodeTask>& tasks,
+                  const std::function<bool()>& cancelled = nullptr);
   const Config& config() const { return config_; }
 
  private:

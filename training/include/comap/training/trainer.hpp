@@ -118,6 +118,15 @@ class Trainer final {
   std::vector<UpdateRecord> log_;
 };
 
+/// A resumed run's config: the one in its config.yaml with `overrides`
+/// (key=value) applied, which may change only training.updates,
+/// training.checkpoint_every and log.level: its results would mean nothing
+/// otherwise. Throws comap::Exception saying so.
+Config resumed_config(const std::filesystem::path& run_dir, const std::vector<std::string>& overrides);
+
+/// One update's progress line: "update 3/1000 | 4 episodes, ... | eta 2h10m".
+std::string progress_line(const UpdateRecord& record, int total_updates);
+
 /// The scene specs of training.scenes ("a,b,c"). Throws comap::Exception for
 /// an empty list or an empty name.
 std::vector<std::string> training_scenes(const TrainingConfig& config);

@@ -52,6 +52,12 @@ inline constexpr std::size_t kMaxTextLength = 256;
 inline constexpr std::size_t kMaxFleetSize = 1024;
 /// The largest model file train/policy may carry (the actor's is about 1 MB).
 inline constexpr std::size_t kMaxPolicyBytes = 64u << 20;
+/// The most episodes a round may list (training.environments' bound), and
+/// the largest config text it may carry.
+inline constexpr std::size_t kMaxRoundTasks = 256;
+inline constexpr std::size_t kMaxConfigText = 64u << 10;
+/// The largest episode train/experience may carry (a long one deflates to a few MB).
+inline constexpr std::size_t kMaxExperienceBytes = 64u << 20;
 
 struct Rejection {
   std::string reason;   ///< one of reason::k*
@@ -75,6 +81,10 @@ std::optional<Rejection> check(const msg::RemoveRequest& m);
 std::optional<Rejection> check(const msg::FleetReply& m);
 std::optional<Rejection> check(const msg::ServiceHealth& m);
 std::optional<Rejection> check(const msg::PolicyUpdate& m);
+std::optional<Rejection> check(const msg::TrainingRound& m);
+std::optional<Rejection> check(const msg::ExperienceBatch& m);
+std::optional<Rejection> check(const msg::RolloutWorkerStatus& m);
+std::optional<Rejection> check(const msg::TrainingStatus& m);
 
 /// A string for logs that cannot flood them: at most 40 characters, unprintable bytes as '?'.
 std::string shown(const std::string& text);

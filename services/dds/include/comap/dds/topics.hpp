@@ -22,7 +22,10 @@ inline constexpr const char* kPlannerStatus = "plan/status";
 inline constexpr const char* kClock = "sim/clock";
 inline constexpr const char* kEpisode = "sim/episode";
 inline constexpr const char* kPolicy = "train/policy";
+inline constexpr const char* kRound = "train/round";
 inline constexpr const char* kExperience = "train/experience";
+inline constexpr const char* kWorkers = "train/workers";
+inline constexpr const char* kTrainingStatus = "train/status";
 inline constexpr const char* kHealth = "services/health";
 
 /// fleet/robots and services/health: one instance per robot or service,
@@ -55,6 +58,14 @@ inline EndpointQos poses(bool realtime) {
 /// transient local, keep last 1: a planner that starts or restarts later
 /// gets the newest policy at once, while its publisher lives.
 inline EndpointQos policy() { return {Durability::kState, 1}; }
+/// train/round and train/status: the learner's current round and state, the
+/// newest only, for late joiners too.
+inline EndpointQos training_round() { return {Durability::kState, 1}; }
+/// train/experience: one episode a sample, tens of kilobytes to a megabyte;
+/// reliable and volatile (a round's episodes are of no use to a learner that
+/// starts later: it issues its round anew). 64 kept: a worker sends a
+/// handful a round, and the learner takes them as they come.
+inline EndpointQos experience() { return {Durability::kStream, 64}; }
 /// sim/episode and plan/goals: per-step state that late joiners read too.
 inline EndpointQos state_stream() { return {Durability::kState, 512}; }
 /// map/updates and map/snapshot: exclusive ownership, so that readers follow

@@ -27,6 +27,9 @@ struct ModelFileHeader {
 /// comap::Exception (kIoError) naming the file when it cannot be written.
 void save_actor(const Actor& actor, const std::filesystem::path& file);
 
+/// The bytes save_actor writes (for train/policy).
+std::vector<std::uint8_t> model_bytes(const Actor& actor);
+
 /// Reads the header of `file`. Throws comap::Exception naming the file and
 /// what was expected: kNotFound (no such file), kParseError (truncated or not
 /// a libtorch archive, or no comap header).
