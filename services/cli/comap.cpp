@@ -44,6 +44,7 @@
 #include "comap/neural/register.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/healthPubSubTypes.h"
+#include "comap/msg/trainPubSubTypes.h"
 #include "comap/planning/global_planner.hpp"
 #include "comap/planning/local_planner.hpp"
 #include "comap/sim/scene_generator.hpp"
@@ -504,9 +505,11 @@ int run_status(const DdsOptions& o, double wait_s) {
   comap::dds::Reader<msg::ServiceHealthPubSubType> health(participant, t::kHealth, t::presence());
   comap::dds::Reader<msg::EpisodeStatusPubSubType> episodes(participant, t::kEpisode, t::state_stream());
   comap::dds::FleetRoster robots(participant);
+  comap::dds::Reader<msg::TrainingStatusPubSubType> trainings(participant, t::kTrainingStatus, t::training_round());
   // Discovery and the transient-local state take a moment to arrive.
   std::map<std::string, msg::ServiceHealth> services;
   std::optional<msg::EpisodeStatus> episode;
+  std::optional<msg::TrainingStatus> training;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int>(wait_s * 1000));
   while (std::chrono::steady_clock::now() < deadline) {
     while (auto s = health.take_sample()) {
@@ -516,6 +519,7 @@ int run_status(const DdsOptions& o, double wait_s) {
           it = it->second.state() == "stopped" ? services.erase(it) : std::next(it);
     }
     while (auto e = episodes.take()) episode = *e;
+    while (auto tr = trainings.take()) training = *tr;
     robots.poll();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -539,7 +543,17 @@ int run_status(const DdsOptions& o, double wait_s) {
   for (const auto& [id, info] : robots.alive())
     std::printf(" %s%s", id.str().c_str(), info.source() == "sim" ? "" : (" (" + info.source() + ")").c_str());
   std::printf("\n");
-  return services.empty() && !episode ? 2 : 0;
+  if (training) {
+    std::string workers;
+    for (const auto& w : training->workers()) workers += " " + w;
+    std::printf("training %s: %s, update %u of %u, round %u, %llu decisions learned from, return %+.3f, coverage "
+                "%.1f %%; workers:%s; episodes lost %u, stale %u, refused %u\n",
+                training->run().c_str(), training->state().c_str(), training->update(), training->updates(),
+                training->round(), static_cast<unsigned long long>(training->decisions()), training->episode_return(),
+                training->coverage_pct(), workers.empty() ? " none" : workers.c_str(), training->lost_episodes(),
+                training->stale_batches(), training->refused_batches());
+  }
+  return services.empty() && !episode && !training ? 2 : 0;
 }
 
 }  // namespace

@@ -2,7 +2,7 @@
 # version and the commit it was built from (or "unknown" outside a git checkout).
 #   cmake -DBIN=<build/bin> -DVERSION=<x.y.z> -P version_test.cmake
 cmake_minimum_required(VERSION 3.22)  # policies of this project in script mode (IN_LIST, ...)
-foreach(program comap comap-sim comap-mapping comap-planner comap-robot comap-scene)
+foreach(program comap comap-sim comap-mapping comap-planner comap-robot comap-scene comap-trainer comap-rollout)
   execute_process(COMMAND "${BIN}/${program}" --version RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   string(REPLACE "." "\\." version_re "${VERSION}")
   if(NOT rc EQUAL 0 OR NOT out MATCHES "^${program} ${version_re} \\(commit ([0-9a-f]+|unknown)\\)\n$")
