@@ -62,7 +62,9 @@ void expect_same_trace(const Trace& a, const Trace& b) {
     EXPECT_TRUE(torch::equal(a.samples[k].channels, b.samples[k].channels));
   }
   ASSERT_EQ(a.bootstrap_channels.defined(), b.bootstrap_channels.defined());
-  if (a.bootstrap_channels.defined()) EXPECT_TRUE(torch::equal(a.bootstrap_channels, b.bootstrap_channels));
+  if (a.bootstrap_channels.defined()) {
+    EXPECT_TRUE(torch::equal(a.bootstrap_channels, b.bootstrap_channels));
+  }
 }
 
 TEST(RoundTasks, SlotsScenesAndSeedsFollowTheUpdate) {
