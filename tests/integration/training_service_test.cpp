@@ -2,7 +2,8 @@
 // build/bin on a domain of their own. With the same seeds and config the
 // learner's weights equal the in-process trainer's bit for bit, also when the
 // learner is killed and resumed from its checkpoint; a worker killed mid-round
-// costs the round its episodes only, and a worker that joins later gets work.
+// costs the round its episodes only, and a worker that joins later gets work
+// and a reader that joins later the whole current policy.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 #include <unistd.h>
@@ -18,6 +19,7 @@
 #include "comap/dds/participant.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/msg/trainPubSubTypes.h"
+#include "comap/neural/model_file.hpp"
 #include "comap/plot/learning.hpp"
 #include "comap/training/trainer.hpp"
 #include "../file_contents.hpp"
@@ -180,6 +182,13 @@ TEST_F(TrainingOverDds, AWorkerKilledMidRoundCostsItsEpisodesAndALateOneGetsWork
   ASSERT_TRUE(given) << read_text(l.log_path());
   doomed.kill_hard();
   worker("w3");
+  // A reader that joins while the rounds run gets the whole current policy at once.
+  dds::Reader<msg::PolicyUpdatePubSubType> late(participant, t::kPolicy, t::policy());
+  const auto policy = late.take(60s);
+  ASSERT_TRUE(policy) << "no policy for a late reader";
+  EXPECT_GE(policy->version(), 1U);
+  neural::Actor actor{neural::ActorConfig{}};
+  EXPECT_NO_THROW(neural::load_actor(actor, policy->model(), "the late reader's policy"));
   ASSERT_EQ(wait_exit(l), 0) << read_text(l.log_path());
   const std::string log = read_text(l.log_path());
   EXPECT_NE(log.find("round 1: worker 'w2' went silent; its 1 episode(s) are lost to this round"), std::string::npos)
