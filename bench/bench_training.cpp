@@ -10,7 +10,7 @@
 // environment pool; over DDS, 2 processes with 2 episodes each, their
 // libtorch on one thread each, plus the transfers.
 //
-//   build/bench/bench_training [updates=3] [repeats=2] [max_steps=300]
+//   build/bench/bench_training [updates=3] [repeats=2] [max_steps=300] [profile=deploy/profiles/loopback.xml]
 #include <unistd.h>
 
 #include <algorithm>
@@ -86,13 +86,13 @@ Run in_process(const fs::path& dir, const comap::Config& c) {
   return from_log(dir / "log.csv");
 }
 
-Run over_dds(const fs::path& dir, const comap::Config& c, std::uint32_t domain) {
+Run over_dds(const fs::path& dir, const comap::Config& c, std::uint32_t domain, const std::string& profile) {
   namespace cli = comap::cli;
   fs::create_directories(dir / "logs");
   const auto config = dir / "logs" / "config.yaml";
   std::ofstream(config) << comap::to_yaml(c);
   const std::string bin = COMAP_BIN_DIR;
-  const std::vector<std::string> dds = {"--domain", std::to_string(domain), "--profile", COMAP_LOOPBACK_PROFILE};
+  const std::vector<std::string> dds = {"--domain", std::to_string(domain), "--profile", profile};
   std::vector<cli::ChildProcess> workers;
   for (const char* id : {"w1", "w2"}) {
     auto args = dds;
@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
   const int updates = argc > 1 ? std::atoi(argv[1]) : 3;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 2;
   const int max_steps = argc > 3 ? std::atoi(argv[3]) : 300;
+  const std::string profile = argc > 4 ? argv[4] : COMAP_LOOPBACK_PROFILE;
   auto lease = comap::dds::DomainLease::acquire(150, 199);
   if (!lease) {
     std::fprintf(stderr, "bench_training: no free DDS domain in [150, 199]\n");
@@ -124,8 +125,9 @@ int main(int argc, char** argv) {
   }
   const fs::path root = fs::temp_directory_path() / ("comap-bench-training-" + std::to_string(getpid()));
   const comap::Config c = config_of(updates, max_steps);
-  std::printf("bench_training: %d updates of %d episodes (training.max_steps %d, default scenes), %d repeats, %u cores\n",
-              updates, c.training.environments, max_steps, repeats, std::thread::hardware_concurrency());
+  std::printf("bench_training: %d updates of %d episodes (training.max_steps %d, default scenes), %d repeats, %u cores, "
+              "profile %s\n",
+              updates, c.training.environments, max_steps, repeats, std::thread::hardware_concurrency(), profile.c_str());
   std::printf("%-8s %-28s %10s %10s %12s %12s\n", "repeat", "run", "decisions", "env steps", "decisions/s", "steps/s");
   std::vector<double> ratios;
   long long rounds = 0, experience = 0, policy = 0;
@@ -133,8 +135,8 @@ int main(int argc, char** argv) {
     fs::remove_all(root);
     // Alternating which goes first, so that neither always runs on a cold machine.
     Run a, b;
-    if (k % 2 == 0) a = in_process(root / "inproc", c), b = over_dds(root / "dds", c, lease->domain());
-    else b = over_dds(root / "dds", c, lease->domain()), a = in_process(root / "inproc", c);
+    if (k % 2 == 0) a = in_process(root / "inproc", c), b = over_dds(root / "dds", c, lease->domain(), profile);
+    else b = over_dds(root / "dds", c, lease->domain(), profile), a = in_process(root / "inproc", c);
     std::printf("%-8d %-28s %10lld %10lld %12.2f %12.1f\n", k + 1, "in process (4 episodes)", a.decisions, a.env_steps,
                 a.decisions / a.wall_s, a.env_steps / a.wall_s);
     std::printf("%-8d %-28s %10lld %10lld %12.2f %12.1f\n", k + 1, "DDS: learner + 2 workers", b.decisions, b.env_steps,

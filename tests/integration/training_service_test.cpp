@@ -8,6 +8,8 @@
 #include <torch/torch.h>
 #include <unistd.h>
 
+#include <csignal>
+
 #include <chrono>
 #include <deque>
 #include <sstream>
@@ -203,6 +205,28 @@ TEST_F(TrainingOverDds, AWorkerKilledMidRoundCostsItsEpisodesAndALateOneGetsWork
   EXPECT_EQ(last->update(), 3U);
   EXPECT_EQ(last->lost_episodes(), 1U);
   EXPECT_EQ(episodes_column((dir_ / "dds" / "log.csv").string()), (std::vector<int>{2, 3, 3}));
+}
+
+TEST_F(TrainingOverDds, AStuckWorkerCostsTheRoundAtMostTheTimeout) {
+  worker("w1");
+  auto& stuck = worker("w2");
+  // A lease far beyond the timeout: w2 stays on the roster while it is stopped.
+  auto& l = learner("dds", {"--min-workers", "2", "--worker-lease", "100", "--round-timeout", "4"});
+  const auto until = Clock::now() + 300s;
+  auto wait_for = [&](const std::string& line) {
+    while (l.running() && Clock::now() < until) {
+      if (read_text(l.log_path()).find(line) != std::string::npos) return true;
+      std::this_thread::sleep_for(5ms);
+    }
+    return false;
+  };
+  ASSERT_TRUE(wait_for("round 1: 3 episodes to 2 worker(s) (w1, w2)")) << read_text(l.log_path());
+  ::kill(stuck.pid(), SIGSTOP);
+  ASSERT_TRUE(wait_for("round 1: timed out after 4 s; 1 episode(s) of w2 lost to this round")) << read_text(l.log_path());
+  ::kill(stuck.pid(), SIGCONT);
+  ASSERT_EQ(wait_exit(l), 0) << read_text(l.log_path());
+  EXPECT_NE(read_text(l.log_path()).find("3 updates done"), std::string::npos);
+  EXPECT_EQ(episodes_column((dir_ / "dds" / "log.csv").string()).front(), 2);
 }
 
 }  // namespace
