@@ -10,5 +10,5 @@ comap_add_library(training
 
 # The training service's nodes: thin DDS shells over the library.
 find_package(CLI11 REQUIRED)
-comap_add_program(comap-trainer SOURCES node/comap_trainer.cpp DEPS comap::training comap::dds CLI11::CLI11)
-comap_add_program(comap-rollout SOURCES node/comap_rollout.cpp DEPS comap::training comap::dds CLI11::CLI11)
+comap_add_program(comap-trainer SOURCES node/comap_trainer.cpp DEPS comap::training comap::dds ZLIB::ZLIB CLI11::CLI11)
+comap_add_program(comap-rollout SOURCES node/comap_rollout.cpp DEPS comap::training comap::dds ZLIB::ZLIB CLI11::CLI11)

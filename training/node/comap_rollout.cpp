@@ -1,7 +1,8 @@
 // comap-rollout: a rollout worker of a training run (comap-trainer is the
 // learner). It says it is there on train/workers twice a second, takes the
 // newest round on train/round and the newest policy on train/policy, and
-// once it has the round's policy collects its share of the round's
+// once it has the round's policy (its version, and its bytes' CRC-32 as the
+// round names it) collects its share of the round's
 // episodes in process (training::RolloutWorker, the in-process trainer's
 // code) and sends each on train/experience.
 //
@@ -10,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <atomic>
 #include <chrono>
@@ -45,7 +47,7 @@ std::string default_id() {
 
 class RolloutService {
  public:
-  RolloutService(const RolloutArgs& args)
+  explicit RolloutService(const RolloutArgs& args)
       : args_(args), id_(args.id.empty() ? default_id() : args.id),
         participant_(args.node.domain, "comap-rollout", args.node.profile) {
     namespace t = dds::topics;
@@ -69,9 +71,13 @@ class RolloutService {
   int run() {
     spdlog::info("worker '{}' on domain {}: waiting for a round on train/round", id_, args_.node.domain);
     while (!dds::stop_requested()) {
-      while (auto p = dds::take_checked(*policy_r_, rejected_)) policy_ = std::move(*p);
+      while (auto p = dds::take_checked(*policy_r_, rejected_)) {
+        policy_ = std::move(*p);
+        policy_crc32_ = static_cast<std::uint32_t>(
+            crc32(0L, policy_->model().data(), static_cast<uInt>(policy_->model().size())));
+      }
       while (auto r = dds::take_checked(*round_r_, rejected_)) round_ = std::move(*r);
-      if (round_ && policy_ && policy_->version() == round_->round() &&
+      if (round_ && policy_ && policy_->version() == round_->round() && policy_crc32_ == round_->policy_crc32() &&
           std::make_pair(round_->learner(), round_->round()) != done_) {
         done_ = {round_->learner(), round_->round()};
         work(*round_, *policy_);
@@ -167,6 +173,7 @@ class RolloutService {
   std::unique_ptr<dds::Reader<msg::PolicyUpdatePubSubType>> policy_r_;
   std::unique_ptr<dds::Reader<msg::TrainingRoundPubSubType>> round_r_;
   std::optional<msg::PolicyUpdate> policy_;
+  std::uint32_t policy_crc32_{0};  // of policy_'s model bytes
   std::optional<msg::TrainingRound> round_;
   std::pair<std::uint64_t, std::uint32_t> done_{0, 0};
   std::unique_ptr<training::RolloutWorker> worker_;

@@ -17,6 +17,7 @@
 // same seeds and config the same weights after every update.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <chrono>
@@ -157,6 +158,7 @@ class LearnerService {
     msg::TrainingRound r;
     r.learner(learner_);
     r.round(static_cast<std::uint32_t>(u));
+    r.policy_crc32(static_cast<std::uint32_t>(crc32(0L, p.model().data(), static_cast<uInt>(p.model().size()))));
     r.config(to_yaml(trainer_->config()));
     for (const auto& t : book.tasks()) {
       msg::EpisodeTask m;
