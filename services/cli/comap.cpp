@@ -695,10 +695,12 @@ int main(int argc, char** argv) {
       train_cmd->add_option("--workers", train.workers,
                             "collect the rounds by N rollout workers (comap-rollout) over DDS, a learner "
                             "(comap-trainer) updating; the same run as in process")
-          ->check(CLI::Range(1, 256));
+          ->check(CLI::Range(1, 256))
+          ->default_str("none: in process");
   train_cmd->add_flag("--inproc", train_inproc, "collect and learn in this process (the default)")->excludes(train_workers);
   DdsOptions train_dds;
-  train_dds.add(train_cmd, "DDS domain of the learner and its workers (default: a free one of 201..219)");
+  train_dds.add(train_cmd, "DDS domain of the learner and its workers");
+  train_cmd->get_option("--domain")->default_str("a free one in 201..219");
   train_common.add(train_cmd);
 
   cli::PolicyPush policy_push;
