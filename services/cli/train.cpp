@@ -37,14 +37,7 @@ int run_train(const TrainRequest& request) {
                resuming ? "resuming" : "new run in", o.run_dir.c_str(), o.config.training.environments,
                o.config.training.critic.c_str(), total, o.config.training.scenes.c_str());
   auto trainer = resuming ? training::Trainer::resume(o) : training::Trainer::start(o);
-  if (resuming) {
-    std::FILE* f = std::fopen((o.run_dir / "config.yaml").c_str(), "w");
-    if (f) {
-      std::fputs(to_yaml(o.config).c_str(), f);
-      std::fclose(f);
-    }
-    std::fprintf(stderr, "comap train: from update %d\n", trainer->updates_done());
-  }
+  if (resuming) std::fprintf(stderr, "comap train: from update %d\n", trainer->updates_done());
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
   trainer->run([] {

@@ -21,7 +21,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <map>
 #include <optional>
 #include <thread>
@@ -64,10 +63,7 @@ class LearnerService {
     const int total = config.training.updates;
     o.on_update = [total](const training::UpdateRecord& r) { spdlog::info("{}", training::progress_line(r, total)); };
     trainer_ = args.resume.empty() ? training::Trainer::start(o) : training::Trainer::resume(o);
-    if (!args.resume.empty()) {
-      std::ofstream(o.run_dir / "config.yaml", std::ios::trunc) << to_yaml(config);
-      spdlog::info("resuming {} from update {}", o.run_dir.string(), trainer_->updates_done());
-    }
+    if (!args.resume.empty()) spdlog::info("resuming {} from update {}", o.run_dir.string(), trainer_->updates_done());
     run_dir_ = o.run_dir.string();
     namespace t = dds::topics;
     policy_w_ = std::make_unique<dds::Writer<msg::PolicyUpdatePubSubType>>(participant_, t::kPolicy, t::policy());

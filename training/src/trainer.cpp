@@ -190,6 +190,7 @@ std::unique_ptr<Trainer> Trainer::resume(TrainerOptions options) {
   t->load_checkpoint(t->options_.run_dir / "checkpoint.pt");
   cut_log(t->options_.run_dir / "log.csv", t->updates_, true);
   cut_log(t->options_.run_dir / "log.jsonl", t->updates_, false);
+  write_text(t->options_.run_dir / "config.yaml", to_yaml(t->options_.config));  // its updates may have changed
   return t;
 }
 

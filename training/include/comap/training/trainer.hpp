@@ -68,7 +68,8 @@ class Trainer final {
   /// The run in options.run_dir from its checkpoint, under options.config
   /// (the caller reads the run's config.yaml; a resumed run may only change
   /// training.updates and training.checkpoint_every). The logs are cut back to
-  /// the checkpoint's update. Throws comap::Exception naming the file for a
+  /// the checkpoint's update, and config.yaml is written again with
+  /// options.config. Throws comap::Exception naming the file for a
   /// missing, truncated or incompatible checkpoint.
   static std::unique_ptr<Trainer> resume(TrainerOptions options);
   ~Trainer();
