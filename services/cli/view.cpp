@@ -200,22 +200,26 @@ class FleetState {
 
   /// What the map channels say now, if the map changed since the last call:
   /// the whole map when it is due (`whole`, or a new episode), else the
-  /// tiles changed since the last whole one; and the frontier nodes.
+  /// tiles changed since the last whole one; the box changed since then, for
+  /// clients that keep only a topic's latest message; the frontier nodes.
   struct MapMessages {
     std::optional<std::string> whole, tiles;
-    std::string frontiers;
+    std::string recent, frontiers;
   };
   std::optional<MapMessages> map_if_new(bool whole) {
     if (!map_ || map_->replica().version() == 0 || map_->replica().version() == map_version_sent_) return std::nullopt;
     map_version_sent_ = map_->replica().version();
     const OccupancyMap& map = map_->replica().map();
     MapMessages out;
+    view::MapStamp stamp{view::wall_clock_ns(), map_id_, map_version_sent_};
     if (whole || !base_ || base_->geometry() != map.geometry()) {
       base_ = map;
-      out.whole = view::map_message(map, view::wall_clock_ns(), ++map_id_);
+      stamp.map_id = ++map_id_;
+      out.whole = view::map_message(map, stamp);
     } else {
-      out.tiles = view::map_tiles_message(*base_, map, map_id_);
+      out.tiles = view::map_tiles_message(*base_, map, stamp);
     }
+    out.recent = view::map_recent_message(*base_, map, stamp);
     std::vector<Point2> nodes;
     for (const auto& n : mapping::extract_frontiers(map).nodes) nodes.push_back(n.position);
     out.frontiers = view::frontiers_message(nodes);
@@ -335,8 +339,8 @@ int run_view(const ViewOptions& o) {
     }
     if (t >= next_slow) {
       next_slow = t + std::chrono::seconds(1);
-      // The whole map every 5 s (Foxglove Studio and late clients need no
-      // more), what changed since then every second.
+      // The whole map every 5 s (late clients need no more), what changed
+      // since then every second.
       const bool whole = t >= next_whole;
       if (auto m = fleet.map_if_new(whole)) {
         if (m->whole) {
@@ -344,6 +348,7 @@ int run_view(const ViewOptions& o) {
           next_whole = t + std::chrono::seconds(5);
         }
         if (m->tiles) server.publish(view::kMapTilesChannel, std::move(*m->tiles));
+        server.publish(view::kMapRecentChannel, std::move(m->recent));
         server.publish(view::kFrontiersChannel, std::move(m->frontiers));
       }
       server.publish(view::kTrajectoriesChannel, fleet.trajectories());

@@ -79,10 +79,10 @@ add_dependencies(view_test comap comap-sim comap-mapping comap-planner)
 
 # The page clicked in a real browser: Debian's Selenium and chromedriver (./dev
 # installs them) with Debian's python3, where python3-selenium lives.
-add_test(NAME ViewInABrowser.ARobotAddedAndRemovedFromThePageShowsInComapStatus
+add_test(NAME ViewInABrowser.RobotsAddedThreeWaysAndRemovedFromThePageShowInComapStatus
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/view_browser_test.py ${CMAKE_BINARY_DIR}/bin
           ${CMAKE_BINARY_DIR}/test-artefacts)
-set_tests_properties(ViewInABrowser.ARobotAddedAndRemovedFromThePageShowsInComapStatus PROPERTIES
+set_tests_properties(ViewInABrowser.RobotsAddedThreeWaysAndRemovedFromThePageShowInComapStatus PROPERTIES
   LABELS integration SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # The training service over DDS: comap-trainer and comap-rollout from build/bin

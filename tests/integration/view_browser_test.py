@@ -2,10 +2,11 @@
 """The live view's page in a real browser, clicked: Debian's chromium driven
 headless by Debian's Selenium (python3-selenium, chromium-driver; ./dev
 installs them). With `comap up` on a DDS domain of its own and `comap view`
-on it, the page lists every robot `comap status` lists; a robot added with
-the page's button appears in `comap status` and on the page; removed with
-its button, it is gone from both. A screenshot is kept as the test's
-artefact.
+on it, the page lists every robot `comap status` lists; a robot added with each
+of the page's three ways (anywhere free, near a robot, at a point clicked
+on the map) appears in `comap status` and on the page, the clicked one where
+it was clicked; removed with its button, each is gone from both.
+Screenshots are kept as the test's artefacts.
 
     view_browser_test.py BIN_DIR ARTEFACT_DIR
 Exit status 77 (ctest: skipped) when Selenium or chromedriver is missing.
@@ -25,6 +26,7 @@ SKIP = 77
 
 try:
     from selenium import webdriver
+    from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
 except ImportError:
     print("skipped: no python3-selenium (./dev installs it)")
@@ -53,6 +55,32 @@ def wait_for(what, check, seconds=60):
             return value
         time.sleep(0.25)
     raise AssertionError(f"timed out waiting for {what}")
+
+
+# A free point on the page's map, in world metres and canvas pixels: a cell
+# whose neighbours within 0.6 m are all free on the last whole map, at least
+# 1 m from every robot, and on screen. The view stops following the explored
+# part first (as a pan does), so the point stays where it is until clicked.
+FREE_POINT_JS = """
+view.follow = false;
+const b = state.base, c = document.getElementById("map");
+if (!b) return null;
+const h = b.cells.length / b.w, reach = Math.ceil(0.6 / b.res);
+const freeAround = (col, row) => {
+  for (let y = row - reach; y <= row + reach; ++y)
+    for (let x = col - reach; x <= col + reach; ++x)
+      if (x < 0 || y < 0 || x >= b.w || y >= h || b.cells[y * b.w + x] !== 1) return false;
+  return true;
+};
+for (let row = reach; row < h - reach; row += 3)
+  for (let col = reach; col < b.w - reach; col += 3) {
+    const x = b.ox + (col + 0.5) * b.res, y = b.oy + (row + 0.5) * b.res;
+    if (state.robots.some((r) => Math.hypot(r.x - x, r.y - y) < 1.0) || !freeAround(col, row)) continue;
+    const [px, py] = toScreen(x, y);
+    if (px > 20 && py > 20 && px < c.clientWidth - 20 && py < c.clientHeight - 20) return [x, y, px, py, c.clientWidth, c.clientHeight];
+  }
+return null;
+"""
 
 
 def main():
@@ -116,23 +144,51 @@ def main():
         listed = wait_for("the three robots in comap status", lambda: (r := status_robots()) and len(r) == 3 and r)
         wait_for(f"the page to list {listed}", lambda: sorted(page_robots(driver)) == sorted(listed))
 
-        # Added from the page: the simulator's answer shows, and the robot is in comap status and on the page.
-        driver.find_element(By.ID, "add-any").click()
-        reply = wait_for("the simulator's answer on the page",
-                         lambda: re.match(r"robot (\S+) added", driver.find_element(By.ID, "reply").text))
-        added = reply.group(1)
-        wait_for(f"{added} in comap status", lambda: added in status_robots())
-        wait_for(f"{added} on the page", lambda: added in page_robots(driver))
-        driver.save_screenshot(os.path.join(artefacts, "view_page_robot_added.png"))
+        def added_from_page(action):
+            """Does `action` on the page; the simulator's answer shows, and the robot is in comap status and on the page."""
+            action()
+            reply = wait_for("the simulator's answer on the page",
+                             lambda: re.match(r"robot (\S+) added", driver.find_element(By.ID, "reply").text))
+            robot = reply.group(1)
+            wait_for(f"{robot} in comap status", lambda: robot in status_robots())
+            wait_for(f"{robot} on the page", lambda: robot in page_robots(driver))
+            return robot
 
-        # Removed with its button.
-        driver.find_element(By.CSS_SELECTOR, f'button[data-remove="{added}"]').click()
-        wait_for("the removal's answer", lambda: f"robot {added} removed" in driver.find_element(By.ID, "reply").text)
-        wait_for(f"{added} gone from comap status", lambda: added not in status_robots())
-        wait_for(f"{added} gone from the page", lambda: added not in page_robots(driver))
+        def removed_from_page(robot):
+            driver.find_element(By.CSS_SELECTOR, f'button[data-remove="{robot}"]').click()
+            wait_for("the removal's answer", lambda: f"robot {robot} removed" in driver.find_element(By.ID, "reply").text)
+            wait_for(f"{robot} gone from comap status", lambda: robot not in status_robots())
+            wait_for(f"{robot} gone from the page", lambda: robot not in page_robots(driver))
+
+        # Anywhere free.
+        added = added_from_page(lambda: driver.find_element(By.ID, "add-any").click())
+        driver.save_screenshot(os.path.join(artefacts, "view_page_robot_added.png"))
+        removed_from_page(added)
+
+        # Near a robot: its row's "add near" button.
+        near = added_from_page(lambda: driver.find_element(By.CSS_SELECTOR, f'button[data-near="{listed[0]}"]').click())
+        removed_from_page(near)
+
+        # At a clicked point: "add a robot at a clicked point", then a click on a free spot of the map.
+        x, y, px, py, width, height = wait_for("a free point on the page's map", lambda: driver.execute_script(FREE_POINT_JS))
+        canvas = driver.find_element(By.ID, "map")
+
+        def click_free_point():
+            driver.find_element(By.ID, "add-here").click()
+            # Selenium 4 offsets from the element's centre.
+            ActionChains(driver).move_to_element_with_offset(canvas, int(px - width / 2), int(py - height / 2)).click().perform()
+        clicked = added_from_page(click_free_point)
+        # Where it stood first: its trajectory's first point (it drives off towards its goal at once).
+        where = wait_for(f"{clicked}'s trajectory on the page",
+                         lambda: driver.execute_script(f"const p = state.paths['{clicked}']; return p && p.length && p[0];"))
+        assert abs(where[0] - x) < 0.3 and abs(where[1] - y) < 0.3, \
+            f"{clicked} started at {where}, the click was at ({x:.2f}, {y:.2f})"
+        driver.save_screenshot(os.path.join(artefacts, "view_page_robot_added_at_click.png"))
+        removed_from_page(clicked)
         for p in processes:
             assert p.poll() is None, f"{' '.join(p.args[:2])} exited with {p.returncode}"
-        print(f"ok: page listed {listed}, added and removed {added}")
+        print(f"ok: page listed {listed}; added and removed {added} (anywhere free), {near} (near {listed[0]}), "
+              f"{clicked} (clicked at {x:.2f}, {y:.2f}; it stood at {where[0]:.2f}, {where[1]:.2f})")
         return 0
     except Exception:
         for name in ("up", "view", "chromedriver"):

@@ -130,7 +130,8 @@ TEST_F(View, ServesThePageAndEveryChannelAsFoxgloveStudioReadsThem) {
 
   FoxgloveClient client(port_);
   auto channels = connect_and_subscribe(client);
-  for (const char* topic : {"map", "map/tiles", "robots", "trajectories", "frontiers", "episode", "services", "fleet/reply"}) {
+  for (const char* topic :
+       {"map", "map/tiles", "map/recent", "robots", "trajectories", "frontiers", "episode", "services", "fleet/reply"}) {
     ASSERT_TRUE(channels.count(topic)) << "no channel " << topic;
     EXPECT_EQ(channels[topic]["encoding"], "json");
     EXPECT_EQ(channels[topic]["schemaEncoding"], "jsonschema");
@@ -138,6 +139,7 @@ TEST_F(View, ServesThePageAndEveryChannelAsFoxgloveStudioReadsThem) {
     EXPECT_EQ(schema["type"], "object") << topic;
   }
   EXPECT_EQ(channels["map"]["schemaName"], "foxglove.Grid");
+  EXPECT_EQ(channels["map/recent"]["schemaName"], "foxglove.Grid");
   auto id = [&](const char* topic) { return channels[topic]["id"].get<std::uint32_t>(); };
 
   std::map<std::uint32_t, json> latest;
@@ -151,10 +153,11 @@ TEST_F(View, ServesThePageAndEveryChannelAsFoxgloveStudioReadsThem) {
   };
   // One message of every channel but the replies, with the fleet's three robots and a map with free cells.
   ASSERT_TRUE(client.collect(latest, statuses, [&] {
-    for (const char* t : {"map", "map/tiles", "robots", "trajectories", "frontiers", "episode", "services"})
+    for (const char* t : {"map", "map/tiles", "map/recent", "robots", "trajectories", "frontiers", "episode", "services"})
       if (!latest.count(id(t))) return false;
     return robots() == 3 && latest[id("episode")]["step"].get<int>() > 0 && service_kinds().size() == 3 &&
-           latest[id("map/tiles")]["map_id"] == latest[id("map")]["map_id"] && !latest[id("map/tiles")]["tiles"].empty();
+           latest[id("map/tiles")]["map_id"] == latest[id("map")]["map_id"] && !latest[id("map/tiles")]["tiles"].empty() &&
+           latest[id("map/recent")]["map_version"] >= latest[id("map")]["map_version"];
   })) << "channels seen: " << latest.size() << "\n" << testing::read_text(dir_ / "view.log");
   const json& grid = latest[id("map")];
   const int columns = grid["column_count"];
@@ -166,6 +169,12 @@ TEST_F(View, ServesThePageAndEveryChannelAsFoxgloveStudioReadsThem) {
                 static_cast<std::size_t>(columns),
             0u)
       << "the grid's cells fill whole rows";
+  // The box for Foxglove Studio: a part of the same grid, of a map version no older than the whole map's.
+  const json& recent = latest[id("map/recent")];
+  EXPECT_GE(recent["map_version"].get<int>(), grid["map_version"].get<int>());
+  EXPECT_LE(recent["column_count"].get<int>(), columns);
+  EXPECT_EQ(recent["cell_size"], grid["cell_size"]);
+  EXPECT_GT(recent["pose"]["position"]["z"].get<double>(), 0.0);
   for (const json& r : latest[id("robots")]["robots"]) {
     EXPECT_TRUE(r["x"].is_number() && r["y"].is_number() && r["theta"].is_number()) << r.dump();
     EXPECT_EQ(r["source"], "sim");

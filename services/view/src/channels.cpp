@@ -40,7 +40,8 @@ json grid_schema() {
       {"cell_stride", kInteger},
       {"fields", array_of(object_schema({{"name", kString}, {"offset", kInteger}, {"type", kInteger}}))},
       {"data", kBase64},
-      {"map_id", kInteger},  // comap's: the map/tiles that follow name it
+      {"map_id", kInteger},       // comap's: the map/tiles that follow name it
+      {"map_version", kInteger},  // comap's: the fused map's version on DDS
   });
 }
 
@@ -50,6 +51,35 @@ json xy(Point2 p) { return json::array({p.x, p.y}); }
 char state_at(const OccupancyMap& map, std::size_t i) {
   if (!map.explored().data()[i]) return 0;
   return map.occupied().data()[i] ? 2 : 1;
+}
+
+/// A foxglove.Grid of the `cols` x `rows` cells of `map` from cell (col0, row0), `z` metres up.
+std::string grid_message(const OccupancyMap& map, int col0, int row0, int cols, int rows, const MapStamp& stamp,
+                         double z) {
+  const GridGeometry& g = map.geometry();
+  std::string cells(static_cast<std::size_t>(cols) * rows, '\0');
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols; ++x)
+      cells[static_cast<std::size_t>(y) * cols + x] = state_at(map, static_cast<std::size_t>(row0 + y) * g.width + col0 + x);
+  constexpr int kUint8 = 1;  // foxglove.NumericType.UINT8
+  return json{{"timestamp", {{"sec", stamp.time_ns / 1000000000ULL}, {"nsec", stamp.time_ns % 1000000000ULL}}},
+              {"frame_id", "map"},
+              {"pose", {{"position", {{"x", g.origin.x + col0 * g.resolution}, {"y", g.origin.y + row0 * g.resolution}, {"z", z}}},
+                        {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}},
+              {"column_count", cols},
+              {"cell_size", {{"x", g.resolution}, {"y", g.resolution}}},
+              {"row_stride", cols},
+              {"cell_stride", 1},
+              {"fields", json::array({{{"name", "state"}, {"offset", 0}, {"type", kUint8}}})},
+              {"data", base64(cells)},
+              {"map_id", stamp.map_id},
+              {"map_version", stamp.version}}
+      .dump();
+}
+
+void check_same_grid(const OccupancyMap& base, const OccupancyMap& now, const char* what) {
+  if (base.geometry() != now.geometry())
+    throw Exception(ErrorCode::kInvalidArgument, std::string(what) + ": the base map has another grid");
 }
 
 }  // namespace
@@ -96,12 +126,14 @@ std::vector<Channel> view_channels() {
        object_schema({{"action", kString}, {"ok", kBool}, {"robot_id", kString}, {"error", kString}}).dump()},
       {kMapTilesChannel, "map/tiles", "comap.MapTiles",
        object_schema({{"map_id", kInteger},
+                      {"map_version", kInteger},
                       {"tiles", array_of(object_schema({{"col", kInteger},
                                                         {"row", kInteger},
                                                         {"width", kInteger},
                                                         {"height", kInteger},
                                                         {"data", kBase64}}))}})
            .dump()},
+      {kMapRecentChannel, "map/recent", "foxglove.Grid", grid_schema().dump()},
   };
 }
 
@@ -126,28 +158,14 @@ std::string base64(std::string_view bytes) {
   return out;
 }
 
-std::string map_message(const OccupancyMap& map, std::uint64_t time_ns, std::uint32_t map_id) {
+std::string map_message(const OccupancyMap& map, const MapStamp& stamp) {
   const GridGeometry& g = map.geometry();
-  std::string cells(g.cell_count(), '\0');
-  for (std::size_t i = 0; i < cells.size(); ++i) cells[i] = state_at(map, i);
-  constexpr int kUint8 = 1;  // foxglove.NumericType.UINT8
-  return json{{"timestamp", {{"sec", time_ns / 1000000000ULL}, {"nsec", time_ns % 1000000000ULL}}},
-              {"frame_id", "map"},
-              {"pose", {{"position", {{"x", g.origin.x}, {"y", g.origin.y}, {"z", 0.0}}},
-                        {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}},
-              {"column_count", g.width},
-              {"cell_size", {{"x", g.resolution}, {"y", g.resolution}}},
-              {"row_stride", g.width},
-              {"cell_stride", 1},
-              {"fields", json::array({{{"name", "state"}, {"offset", 0}, {"type", kUint8}}})},
-              {"data", base64(cells)},
-              {"map_id", map_id}}
-      .dump();
+  return grid_message(map, 0, 0, g.width, g.height, stamp, 0.0);
 }
 
-std::string map_tiles_message(const OccupancyMap& base, const OccupancyMap& now, std::uint32_t map_id, int tile) {
+std::string map_tiles_message(const OccupancyMap& base, const OccupancyMap& now, const MapStamp& stamp, int tile) {
+  check_same_grid(base, now, "map tiles");
   const GridGeometry& g = now.geometry();
-  if (base.geometry() != g) throw Exception(ErrorCode::kInvalidArgument, "map tiles: the base map has another grid");
   json tiles = json::array();
   std::string cells;
   for (int ty = 0; ty * tile < g.height; ++ty)
@@ -167,7 +185,22 @@ std::string map_tiles_message(const OccupancyMap& base, const OccupancyMap& now,
           cells[static_cast<std::size_t>(y) * w + x] = state_at(now, static_cast<std::size_t>(y0 + y) * g.width + x0 + x);
       tiles.push_back({{"col", x0}, {"row", y0}, {"width", w}, {"height", h}, {"data", base64(cells)}});
     }
-  return json{{"map_id", map_id}, {"tiles", tiles}}.dump();
+  return json{{"map_id", stamp.map_id}, {"map_version", stamp.version}, {"tiles", tiles}}.dump();
+}
+
+std::string map_recent_message(const OccupancyMap& base, const OccupancyMap& now, const MapStamp& stamp) {
+  check_same_grid(base, now, "map recent");
+  const GridGeometry& g = now.geometry();
+  int x0 = g.width, y0 = g.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * g.width + x;
+      if (state_at(base, i) == state_at(now, i)) continue;
+      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+  if (x1 < 0) x0 = x1 = y0 = y1 = 0;  // one cell, as it is on both: it replaces an older box
+  constexpr double kAboveTheWholeMap = 0.01;  // m: drawn over "map", not fighting it for the same depth
+  return grid_message(now, x0, y0, x1 - x0 + 1, y1 - y0 + 1, stamp, kAboveTheWholeMap);
 }
 
 std::string robots_message(int step, const std::vector<RobotState>& robots) {

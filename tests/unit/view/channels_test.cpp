@@ -48,8 +48,9 @@ TEST(ViewChannels, TheMapIsAFoxgloveGridOfTheCellsStates) {
   OccupancyMap map(g);
   map.set({1, 0}, CellState::kFree);
   map.set({2, 1}, CellState::kOccupied);
-  const json grid = json::parse(map_message(map, 1'500'000'000'250ULL, 7));
+  const json grid = json::parse(map_message(map, {1'500'000'000'250ULL, 7, 12}));
   EXPECT_EQ(grid["map_id"], 7);
+  EXPECT_EQ(grid["map_version"], 12);
   EXPECT_EQ(grid["column_count"], 3);
   EXPECT_EQ(grid["row_stride"], 3);
   EXPECT_EQ(grid["cell_stride"], 1);
@@ -70,7 +71,7 @@ TEST(ViewChannels, EveryChannelHasAnObjectSchemaAndADistinctIdAndTopic) {
     EXPECT_TRUE(ids.insert(c.id).second) << c.topic;
     EXPECT_TRUE(topics.insert(c.topic).second) << c.topic;
   }
-  EXPECT_EQ(topics.size(), 8u);
+  EXPECT_EQ(topics.size(), 9u);
 }
 
 TEST(ViewChannels, TilesCarryEveryTileChangedSinceTheWholeMapAndRebuildIt) {
@@ -82,21 +83,53 @@ TEST(ViewChannels, TilesCarryEveryTileChangedSinceTheWholeMapAndRebuildIt) {
   OccupancyMap now = base;
   now.set({35, 2}, CellState::kOccupied);  // tile (1, 0), 8 x 32 cells
   now.set({0, 32}, CellState::kFree);      // tile (0, 1), 32 x 1
-  const json m = json::parse(map_tiles_message(base, now, 4));
+  const json m = json::parse(map_tiles_message(base, now, {0, 4, 9}));
   EXPECT_EQ(m["map_id"], 4);
+  EXPECT_EQ(m["map_version"], 9);
   ASSERT_EQ(m["tiles"].size(), 2u) << m.dump();
   // Applied onto the whole map's cells, they give the map now.
-  std::string cells = decode64(json::parse(map_message(base, 0, 4))["data"]);
+  std::string cells = decode64(json::parse(map_message(base, {0, 4, 1}))["data"]);
   for (const json& t : m["tiles"]) {
     const std::string data = decode64(t["data"]);
     const int w = t["width"], h = t["height"], col = t["col"], row = t["row"];
     ASSERT_EQ(data.size(), static_cast<std::size_t>(w * h));
     for (int y = 0; y < h; ++y) cells.replace(static_cast<std::size_t>((row + y) * g.width + col), w, data, y * w, w);
   }
-  EXPECT_EQ(cells, decode64(json::parse(map_message(now, 0, 5))["data"]));
-  EXPECT_EQ(json::parse(map_tiles_message(now, now, 5))["tiles"].size(), 0u);
+  EXPECT_EQ(cells, decode64(json::parse(map_message(now, {0, 5, 9}))["data"]));
+  EXPECT_EQ(json::parse(map_tiles_message(now, now, {0, 5, 9}))["tiles"].size(), 0u);
   OccupancyMap other(GridGeometry{10, 10, 0.1, {}});
-  EXPECT_THROW(map_tiles_message(other, now, 5), Exception);
+  EXPECT_THROW(map_tiles_message(other, now, {0, 5, 9}), Exception);
+}
+
+TEST(ViewChannels, TheRecentBoxIsAGridOfEveryChangedCellPlacedByItsPose) {
+  GridGeometry g;
+  g.width = 40;
+  g.height = 30;
+  g.resolution = 0.05;
+  g.origin = {-1.0, 2.0};
+  OccupancyMap base(g);
+  base.set({3, 3}, CellState::kFree);
+  OccupancyMap now = base;
+  now.set({5, 7}, CellState::kFree);
+  now.set({12, 4}, CellState::kOccupied);
+  now.set({3, 3}, CellState::kOccupied);
+  const json box = json::parse(map_recent_message(base, now, {0, 4, 9}));
+  EXPECT_EQ(box["column_count"], 10);  // columns 3..12
+  EXPECT_EQ(box["row_stride"], 10);
+  EXPECT_DOUBLE_EQ(box["pose"]["position"]["x"].get<double>(), -1.0 + 3 * 0.05);
+  EXPECT_DOUBLE_EQ(box["pose"]["position"]["y"].get<double>(), 2.0 + 3 * 0.05);
+  EXPECT_GT(box["pose"]["position"]["z"].get<double>(), 0.0) << "drawn over the whole map";
+  EXPECT_EQ(box["map_version"], 9);
+  // Its cells are the map now over rows 3..7 and columns 3..12.
+  const std::string cells = decode64(box["data"]);
+  ASSERT_EQ(cells.size(), 50u);
+  const std::string whole = decode64(json::parse(map_message(now, {0, 5, 9}))["data"]);
+  for (int y = 0; y < 5; ++y) EXPECT_EQ(cells.substr(y * 10, 10), whole.substr((3 + y) * 40 + 3, 10)) << "row " << 3 + y;
+  // Nothing changed: one cell, as the map has it.
+  const json none = json::parse(map_recent_message(now, now, {0, 5, 9}));
+  EXPECT_EQ(none["column_count"], 1);
+  EXPECT_EQ(decode64(none["data"]), whole.substr(0, 1));
+  EXPECT_THROW(map_recent_message(OccupancyMap(GridGeometry{10, 10, 0.1, {}}), now, {0, 5, 9}), Exception);
 }
 
 TEST(ViewChannels, PathsAndTheCoverageCurveAreThinned) {

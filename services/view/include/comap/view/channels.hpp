@@ -25,6 +25,7 @@ enum ChannelId : std::uint32_t {
   kServicesChannel = 6,      ///< "services": each service's health, the planners' policy
   kFleetReplyChannel = 7,    ///< "fleet/reply": the simulator's answers to this view's requests
   kMapTilesChannel = 8,      ///< "map/tiles": what changed since the last "map", as tiles
+  kMapRecentChannel = 9,     ///< "map/recent": foxglove.Grid of the box that changed since the last "map"
 };
 
 /// Client topics: {"near": ID} or {"x": X, "y": Y, "theta": T} or {} (anywhere free), each with an optional "id".
@@ -37,17 +38,34 @@ std::vector<Channel> view_channels();
 
 std::string base64(std::string_view bytes);
 
+/// Which map a map message shows: `map_id` counts the whole maps sent (the
+/// tiles after one name it), `version` is the fused map's version on DDS
+/// (map/updates), so a client can tell how fresh what it draws is.
+struct MapStamp {
+  std::uint64_t time_ns{0};
+  std::uint32_t map_id{0};
+  std::uint32_t version{0};
+};
+
 /// foxglove.Grid of the map: one uint8 field "state" per cell, rows along +y
-/// from the grid's origin, cell_size the resolution; `map_id` (an extra
-/// field, "map_id") names it for the tiles sent after it.
-std::string map_message(const OccupancyMap& map, std::uint64_t time_ns, std::uint32_t map_id);
+/// from the grid's origin, cell_size the resolution; two extra fields,
+/// "map_id" and "map_version", from `stamp`.
+std::string map_message(const OccupancyMap& map, const MapStamp& stamp);
 
 /// The map as it changed since `base` (the map of the last map_message,
 /// same geometry): every tile of `tile` x `tile` cells in which a cell
 /// differs, with its cells' states. Cumulative, so that a client that
 /// missed the tiles before (the view drops intermediate messages for a slow
 /// client) still holds the whole map with the newest message alone.
-std::string map_tiles_message(const OccupancyMap& base, const OccupancyMap& now, std::uint32_t map_id, int tile = 32);
+std::string map_tiles_message(const OccupancyMap& base, const OccupancyMap& now, const MapStamp& stamp, int tile = 32);
+
+/// The same change for clients that draw only the latest message of a
+/// topic, as Foxglove Studio does: a foxglove.Grid of the smallest box that
+/// holds every cell that differs from `base`, placed by its pose 1 cm above
+/// the whole map, so the two topics drawn together show the map now. When
+/// no cell differs, the box is the map's first cell, so that it replaces a
+/// client's older box (one that a new whole map would leave stale).
+std::string map_recent_message(const OccupancyMap& base, const OccupancyMap& now, const MapStamp& stamp);
 
 struct RobotState {
   std::string id;
