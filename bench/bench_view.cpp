@@ -4,7 +4,9 @@
 // state/pose. For each fleet: the bytes and messages a second the client
 // gets, by channel; the latency from the last pose of a step arriving on DDS
 // (here) to the robots message of that step arriving on the socket (the
-// view's reading, JSON and WebSocket on top of DDS); and the view's CPU.
+// view's reading, JSON and WebSocket on top of DDS); the same for the map,
+// from a map/updates patch arriving here to the first map or map/tiles
+// message of that version; and the view's CPU.
 //   bench_view [--seconds S] [--robots 3,32]
 #include <CLI/CLI.hpp>
 #include <unistd.h>
@@ -26,6 +28,7 @@
 #include "comap/dds/domain_lease.hpp"
 #include "comap/dds/participant.hpp"
 #include "comap/dds/topics.hpp"
+#include "comap/msg/mapPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
 #include "services.hpp"
 
@@ -60,7 +63,7 @@ struct Row {
   int robots{0};
   double seconds{0};
   std::map<std::string, std::pair<double, int>> by_channel;  // bytes, messages
-  std::vector<double> latency_ms;
+  std::vector<double> latency_ms, map_latency_ms;
   double view_cpu_pct{0};
   int seen_robots{0};
 };
@@ -74,6 +77,7 @@ Row measure(int robots, double seconds) {
   const std::string comap = std::string(COMAP_BIN_DIR) + "/comap";
   dds::Participant participant(lease->domain(), "bench_view");
   dds::Reader<msg::RobotPosePubSubType> poses(participant, t::kPose, t::poses(true));
+  dds::Reader<msg::MapPatchPubSubType> patches(participant, t::kMapUpdates, t::map_updates());
   cli::ChildProcess up("comap up", comap,
                        {"up", "--domain", domain, "--out", (dir / "up").string(), "--scene", "mp3d-large:1", "--planner",
                         "greedy", "--robots", std::to_string(robots), "--seed", "1", "--no-restart", "--log-level", "warn"},
@@ -95,11 +99,12 @@ Row measure(int robots, double seconds) {
   }
   client.send_text(json{{"op", "subscribe"}, {"subscriptions", subscriptions}}.dump());
 
-  // Arrival of each step's poses on DDS, taken by a thread of its own: the
-  // time the last pose of the step came.
+  // Arrival of each step's poses and each map version on DDS, taken by a
+  // thread of its own: the time the last pose of the step came.
   std::mutex mutex;
   std::map<int, Clock::time_point> pose_arrival;
   std::map<int, int> poses_of_step;
+  std::map<std::uint32_t, Clock::time_point> patch_arrival;  // by map version
   std::atomic<bool> stop{false};
   std::thread pose_thread([&] {
     while (!stop) {
@@ -108,6 +113,11 @@ Row measure(int robots, double seconds) {
         const int step = static_cast<int>(p->step());
         pose_arrival[step] = Clock::now();
         ++poses_of_step[step];
+      }
+      while (auto p = patches.take()) {
+        std::lock_guard lock(mutex);
+        if (!patch_arrival.empty() && p->version() < patch_arrival.rbegin()->first) patch_arrival.clear();  // a new episode
+        patch_arrival.emplace(p->version(), Clock::now());
       }
       std::this_thread::sleep_for(1ms);
     }
@@ -141,6 +151,12 @@ Row measure(int robots, double seconds) {
     auto& [bytes, count] = row.by_channel[topic_of[sub]];
     bytes += static_cast<double>(f->data.size());
     ++count;
+    if (topic_of[sub] == "map" || topic_of[sub] == "map/tiles") {
+      const std::uint32_t version = json::parse(m->second)["map_version"];
+      std::lock_guard lock(mutex);
+      if (auto it = patch_arrival.find(version); it != patch_arrival.end())
+        row.map_latency_ms.push_back(std::chrono::duration<double, std::milli>(arrived - it->second).count());
+    }
     if (topic_of[sub] == "robots") {
       const int step = json::parse(m->second)["step"];
       std::lock_guard lock(mutex);
@@ -164,21 +180,26 @@ int run(int argc, char** argv) {
   app.add_option("--robots", fleets, "fleet sizes")->delimiter(',');
   CLI11_PARSE(app, argc, argv);
   std::printf("comap view on comap up (mp3d-large:1, greedy, real time at 5 steps/s), one client subscribed to every channel\n\n");
-  std::printf("| robots | bytes/s to the client | messages/s | map bytes/s | map/tiles bytes/s | robots bytes/s | pose on DDS -> robots message, median / p90 (ms) | view CPU (%% of a core) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::printf("| robots | bytes/s to the client | messages/s | map bytes/s | map/tiles bytes/s | map/recent bytes/s | robots bytes/s | pose on DDS -> robots message, median / p90 (ms) | map patch on DDS -> map message, median / p90 (ms) | view CPU (%% of a core) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const int robots : fleets) {
     const Row r = measure(robots, seconds);
     double bytes = 0;
     int messages = 0;
     for (const auto& [topic, bm] : r.by_channel) bytes += bm.first, messages += bm.second;
     auto rate = [&](const char* topic) { return r.by_channel.count(topic) ? r.by_channel.at(topic).first / r.seconds : 0.0; };
-    std::printf("| %d | %.0f | %.1f | %.0f | %.0f | %.0f | %.1f / %.1f (%zu steps) | %.1f |\n", robots, bytes / r.seconds,
-                messages / r.seconds, rate("map"), rate("map/tiles"), rate("robots"), percentile(r.latency_ms, 0.5),
-                percentile(r.latency_ms, 0.9), r.latency_ms.size(), r.view_cpu_pct);
+    std::printf("| %d | %.0f | %.1f | %.0f | %.0f | %.0f | %.0f | %.1f / %.1f (%zu steps) | %.1f / %.1f (%zu maps) | %.1f |\n", robots,
+                bytes / r.seconds, messages / r.seconds, rate("map"), rate("map/tiles"), rate("map/recent"), rate("robots"),
+                percentile(r.latency_ms, 0.5), percentile(r.latency_ms, 0.9), r.latency_ms.size(),
+                percentile(r.map_latency_ms, 0.5), percentile(r.map_latency_ms, 0.9), r.map_latency_ms.size(),
+                r.view_cpu_pct);
     std::fflush(stdout);
   }
   std::printf("\nThe robots message of a step is built at the view's next 5 Hz tick after that step's poses came: the\n"
-              "latency includes up to one tick (200 ms) of waiting by design.\n");
+              "latency includes up to one tick (200 ms) of waiting by design. The map goes out once a second (the whole\n"
+              "map every 5 s, the tiles changed since then in between), its newest version only: its latency includes up\n"
+              "to a second of waiting by design. This client subscribes to every channel, map/recent (Foxglove Studio's)\n"
+              "too, which the page does not.\n");
   return 0;
 }
 

@@ -57,6 +57,27 @@ def wait_for(what, check, seconds=60):
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def headless_chromium(chromedriver, work, processes):
+    """A Selenium driver of headless Chromium at 1280 x 800; chromedriver's process is added to `processes`."""
+    # chromedriver started here on 127.0.0.1: Selenium's own Service looks
+    # for it at "localhost", which a bare root (no /etc/hosts) cannot resolve.
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        driver_port = s.getsockname()[1]
+    log = open(os.path.join(work, "chromedriver.log"), "w")
+    processes.append(subprocess.Popen([chromedriver, f"--port={driver_port}", "--allowed-ips=127.0.0.1"],
+                                      stdout=log, stderr=subprocess.STDOUT))
+
+    def driver_listens():
+        with socket.socket() as s:
+            return s.connect_ex(("127.0.0.1", driver_port)) == 0
+    wait_for("chromedriver", driver_listens, 30)
+    options = webdriver.ChromeOptions()
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1280,800"):
+        options.add_argument(arg)
+    return webdriver.Remote(command_executor=f"http://127.0.0.1:{driver_port}", options=options)
+
+
 # A free point on the page's map, in world metres and canvas pixels: a cell
 # whose neighbours within 0.6 m are all free on the last whole map, at least
 # 1 m from every robot, and on screen. The view stops following the explored
@@ -122,23 +143,7 @@ def main():
         port = wait_for("comap view's address",
                         lambda: (re.search(r"http://127\.0\.0\.1:(\d+)/", open(view_log).read()) or [None, None])[1], 30)
 
-        # chromedriver started here on 127.0.0.1: Selenium's own Service looks
-        # for it at "localhost", which a bare root (no /etc/hosts) cannot resolve.
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            driver_port = s.getsockname()[1]
-        log = open(os.path.join(work, "chromedriver.log"), "w")
-        processes.append(subprocess.Popen([chromedriver, f"--port={driver_port}", "--allowed-ips=127.0.0.1"],
-                                          stdout=log, stderr=subprocess.STDOUT))
-
-        def driver_listens():
-            with socket.socket() as s:
-                return s.connect_ex(("127.0.0.1", driver_port)) == 0
-        wait_for("chromedriver", driver_listens, 30)
-        options = webdriver.ChromeOptions()
-        for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1280,800"):
-            options.add_argument(arg)
-        driver = webdriver.Remote(command_executor=f"http://127.0.0.1:{driver_port}", options=options)
+        driver = headless_chromium(chromedriver, work, processes)
         driver.get(f"http://127.0.0.1:{port}/")
 
         listed = wait_for("the three robots in comap status", lambda: (r := status_robots()) and len(r) == 3 and r)
