@@ -197,9 +197,9 @@ int run(int argc, char** argv) {
   }
   std::printf("\nThe robots message of a step is built at the view's next 5 Hz tick after that step's poses came: the\n"
               "latency includes up to one tick (200 ms) of waiting by design. The map goes out once a second (the whole\n"
-              "map every 5 s, the tiles changed since then in between), its newest version only: its latency includes up\n"
-              "to a second of waiting by design. This client subscribes to every channel, map/recent (Foxglove Studio's)\n"
-              "too, which the page does not.\n");
+              "map every 5 s, the tiles changed since then in between), its newest version only; a version comes each\n"
+              "step (200 ms), so the one sent is up to a step old by design. This client subscribes to every channel,\n"
+              "map/recent (Foxglove Studio's) too, which the page does not.\n");
   return 0;
 }
 

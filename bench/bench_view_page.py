@@ -5,8 +5,11 @@ view` on it, and the page in headless Chromium (Debian's chromium and
 Selenium, as the browser test uses). After the page lists the whole fleet,
 its own counters (window.comapStats) are zeroed and read again S seconds
 later: the messages it handled and the time that took, the frames it painted
-and their time, and the animation frames the browser gave it (about 60 a
-second while its main thread keeps up). A screenshot of each fleet is kept.
+and their time, the animation frames the browser gave it (about 60 a second
+while its main thread keeps up), and the map's age when painted: from the
+view taking a map version from DDS (the message's timestamp) to the end of
+the paint that shows it, on this machine's one wall clock. A screenshot of
+each fleet is kept.
 
     bench_view_page.py BIN_DIR [--robots 3,32] [--seconds 20] [--out DIR]
 
@@ -26,6 +29,11 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from view_browser_test import headless_chromium, lease_domain, wait_for  # noqa: E402  (exits 77 without Selenium)
 
 from selenium.webdriver.common.by import By  # noqa: E402
+
+
+def percentile(values, q):
+    values = sorted(values)
+    return values[int(q * (len(values) - 1))] if values else 0.0
 
 
 def measure(comap, chromedriver, robots, seconds, out):
@@ -49,7 +57,8 @@ def measure(comap, chromedriver, robots, seconds, out):
         driver.get(f"http://127.0.0.1:{port}/")
         wait_for(f"the page to list {robots} robots",
                  lambda: len(driver.find_elements(By.CSS_SELECTOR, "#robots td:nth-child(2)")) == robots, 180)
-        driver.execute_script("for (const k in comapStats) comapStats[k] = 0; comapStats.t0 = performance.now();")
+        driver.execute_script("for (const k in comapStats) comapStats[k] = Array.isArray(comapStats[k]) ? [] : 0;"
+                              "comapStats.t0 = performance.now();")
         time.sleep(seconds)
         stats = driver.execute_script("return Object.assign({elapsed: performance.now() - comapStats.t0}, comapStats);")
         driver.save_screenshot(os.path.join(out, f"view_page_{robots}_robots.png"))
@@ -84,18 +93,20 @@ def main():
     print("The page of comap view in headless Chromium (1280 x 800, software painting) on comap up "
           "(mp3d-large:1, greedy, real time at 5 steps/s)\n")
     print("| robots | messages/s | robots messages/s | handling, ms per s | paints/s | paint ms, mean / max "
-          "| page script, % of its main thread | animation frames/s |")
-    print("|---|---|---|---|---|---|---|---|")
+          "| page script, % of its main thread | animation frames/s | map on DDS -> painted, median / p90 (ms) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for robots in (int(n) for n in args.robots.split(",")):
         s = measure(comap, chromedriver, robots, args.seconds, args.out)
         per_s = 1000.0 / s["elapsed"]
         busy = 100.0 * (s["handleMs"] + s["drawMs"]) / s["elapsed"]
         paint_mean = s["drawMs"] / s["frames"] if s["frames"] else 0.0
         print(f"| {robots} | {s['messages'] * per_s:.1f} | {s['robotsMessages'] * per_s:.1f} | {s['handleMs'] * per_s:.1f} "
-              f"| {s['frames'] * per_s:.1f} | {paint_mean:.2f} / {s['drawMsMax']:.2f} | {busy:.1f} | {s['ticks'] * per_s:.1f} |",
+              f"| {s['frames'] * per_s:.1f} | {paint_mean:.2f} / {s['drawMsMax']:.2f} | {busy:.1f} | {s['ticks'] * per_s:.1f} "
+              f"| {percentile(s['mapAgeMs'], 0.5):.1f} / {percentile(s['mapAgeMs'], 0.9):.1f} ({len(s['mapAgeMs'])} maps) |",
               flush=True)
     print("\nThe view sends the robots 5 times a second; a page that falls behind would get fewer (the view drops\n"
-          "intermediate frames for a slow client) and fewer animation frames.")
+          "intermediate frames for a slow client) and fewer animation frames. The view sends the map's newest\n"
+          "version once a second; a version comes each step (200 ms), so the one sent is up to a step old by design.")
 
 
 if __name__ == "__main__":

@@ -152,7 +152,13 @@ class FleetState {
     roster_.poll(&rejected_);
     for (const auto& [id, info] : roster_.alive())
       if (!colours_.count(id.str())) colours_.emplace(id.str(), static_cast<int>(colours_.size()));
-    if (map_) map_->poll(rejected_);
+    if (map_) {
+      map_->poll(rejected_);
+      if (map_->replica().version() != map_version_seen_) {  // the time a map message says is this one
+        map_version_seen_ = map_->replica().version();
+        map_version_at_ns_ = view::wall_clock_ns();
+      }
+    }
   }
 
   std::string robots() const {
@@ -211,7 +217,7 @@ class FleetState {
     map_version_sent_ = map_->replica().version();
     const OccupancyMap& map = map_->replica().map();
     MapMessages out;
-    view::MapStamp stamp{view::wall_clock_ns(), map_id_, map_version_sent_};
+    view::MapStamp stamp{map_version_at_ns_, map_id_, map_version_sent_};
     if (whole || !base_ || base_->geometry() != map.geometry()) {
       base_ = map;
       stamp.map_id = ++map_id_;
@@ -232,7 +238,7 @@ class FleetState {
     if (!g) return;
     map_.reset();
     map_.emplace(participant_, "view", *g, e.episode());
-    map_version_sent_ = 0;
+    map_version_sent_ = map_version_seen_ = 0;
     base_.reset();  // the next map message is whole
     coverage_.clear();
     paths_.clear();
@@ -250,7 +256,8 @@ class FleetState {
   dds::Authority sim_, planner_;
   dds::Rejections rejected_;
   std::optional<dds::MapFollower> map_;
-  std::uint32_t map_version_sent_{0};
+  std::uint32_t map_version_sent_{0}, map_version_seen_{0};
+  std::uint64_t map_version_at_ns_{0};  // wall clock: when this view took map_version_seen_ from DDS
   std::optional<OccupancyMap> base_;  // the map of the last whole map message
   std::uint32_t map_id_{0};
   std::optional<msg::EpisodeStatus> episode_;

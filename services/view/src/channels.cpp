@@ -27,11 +27,13 @@ const json kString = {{"type", "string"}};
 const json kBool = {{"type", "boolean"}};
 const json kBase64 = {{"type", "string"}, {"contentEncoding", "base64"}};
 
+json timestamp_schema() { return object_schema({{"sec", kInteger}, {"nsec", kInteger}}); }
+
 json grid_schema() {
   const json vec3 = object_schema({{"x", kNumber}, {"y", kNumber}, {"z", kNumber}});
   const json quat = object_schema({{"x", kNumber}, {"y", kNumber}, {"z", kNumber}, {"w", kNumber}});
   return object_schema({
-      {"timestamp", object_schema({{"sec", kInteger}, {"nsec", kInteger}})},
+      {"timestamp", timestamp_schema()},
       {"frame_id", kString},
       {"pose", object_schema({{"position", vec3}, {"orientation", quat}})},
       {"column_count", kInteger},
@@ -53,6 +55,10 @@ char state_at(const OccupancyMap& map, std::size_t i) {
   return map.occupied().data()[i] ? 2 : 1;
 }
 
+json timestamp(const MapStamp& stamp) {
+  return {{"sec", stamp.time_ns / 1000000000ULL}, {"nsec", stamp.time_ns % 1000000000ULL}};
+}
+
 /// A foxglove.Grid of the `cols` x `rows` cells of `map` from cell (col0, row0), `z` metres up.
 std::string grid_message(const OccupancyMap& map, int col0, int row0, int cols, int rows, const MapStamp& stamp,
                          double z) {
@@ -62,7 +68,7 @@ std::string grid_message(const OccupancyMap& map, int col0, int row0, int cols, 
     for (int x = 0; x < cols; ++x)
       cells[static_cast<std::size_t>(y) * cols + x] = state_at(map, static_cast<std::size_t>(row0 + y) * g.width + col0 + x);
   constexpr int kUint8 = 1;  // foxglove.NumericType.UINT8
-  return json{{"timestamp", {{"sec", stamp.time_ns / 1000000000ULL}, {"nsec", stamp.time_ns % 1000000000ULL}}},
+  return json{{"timestamp", timestamp(stamp)},
               {"frame_id", "map"},
               {"pose", {{"position", {{"x", g.origin.x + col0 * g.resolution}, {"y", g.origin.y + row0 * g.resolution}, {"z", z}}},
                         {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}},
@@ -125,7 +131,8 @@ std::vector<Channel> view_channels() {
       {kFleetReplyChannel, "fleet/reply", "comap.FleetReply",
        object_schema({{"action", kString}, {"ok", kBool}, {"robot_id", kString}, {"error", kString}}).dump()},
       {kMapTilesChannel, "map/tiles", "comap.MapTiles",
-       object_schema({{"map_id", kInteger},
+       object_schema({{"timestamp", timestamp_schema()},
+                      {"map_id", kInteger},
                       {"map_version", kInteger},
                       {"tiles", array_of(object_schema({{"col", kInteger},
                                                         {"row", kInteger},
@@ -185,7 +192,7 @@ std::string map_tiles_message(const OccupancyMap& base, const OccupancyMap& now,
           cells[static_cast<std::size_t>(y) * w + x] = state_at(now, static_cast<std::size_t>(y0 + y) * g.width + x0 + x);
       tiles.push_back({{"col", x0}, {"row", y0}, {"width", w}, {"height", h}, {"data", base64(cells)}});
     }
-  return json{{"map_id", stamp.map_id}, {"map_version", stamp.version}, {"tiles", tiles}}.dump();
+  return json{{"timestamp", timestamp(stamp)}, {"map_id", stamp.map_id}, {"map_version", stamp.version}, {"tiles", tiles}}.dump();
 }
 
 std::string map_recent_message(const OccupancyMap& base, const OccupancyMap& now, const MapStamp& stamp) {

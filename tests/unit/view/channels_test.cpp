@@ -83,9 +83,11 @@ TEST(ViewChannels, TilesCarryEveryTileChangedSinceTheWholeMapAndRebuildIt) {
   OccupancyMap now = base;
   now.set({35, 2}, CellState::kOccupied);  // tile (1, 0), 8 x 32 cells
   now.set({0, 32}, CellState::kFree);      // tile (0, 1), 32 x 1
-  const json m = json::parse(map_tiles_message(base, now, {0, 4, 9}));
+  const json m = json::parse(map_tiles_message(base, now, {2'000'000'005ULL, 4, 9}));
   EXPECT_EQ(m["map_id"], 4);
   EXPECT_EQ(m["map_version"], 9);
+  EXPECT_EQ(m["timestamp"]["sec"], 2);
+  EXPECT_EQ(m["timestamp"]["nsec"], 5);
   ASSERT_EQ(m["tiles"].size(), 2u) << m.dump();
   // Applied onto the whole map's cells, they give the map now.
   std::string cells = decode64(json::parse(map_message(base, {0, 4, 1}))["data"]);

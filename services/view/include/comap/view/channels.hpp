@@ -38,9 +38,11 @@ std::vector<Channel> view_channels();
 
 std::string base64(std::string_view bytes);
 
-/// Which map a map message shows: `map_id` counts the whole maps sent (the
-/// tiles after one name it), `version` is the fused map's version on DDS
-/// (map/updates), so a client can tell how fresh what it draws is.
+/// Which map a map message shows: `time_ns` (wall clock) is when the view
+/// took that version from DDS, so a client on the same clock can tell how
+/// old what it draws is; `map_id` counts the whole maps sent (the tiles
+/// after one name it); `version` is the fused map's version on DDS
+/// (map/updates).
 struct MapStamp {
   std::uint64_t time_ns{0};
   std::uint32_t map_id{0};
