@@ -35,6 +35,6 @@ add_subdirectory(bench)
 # cmake --install build --prefix DIR: the programs in DIR/bin (comap_add_program)
 # and what they read at run time under DIR/share/comap, where they look first
 # (core/paths.hpp): the DDS profiles, the shipped model and the default config.
-install(FILES deploy/profiles/loopback.xml deploy/profiles/shm.xml DESTINATION share/comap/profiles)
+install(FILES deploy/profiles/loopback.xml deploy/profiles/shm.xml deploy/profiles/lan.xml DESTINATION share/comap/profiles)
 install(FILES models/neuralcomapping.pt models/README.md DESTINATION share/comap/models)
 install(FILES config/default.yaml DESTINATION share/comap/config)

@@ -86,11 +86,13 @@ set_tests_properties(ViewInABrowser.RobotsAddedThreeWaysAndRemovedFromThePageSho
   LABELS integration SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # The training service over DDS: comap-trainer and comap-rollout from build/bin
-# against the in-process trainer; a learner and a worker killed.
+# against the in-process trainer; a learner and a worker killed; the learner and
+# its workers on two hosts (network namespaces, as root).
 comap_add_test(training_service_test
   SOURCES training_service_test.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp
   DEPS comap::training comap::plot comap::dds
   LABELS integration)
 target_include_directories(training_service_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
-target_compile_definitions(training_service_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+target_compile_definitions(training_service_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+  COMAP_LAN_PROFILE="${PROJECT_SOURCE_DIR}/deploy/profiles/lan.xml")
 add_dependencies(training_service_test comap-trainer comap-rollout)

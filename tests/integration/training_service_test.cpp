@@ -3,7 +3,8 @@
 // learner's weights equal the in-process trainer's bit for bit, also when the
 // learner is killed and resumed from its checkpoint; a worker killed mid-round
 // costs the round its episodes only, and a worker that joins later gets work
-// and a reader that joins later the whole current policy.
+// and a reader that joins later the whole current policy. Across hosts (two
+// network namespaces joined by a veth pair), the weights are the same.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 #include <unistd.h>
@@ -25,6 +26,7 @@
 #include "comap/plot/learning.hpp"
 #include "comap/training/trainer.hpp"
 #include "../file_contents.hpp"
+#include "../two_hosts.hpp"
 #include "services.hpp"
 
 namespace comap {
@@ -227,6 +229,36 @@ TEST_F(TrainingOverDds, AStuckWorkerCostsTheRoundAtMostTheTimeout) {
   ASSERT_EQ(wait_exit(l), 0) << read_text(l.log_path());
   EXPECT_NE(read_text(l.log_path()).find("3 updates done"), std::string::npos);
   EXPECT_EQ(episodes_column((dir_ / "dds" / "log.csv").string()).front(), 2);
+}
+
+// The learner on one host, its two workers on another: network namespaces
+// of this test's own joined by a veth pair, and deploy/profiles/lan.xml
+// (multicast discovery, UDP, no shared memory). The weights are the
+// in-process trainer's, and every round's policy crossed the link to both.
+TEST_F(TrainingOverDds, ALearnerAndItsWorkersOnTwoHostsGiveTheInProcessTrainersWeights) {
+  std::string why_not;
+  const auto hosts = testing::TwoHosts::create(why_not);
+  if (!hosts) GTEST_SKIP() << "cannot make two hosts here: " << why_not;
+  auto on = [&](int host, const std::string& name, const std::string& program,
+                std::vector<std::string> args) -> cli::ChildProcess& {
+    std::vector<std::string> argv = hosts->on(host);
+    argv.insert(argv.end(),
+                {std::string(COMAP_BIN_DIR) + "/" + program, "--domain", domain_, "--profile", COMAP_LAN_PROFILE});
+    argv.insert(argv.end(), args.begin(), args.end());
+    processes_.emplace_back(name, testing::TwoHosts::ip_program(), argv, (dir_ / (name + ".log")).string());
+    return processes_.back();
+  };
+  on(1, "w1", "comap-rollout", {"--id", "w1"});
+  on(1, "w2", "comap-rollout", {"--id", "w2"});
+  auto& l = on(0, "trainer", "comap-trainer", with_sets({"--out", (dir_ / "lan").string(), "--min-workers", "2"}, kTiny));
+  ASSERT_EQ(wait_exit(l), 0) << read_text(l.log_path());
+  const std::string log = read_text(l.log_path());
+  EXPECT_NE(log.find("round 1: 3 episodes to 2 worker(s) (w1, w2)"), std::string::npos) << log;
+  EXPECT_NE(log.find("3 updates done"), std::string::npos) << log;
+  const std::uint64_t policy_bytes = fs::file_size(dir_ / "lan" / "model.pt");
+  EXPECT_GT(hosts->bytes_sent(0), 3 * 2 * policy_bytes) << "the three rounds' policies did not all cross the link";
+  processes_.clear();  // the workers, before their host goes
+  expect_same_weights(dir_ / "lan", in_process("inproc"));
 }
 
 }  // namespace
