@@ -90,3 +90,11 @@ target_compile_definitions(bench_training PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_
   COMAP_LOOPBACK_PROFILE="${COMAP_LOOPBACK_PROFILE}")
 add_dependencies(bench_training comap-trainer comap-rollout)
 comap_warnings(bench_training)
+
+# A 1.15 MB policy on train/policy per Fast DDS profile: to matched readers and late joiners, with and without
+# a burst of experience; the UDP datagrams and receive-buffer drops around each transfer.
+add_executable(bench_policy_transfer bench_policy_transfer.cpp)
+target_link_libraries(bench_policy_transfer PRIVATE comap::dds CLI11::CLI11)
+target_compile_definitions(bench_policy_transfer PRIVATE COMAP_PROFILES_DIR="${PROJECT_SOURCE_DIR}/deploy/profiles"
+  COMAP_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/neuralcomapping.pt")
+comap_warnings(bench_policy_transfer)

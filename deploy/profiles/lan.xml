@@ -20,6 +20,10 @@
       <transport_descriptor>
         <transport_id>comap_lan_udp</transport_id>
         <type>UDPv4</type>
+        <!-- As loopback.xml's: 4 MB socket buffers, capped by the kernel at
+             net.core.rmem_max and wmem_max (raise those on the hosts). -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 

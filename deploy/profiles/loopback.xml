@@ -25,6 +25,12 @@
         <!-- Initial peers are probed on this many participant ports: enough
              for every service, standby and CLI call of one run. -->
         <maxInitialPeersRange>32</maxInitialPeersRange>
+        <!-- Socket buffers of 4 MB (the kernel caps them at net.core.rmem_max
+             and wmem_max): with the default ones a 1.15 MB policy's 18
+             fragments overflow a reader's receive buffer and are repaired
+             by NACK (bench_policy_transfer, docs/training.md). -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 

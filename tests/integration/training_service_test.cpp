@@ -3,12 +3,15 @@
 // learner's weights equal the in-process trainer's bit for bit, also when the
 // learner is killed and resumed from its checkpoint; a worker killed mid-round
 // costs the round its episodes only, and a worker that joins later gets work
-// and a reader that joins later the whole current policy. Across hosts (two
-// network namespaces joined by a veth pair), the weights are the same.
+// and a reader that joins later the whole current policy, also during a burst
+// of experience. Across hosts (two network namespaces joined by a veth pair),
+// the weights are the same.
 #include <gtest/gtest.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <torch/torch.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <csignal>
 
 #include <chrono>
@@ -259,6 +262,56 @@ TEST_F(TrainingOverDds, ALearnerAndItsWorkersOnTwoHostsGiveTheInProcessTrainersW
   EXPECT_GT(hosts->bytes_sent(0), 3 * 2 * policy_bytes) << "the three rounds' policies did not all cross the link";
   processes_.clear();  // the workers, before their host goes
   expect_same_weights(dir_ / "lan", in_process("inproc"));
+}
+
+// A late reader of train/policy gets the whole current policy (the shipped
+// model file, 1.15 MB: 18 UDP fragments) also while a burst of experience
+// runs into the learner's participant, as in a round: five late readers in a
+// row, each byte for byte. Fast DDS's intra-process delivery is off, so the
+// samples cross the loopback profile's UDP as between processes.
+TEST(PolicyOnTheWire, ALateReaderGetsTheWholePolicyDuringAnExperienceBurst) {
+  eprosima::fastrtps::LibrarySettingsAttributes library;
+  library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
+  auto lease = dds::DomainLease::acquire(150, 199);
+  ASSERT_TRUE(lease) << "no free DDS domain in [150, 199]";
+  dds::Participant learner(lease->domain(), "learner", COMAP_LOOPBACK_PROFILE);
+  dds::Participant worker(lease->domain(), "worker", COMAP_LOOPBACK_PROFILE);
+  dds::Writer<msg::PolicyUpdatePubSubType> policy_w(learner, t::kPolicy, t::policy());
+  dds::Reader<msg::ExperienceBatchPubSubType> experience_r(learner, t::kExperience, t::experience());
+  dds::Writer<msg::ExperienceBatchPubSubType> experience_w(worker, t::kExperience, t::experience());
+  ASSERT_TRUE(experience_w.wait_for_readers(1, 20s));
+
+  msg::PolicyUpdate policy;
+  policy.version(7);
+  policy.architecture("any");
+  policy.model(testing::read_bytes(COMAP_SHIPPED_MODEL));
+  ASSERT_GT(policy.model().size(), 1'000'000U);
+  ASSERT_TRUE(policy_w.write(policy));
+
+  std::atomic<bool> stop{false};
+  std::atomic<long> taken{0};
+  std::thread burst([&] {
+    msg::ExperienceBatch batch;
+    batch.worker_id("burst");
+    batch.payload(std::vector<std::uint8_t>(80'000, 0x5a));
+    while (!stop) {
+      batch.slot(batch.slot() + 1);
+      experience_w.write(batch);
+      while (experience_r.take()) ++taken;
+    }
+  });
+  for (int k = 0; k < 5; ++k) {
+    dds::Participant late(lease->domain(), "late-" + std::to_string(k), COMAP_LOOPBACK_PROFILE);
+    dds::Reader<msg::PolicyUpdatePubSubType> reader(late, t::kPolicy, t::policy());
+    const auto got = reader.take(60s);  // a hang guard, not a timing
+    ASSERT_TRUE(got) << "late reader " << k << " got no policy";
+    EXPECT_EQ(got->version(), 7U);
+    EXPECT_TRUE(got->model() == policy.model()) << "late reader " << k << " got " << got->model().size() << " bytes";
+  }
+  stop = true;
+  burst.join();
+  EXPECT_GT(taken.load(), 100) << "the burst did not run";
 }
 
 }  // namespace
