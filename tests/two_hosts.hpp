@@ -6,6 +6,8 @@
 // so whatever crosses it went over a network. Needs root (CAP_SYS_ADMIN and
 // CAP_NET_ADMIN) and iproute2; removed, with the link and every address,
 // when the object goes, also when the test fails.
+#include <fcntl.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <cstdint>
@@ -41,6 +43,16 @@ class TwoHosts final {
   /// The argv prefix that runs a program on `host` ("ip netns exec NS", which execs the program itself).
   std::vector<std::string> on(int host) const { return {"netns", "exec", namespaces_[host]}; }
   static const char* ip_program() { return "/usr/sbin/ip"; }
+  /// Moves the calling thread onto `host`: the sockets it opens from then on,
+  /// and the threads and processes it starts, are that host's. For a test
+  /// whose own participant must be on one of the hosts.
+  bool enter(int host) const {
+    const int fd = ::open(("/run/netns/" + namespaces_[host]).c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return false;
+    const bool ok = ::setns(fd, CLONE_NEWNET) == 0;
+    ::close(fd);
+    return ok;
+  }
   /// Bytes `host` has sent over the link so far.
   std::uint64_t bytes_sent(int host) const {
     const std::string out = output("ip netns exec " + namespaces_[host] + " cat /sys/class/net/" + links_[host] +

@@ -1,6 +1,6 @@
 // The services as real processes on the DDS loopback, each test on a random
 // domain: lockstep runs against the in-process episode (one on a map larger
-// than the paper's), robots joining and leaving mid-run, kill -9 of the planner and of the mapping primary, and
+// than the paper's, one across two hosts), robots joining and leaving mid-run, kill -9 of the planner and of the mapping primary, and
 // malformed messages from a test publisher.
 #include <gtest/gtest.h>
 
@@ -31,6 +31,7 @@
 #include "recorder.hpp"
 #include "services.hpp"
 #include "../file_contents.hpp"
+#include "../two_hosts.hpp"
 
 namespace comap {
 namespace {
@@ -72,11 +73,19 @@ class ServiceRun {
   dds::Participant& participant() { return *participant_; }
   cli::Recorder& recorder() { return *recorder_; }
 
-  void start(const std::string& name, const std::string& program, std::vector<std::string> args) {
+  /// `runner`: a program and its arguments that run the service (on another
+  /// host: "ip netns exec NS"), or none.
+  void start(const std::string& name, const std::string& program, std::vector<std::string> args,
+             std::vector<std::string> runner = {}) {
     args.insert(args.begin(), {"--domain", std::to_string(domain_), "--config", config_file_});
     if (std::find(args.begin(), args.end(), "--log-level") == args.end()) args.insert(args.end(), {"--log-level", "info"});
-    children_.insert_or_assign(name, cli::ChildProcess(name, std::string(COMAP_BIN_DIR) + "/" + program, args,
-                                                       (dir_ / (name + ".log")).string()));
+    std::string path = std::string(COMAP_BIN_DIR) + "/" + program;
+    if (!runner.empty()) {
+      args.insert(args.begin(), path);
+      args.insert(args.begin(), runner.begin() + 1, runner.end());
+      path = runner.front();
+    }
+    children_.insert_or_assign(name, cli::ChildProcess(name, path, args, (dir_ / (name + ".log")).string()));
   }
   /// The three services. A real-time run steps at 20 Hz, slow enough for a
   /// test to act mid-run; its sensors go best effort.
@@ -183,6 +192,33 @@ TEST(Services, ALockstepRunRepeatsTheInProcessEpisode) {
   run.start_all("gibson-small:1", seed, "coscan");
   const episode::EpisodeResult dds = final_result(run, "coscan", seed);
   expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
+}
+
+// The simulator (and this test's recorder) on one host, the mapping service
+// and the planner on another: two network namespaces joined by a veth pair,
+// every participant on deploy/profiles/lan.xml. The lockstep run still
+// repeats the in-process episode, and the depth frames crossed the link.
+TEST(Services, ALockstepRunAcrossTwoHostsRepeatsTheInProcessEpisode) {
+  std::string why_not;
+  const auto hosts = testing::TwoHosts::create(why_not);
+  if (!hosts) GTEST_SKIP() << "cannot make two hosts here: " << why_not;
+  ASSERT_TRUE(hosts->enter(0)) << "cannot enter " << hosts->name(0);
+  ::setenv("COMAP_DDS_PROFILE", COMAP_LAN_PROFILE, 1);  // this test's participant and every service's
+  const std::uint64_t seed = 11;
+  const Config config = config_with_seed(seed);
+  {
+    ServiceRun run("across-hosts", config);
+    std::vector<std::string> on_b = hosts->on(1);
+    on_b.insert(on_b.begin(), testing::TwoHosts::ip_program());
+    run.start("mapping", "comap-mapping", {}, on_b);
+    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, on_b);
+    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
+    const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+    expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
+    EXPECT_GT(hosts->bytes_sent(0), 10'000'000U) << "the simulator's frames did not cross the link";
+    EXPECT_GT(hosts->bytes_sent(1), 100'000U) << "the map and the goals did not cross the link";
+  }
+  ::unsetenv("COMAP_DDS_PROFILE");
 }
 
 TEST(Services, AMappingServiceKilledAndRestartedLosesNothingOfTheMap) {
