@@ -1,8 +1,8 @@
 #pragma once
 // Two hosts on this machine, for tests of runs across hosts: two network
 // namespaces of the test's own, joined by a veth pair (10.213.0.1/24 and
-// 10.213.0.2/24, multicast routed over it), nothing else in them but their
-// loopback. A process started in one reaches the other only over that link,
+// 10.213.0.2/24, multicast routed over it unless asked not to), nothing else
+// in them but their loopback. A process started in one reaches the other only over that link,
 // so whatever crosses it went over a network. Needs root (CAP_SYS_ADMIN and
 // CAP_NET_ADMIN) and iproute2; removed, with the link and every address,
 // when the object goes, also when the test fails.
@@ -22,13 +22,15 @@ namespace comap::testing {
 class TwoHosts final {
  public:
   /// Nothing, with `why_not` set, where this machine cannot make them.
-  static std::unique_ptr<TwoHosts> create(std::string& why_not) {
+  /// Without `multicast`, no multicast route: a network where DDS's default
+  /// discovery cannot work (and the Discovery Server must).
+  static std::unique_ptr<TwoHosts> create(std::string& why_not, bool multicast = true) {
     if (::geteuid() != 0) {
       why_not = "network namespaces need root";
       return nullptr;
     }
     auto hosts = std::unique_ptr<TwoHosts>(new TwoHosts);
-    if (!hosts->set_up(why_not)) return nullptr;
+    if (!hosts->set_up(multicast, why_not)) return nullptr;
     return hosts;
   }
   ~TwoHosts() {
@@ -67,7 +69,7 @@ class TwoHosts final {
     links_ = {"cm" + tag + "a", "cm" + tag + "b"};  // an interface name has at most 15 characters
   }
 
-  bool set_up(std::string& why_not) {
+  bool set_up(bool multicast, std::string& why_not) {
     for (const std::string& ns : namespaces_) run("ip netns delete " + ns + " 2>/dev/null");  // a crashed run's leftovers
     std::vector<std::string> steps;
     for (const std::string& ns : namespaces_) steps.push_back("ip netns add " + ns);
@@ -78,7 +80,7 @@ class TwoHosts final {
       steps.push_back("ip -n " + ns + " addr add " + address(h) + "/24 dev " + link);
       steps.push_back("ip -n " + ns + " link set " + link + " up");
       steps.push_back("ip -n " + ns + " link set lo up");
-      steps.push_back("ip -n " + ns + " route add 224.0.0.0/4 dev " + link);  // DDS discovery's multicast
+      if (multicast) steps.push_back("ip -n " + ns + " route add 224.0.0.0/4 dev " + link);  // DDS discovery's
     }
     for (const std::string& step : steps) {
       std::string said;

@@ -221,6 +221,53 @@ TEST(Services, ALockstepRunAcrossTwoHostsRepeatsTheInProcessEpisode) {
   ::unsetenv("COMAP_DDS_PROFILE");
 }
 
+// The same on a network without multicast: the hosts meet through the Fast
+// DDS Discovery Server (fast-discovery-server, fastdds-tools) on host 0,
+// every participant its client by ROS_DISCOVERY_SERVER. `comap status` on
+// host 1 as a super client (ROS_SUPER_CLIENT) sees the three services.
+TEST(Services, ALockstepRunAcrossTwoHostsWithoutMulticastMeetsThroughTheDiscoveryServer) {
+  std::string why_not;
+  const auto hosts = testing::TwoHosts::create(why_not, /*multicast=*/false);
+  if (!hosts) GTEST_SKIP() << "cannot make two hosts here: " << why_not;
+  const std::string server_program = "/usr/bin/fast-discovery-server";
+  if (!fs::exists(server_program)) GTEST_SKIP() << "no " << server_program << " (fastdds-tools; ./dev installs it)";
+  ASSERT_TRUE(hosts->enter(0)) << "cannot enter " << hosts->name(0);
+  const std::string server = hosts->address(0) + ":11811";
+  ::setenv("COMAP_DDS_PROFILE", COMAP_LAN_PROFILE, 1);
+  ::setenv("ROS_DISCOVERY_SERVER", server.c_str(), 1);
+  const std::uint64_t seed = 11;
+  const Config config = config_with_seed(seed);
+  {
+    const fs::path log = fs::temp_directory_path() / ("comap-discovery-server-" + std::to_string(::getpid()) + ".log");
+    cli::ChildProcess discovery("discovery server", server_program, {"-i", "0", "-l", hosts->address(0), "-p", "11811"},
+                                log.string());
+    ServiceRun run("discovery-server", config);
+    std::vector<std::string> on_b = hosts->on(1);
+    on_b.insert(on_b.begin(), testing::TwoHosts::ip_program());
+    run.start("mapping", "comap-mapping", {}, on_b);
+    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, on_b);
+    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
+    const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+    expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
+
+    std::vector<std::string> status = on_b;
+    status.insert(status.end(), {"env", "ROS_SUPER_CLIENT=TRUE", std::string(COMAP_BIN_DIR) + "/comap", "status",
+                                 "--domain", std::to_string(run.domain())});
+    const fs::path status_log = fs::temp_directory_path() / ("comap-ds-status-" + std::to_string(::getpid()) + ".log");
+    cli::ChildProcess st("comap status", status.front(), std::vector<std::string>(status.begin() + 1, status.end()),
+                         status_log.string());
+    for (const auto until = Clock::now() + 60s; st.running() && Clock::now() < until;) std::this_thread::sleep_for(50ms);
+    const std::string said = testing::read_text(status_log);
+    EXPECT_EQ(st.exit_code(), 0) << said;
+    EXPECT_NE(said.find("services seen: 3"), std::string::npos) << said;
+    EXPECT_TRUE(discovery.running()) << testing::read_text(log);
+    fs::remove(status_log);
+    fs::remove(log);
+  }
+  ::unsetenv("ROS_DISCOVERY_SERVER");
+  ::unsetenv("COMAP_DDS_PROFILE");
+}
+
 TEST(Services, AMappingServiceKilledAndRestartedLosesNothingOfTheMap) {
   // No standby: the restarted service picks up from its state file (the
   // snapshot of step 25 or 50) and the frames the simulator kept since; the
