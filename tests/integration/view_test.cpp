@@ -15,6 +15,7 @@
 #include <boost/beast.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -299,11 +300,21 @@ TEST_F(View, ThePageInAHeadlessBrowserShowsEveryRobotThatComapStatusLists) {
   }
   ASSERT_EQ(listed.size(), 3u) << "comap status never listed the three robots";
 
-  // The page as Chromium renders it after its script ran for a while (virtual time).
+  // The page as Chromium renders it after its script ran for a while
+  // (virtual time). Virtual time runs on while the page only waits for its
+  // WebSocket, so on a loaded machine the DOM can be taken before the first
+  // messages came: up to five tries, each a fresh page.
   const std::string browser = "'" + chromium + "' --headless=new --no-sandbox --disable-gpu --window-size=1280,800 " +
                               "--virtual-time-budget=8000 ";
   const std::string url = "http://127.0.0.1:" + std::to_string(port_) + "/";
-  const std::string dom = output_of(browser + "--dump-dom " + url + " 2>/dev/null");
+  auto lists_every_robot = [&](const std::string& dom) {
+    return std::all_of(listed.begin(), listed.end(), [&](const std::string& id) { return dom.find("<td>" + id + "</td>") != std::string::npos; });
+  };
+  std::string dom;
+  for (int attempt = 0; attempt < 5 && (dom.empty() || !lists_every_robot(dom)); ++attempt) {
+    if (attempt) std::this_thread::sleep_for(2s);
+    dom = output_of(browser + "--dump-dom " + url + " 2>/dev/null");
+  }
   EXPECT_NE(dom.find("connected to 127.0.0.1:" + std::to_string(port_)), std::string::npos) << dom.substr(0, 2000);
   EXPECT_NE(dom.find("on gibson-large:1"), std::string::npos) << "no episode line";
   for (const std::string& id : listed) EXPECT_NE(dom.find("<td>" + id + "</td>"), std::string::npos) << id << " not on the page";
