@@ -52,18 +52,11 @@ def make_hosts(multicast):
             sh(f"ip -n {ns} route add 224.0.0.0/4 dev {link}")
 
 
-def is_mount_point(path):
-    return any(line.split()[4] == path for line in open("/proc/self/mountinfo"))
-
-
-NETNS_WAS_MOUNTED = is_mount_point("/run/netns")
-
-
 def remove_hosts():
     for ns in HOSTS:
         subprocess.run(["ip", "netns", "delete", ns], stderr=subprocess.DEVNULL)
-    if not NETNS_WAS_MOUNTED:  # the first `ip netns add` made it a mount point: as it was (refused while in use)
-        subprocess.run(["umount", "/run/netns"], stderr=subprocess.DEVNULL)
+    # `ip netns add` made it a mount point; unmounted when empty (refused while a namespace is in it)
+    subprocess.run(["umount", "/run/netns"], stderr=subprocess.DEVNULL)
 
 
 def joined_times(log, day):

@@ -5,10 +5,10 @@
 // in them but their loopback. A process started in one reaches the other only over that link,
 // so whatever crosses it went over a network. Needs root (CAP_SYS_ADMIN and
 // CAP_NET_ADMIN) and iproute2; removed, with the link and every address,
-// when the object goes, also when the test fails. The first `ip netns add`
-// makes /run/netns a mount point of its own; if it was not one before, it is
-// unmounted again when no namespace is left in it (in a chroot, such as the
-// clean room, that mount would otherwise outlive the chroot).
+// when the object goes, also when the test fails. `ip netns add` makes
+// /run/netns a mount point of its own; it is unmounted again when no
+// namespace is left in it (in a chroot, such as the clean room, that mount
+// would otherwise outlive the chroot; iproute2 makes it anew when needed).
 #include <fcntl.h>
 #include <sched.h>
 #include <unistd.h>
@@ -16,8 +16,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -40,7 +38,7 @@ class TwoHosts final {
   }
   ~TwoHosts() {
     for (const std::string& ns : namespaces_) run("ip netns delete " + ns);  // takes the veth pair with it
-    if (!netns_was_mounted_) run("umount /run/netns 2>/dev/null");  // refused while another test's namespace is in it
+    run("umount /run/netns 2>/dev/null");  // refused while a namespace is still in it (another test's, say)
   }
   TwoHosts(const TwoHosts&) = delete;
   TwoHosts& operator=(const TwoHosts&) = delete;
@@ -75,18 +73,7 @@ class TwoHosts final {
     links_ = {"cm" + tag + "a", "cm" + tag + "b"};  // an interface name has at most 15 characters
   }
 
-  static bool is_mount_point(const std::string& path) {
-    std::ifstream mounts("/proc/self/mountinfo");
-    for (std::string line; std::getline(mounts, line);) {
-      std::istringstream fields(line);
-      std::string id, parent, device, root, point;
-      if (fields >> id >> parent >> device >> root >> point && point == path) return true;
-    }
-    return false;
-  }
-
   bool set_up(bool multicast, std::string& why_not) {
-    netns_was_mounted_ = is_mount_point("/run/netns");
     for (const std::string& ns : namespaces_) run("ip netns delete " + ns + " 2>/dev/null");  // a crashed run's leftovers
     std::vector<std::string> steps;
     for (const std::string& ns : namespaces_) steps.push_back("ip netns add " + ns);
@@ -125,7 +112,6 @@ class TwoHosts final {
   }
 
   std::vector<std::string> namespaces_, links_;
-  bool netns_was_mounted_{true};
 };
 
 }  // namespace comap::testing
