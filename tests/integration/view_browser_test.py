@@ -6,7 +6,8 @@ on it, the page lists every robot `comap status` lists; a robot added with each
 of the page's three ways (anywhere free, near a robot, at a point clicked
 on the map) appears in `comap status` and on the page, the clicked one where
 it was clicked; removed with its button, each is gone from both.
-Screenshots are kept as the test's artefacts.
+When the view is restarted, the page reconnects by itself and lists the
+fleet again. Screenshots are kept as the test's artefacts.
 
     view_browser_test.py BIN_DIR ARTEFACT_DIR
 Exit status 77 (ctest: skipped) when Selenium or chromedriver is missing.
@@ -192,11 +193,22 @@ def main():
         removed_from_page(clicked)
         for p in processes:
             assert p.poll() is None, f"{' '.join(p.args[:2])} exited with {p.returncode}"
+
+        # The view restarted on its port: the page sees it go, reconnects by itself and lists the fleet again.
+        view = processes[1]
+        view.terminate()
+        view.wait(10)
+        wait_for("the page to see the view go", lambda: "disconnected" in driver.find_element(By.ID, "connection").text)
+        start("view-again", ["view", "--domain", str(domain), "--port", str(port)])
+        wait_for("the page to reconnect", lambda: driver.find_element(By.ID, "connection").text.startswith("connected"), 60)
+        wait_for(f"the page to list {listed} again", lambda: sorted(page_robots(driver)) == sorted(listed))
+        assert processes[-1].poll() is None, "the restarted view exited"
         print(f"ok: page listed {listed}; added and removed {added} (anywhere free), {near} (near {listed[0]}), "
-              f"{clicked} (clicked at {x:.2f}, {y:.2f}; it stood at {where[0]:.2f}, {where[1]:.2f})")
+              f"{clicked} (clicked at {x:.2f}, {y:.2f}; it stood at {where[0]:.2f}, {where[1]:.2f}); "
+              "reconnected to a restarted view")
         return 0
     except Exception:
-        for name in ("up", "view", "chromedriver"):
+        for name in ("up", "view", "view-again", "chromedriver"):
             path = os.path.join(work, name + ".log")
             if os.path.exists(path):
                 print(f"--- {name}.log (last lines)\n" + "".join(open(path).readlines()[-20:]))
