@@ -36,6 +36,7 @@
 #include <thread>
 #include <vector>
 
+#include "../tests/file_contents.hpp"
 #include "comap/core/result.hpp"
 #include "comap/dds/participant.hpp"
 #include "comap/dds/topics.hpp"
@@ -109,12 +110,6 @@ bool isolate_network(std::string& why_not) {
       return false;
     }
   return true;
-}
-
-std::vector<std::uint8_t> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Exception(ErrorCode::kNotFound, path.string() + ": cannot read it");
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 /// Writes 80 kB experience samples back to back while it lives, to a reader of its own.
@@ -230,7 +225,8 @@ void rows(const std::string& profile, int repeats) {
   eprosima::fastrtps::LibrarySettingsAttributes library;
   library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;  // through the transports, as between processes
   eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
-  const std::vector<std::uint8_t> model = read_bytes(COMAP_SHIPPED_MODEL);
+  const std::vector<std::uint8_t> model = testing::read_bytes(COMAP_SHIPPED_MODEL);
+  if (model.empty()) throw Exception(ErrorCode::kNotFound, std::string(COMAP_SHIPPED_MODEL) + ": cannot read it");
   for (const bool burst : {false, true}) {
     for (const bool late : {false, true}) {
       std::optional<ExperienceBurst> experience;
