@@ -79,5 +79,7 @@ training:                   # PPO, the authors' numbers
   updates: 1000             # a run (or a resumed one) stops after this many updates
   checkpoint_every: 5       # updates between checkpoints
   torch_threads: 0          # libtorch's threads in the update; 0: one per core
+  teacher: ""               # a planner name (coscan): imitate its choices instead of PPO; "": PPO
+  teacher_share: 1          # with a teacher: the share of decisions it acts on (the others: the actor's sample)
 log:
   level: info               # trace, debug, info, warn, error, off

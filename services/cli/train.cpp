@@ -33,8 +33,9 @@ int run_train(const TrainRequest& request) {
   o.on_update = [total](const training::UpdateRecord& r) {
     std::fprintf(stderr, "%s\n", training::progress_line(r, total).c_str());
   };
-  std::fprintf(stderr, "comap train: %s %s, %d environments, %s critic, up to update %d (scenes: %s)\n",
-               resuming ? "resuming" : "new run in", o.run_dir.c_str(), o.config.training.environments,
+  const std::string how = o.config.training.teacher.empty() ? "PPO" : "imitating " + o.config.training.teacher;
+  std::fprintf(stderr, "comap train: %s %s, %s, %d environments, %s critic, up to update %d (scenes: %s)\n",
+               resuming ? "resuming" : "new run in", o.run_dir.c_str(), how.c_str(), o.config.training.environments,
                o.config.training.critic.c_str(), total, o.config.training.scenes.c_str());
   auto trainer = resuming ? training::Trainer::resume(o) : training::Trainer::start(o);
   if (resuming) std::fprintf(stderr, "comap train: from update %d\n", trainer->updates_done());

@@ -78,8 +78,10 @@ class LearnerService {
 
   int run() {
     const int total = trainer_->config().training.updates;
-    spdlog::info("run {}: {} episodes a round, up to update {}; waiting for rollout workers on domain {}", run_dir_,
-                 trainer_->config().training.environments, total, args_.node.domain);
+    const std::string& teacher = trainer_->config().training.teacher;
+    spdlog::info("run {}: {} episodes a round, up to update {}, {}; waiting for rollout workers on domain {}", run_dir_,
+                 trainer_->config().training.environments, total,
+                 teacher.empty() ? std::string("PPO") : "imitating " + teacher, args_.node.domain);
     while (trainer_->updates_done() < total && !dds::stop_requested()) {
       const auto workers = wait_for_workers();
       if (workers.empty()) break;  // stopped

@@ -114,6 +114,8 @@ std::vector<std::uint8_t> encode_trace(const Trace& trace) {
     body.put_bytes(g.outside_window.data(), g.outside_window.size());
     body.put(static_cast<std::uint32_t>(s.actions.size()));
     for (const int a : s.actions) body.put(static_cast<std::int32_t>(a));
+    body.put(static_cast<std::uint32_t>(s.teacher_actions.size()));
+    for (const int a : s.teacher_actions) body.put(static_cast<std::int32_t>(a));
     body.put(s.log_prob);
     body.put_channels(s.channels);
   }
@@ -188,6 +190,13 @@ Trace decode_trace(const std::vector<std::uint8_t>& payload, const std::string& 
     for (int& a : s.actions) {
       a = in.get<std::int32_t>();
       if (a < 0 || a >= g.frontier_count()) in.fail(sample + ": an action outside its robot's row");
+    }
+    s.teacher_actions.resize(in.get_count("teacher action", kMaxRobots));
+    if (!s.teacher_actions.empty() && static_cast<int>(s.teacher_actions.size()) != g.robot_count())
+      in.fail(sample + ": teacher actions, but not one per robot");
+    for (int& a : s.teacher_actions) {
+      a = in.get<std::int32_t>();
+      if (a < -1 || a >= g.frontier_count()) in.fail(sample + ": a teacher action outside its robot's row");
     }
     s.log_prob = in.get_finite("log-probability");
     s.channels = in.get_channels();

@@ -36,6 +36,13 @@ torch::Tensor normalise_advantages(const torch::Tensor& advantages, const torch:
   return (advantages - mean) / (var.sqrt() + 1e-5) * mask;
 }
 
+namespace {
+torch::Tensor value_loss(const Minibatch& b, double clip) {
+  const torch::Tensor value_clipped = b.old_value + (b.value - b.old_value).clamp(-clip, clip);
+  return 0.5 * torch::max((b.value - b.returns).pow(2), (value_clipped - b.returns).pow(2)).mean();
+}
+}  // namespace
+
 PpoLoss ppo_loss(const Minibatch& b, const TrainingConfig& config) {
   const double clip = config.clip;
   const torch::Tensor ratio = (b.log_prob - b.old_log_prob).exp();
@@ -43,13 +50,21 @@ PpoLoss ppo_loss(const Minibatch& b, const TrainingConfig& config) {
   const torch::Tensor clipped = ratio.clamp(1.0 - clip, 1.0 + clip) * b.advantages;
   PpoLoss loss;
   loss.policy = -torch::min(unclipped, clipped).mean();
-  const torch::Tensor value_clipped = b.old_value + (b.value - b.old_value).clamp(-clip, clip);
-  loss.value = 0.5 * torch::max((b.value - b.returns).pow(2), (value_clipped - b.returns).pow(2)).mean();
+  loss.value = value_loss(b, clip);
   loss.entropy = b.entropy.mean();
   loss.total = config.value_coef * loss.value + loss.policy - config.entropy_coef * loss.entropy;
   torch::NoGradGuard no_grad;
   loss.approx_kl = (b.old_log_prob - b.log_prob).mean().item<double>();
   loss.clip_fraction = ((ratio - 1.0).abs() > clip).to(torch::kFloat).mean().item<double>();
+  return loss;
+}
+
+PpoLoss imitation_loss(const Minibatch& b, const TrainingConfig& config) {
+  PpoLoss loss;
+  loss.policy = -b.log_prob.mean();
+  loss.value = value_loss(b, config.clip);
+  loss.entropy = b.entropy.mean();
+  loss.total = config.value_coef * loss.value + loss.policy - config.entropy_coef * loss.entropy;
   return loss;
 }
 

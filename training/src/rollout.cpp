@@ -50,7 +50,9 @@ torch::Tensor critic_channels(const planning::Observation& ob) {
   return out;
 }
 
-RolloutWorker::RolloutWorker(Config config) : config_(std::move(config)) {}
+RolloutWorker::RolloutWorker(Config config) : config_(std::move(config)) {
+  if (!config_.training.teacher.empty()) teacher_ = planning::make_global_planner(config_.training.teacher, config_);
+}
 RolloutWorker::~RolloutWorker() = default;
 
 const Scene& RolloutWorker::scene(const std::string& spec) {
@@ -79,11 +81,13 @@ Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTas
   }
   episode::Environments& envs = *environments_;
   std::vector<at::Generator> generators;
+  std::vector<Rng> teacher_draws;  // which decisions the teacher acts on
   for (std::size_t k = 0; k < K; ++k) {
     const Scene& s = scene(tasks[k].scene);
     if (envs[k].scene().name == s.name) envs[k].reset(tasks[k].seed);
     else envs[k].reset(s, tasks[k].seed);
     generators.push_back(neural::make_generator(tasks[k].action_seed));
+    teacher_draws.emplace_back(Rng(tasks[k].action_seed).fork(1));
   }
   const planning::ObservationOptions obs_options = planning::ObservationOptions::from(c);
 
@@ -132,12 +136,26 @@ Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTas
       const auto t_forward = Clock::now();
       const neural::GraphBatch batch = neural::make_batch({s.graph});
       const torch::Tensor logits = actor->forward(batch).logits;
-      const torch::Tensor actions = neural::sample(logits, batch.robot_mask, generators[k]);
-      s.log_prob = neural::log_prob(logits, actions, batch.robot_mask)[0].item<float>();
+      torch::Tensor actions = neural::sample(logits, batch.robot_mask, generators[k]);
       rollout.forward_s += seconds_since(t_forward);
       const auto aa = actions.accessor<int64_t, 2>();
       for (int r = 0; r < s.graph.robot_count(); ++r) s.actions.push_back(static_cast<int>(aa[0][r]));
-      const auto assignment = neural::assignment_of(*d.input, observation, s.actions);
+      auto assignment = neural::assignment_of(*d.input, observation, s.actions);
+      if (teacher_) {
+        planning::Assignment taught = teacher_->plan(*d.input);
+        s.teacher_actions = neural::choice_of(observation, taught);
+        if (teacher_draws[k].bernoulli(c.training.teacher_share)) {
+          // The teacher acts: its own goals, and the actions recorded are the
+          // nodes they map to (the actor's sample where none does).
+          for (std::size_t r = 0; r < s.actions.size(); ++r)
+            if (s.teacher_actions[r] >= 0) {
+              s.actions[r] = s.teacher_actions[r];
+              actions[0][static_cast<int64_t>(r)] = s.teacher_actions[r];
+            }
+          assignment = std::move(taught);
+        }
+      }
+      s.log_prob = neural::log_prob(logits, actions, batch.robot_mask)[0].item<float>();
       trace.samples.push_back(std::move(s));
       envs[k].apply(assignment).value();
     }

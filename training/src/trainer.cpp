@@ -157,6 +157,7 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
                                                   : static_cast<int>(std::max(1U, std::thread::hardware_concurrency())));
   // A scene name that cannot be resolved fails here, before any round.
   for (const auto& spec : training_scenes(c.training)) (void)sim::resolve_scene(spec, c);
+  if (!c.training.teacher.empty()) (void)planning::make_global_planner(c.training.teacher, c);  // an unknown one fails here
   torch::manual_seed(c.seed);
   actor_ = neural::Actor(neural::ActorConfig{});
   critic_ = neural::Critic(critic_kind(c.training.critic));
@@ -251,6 +252,7 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
     record.explained_variance = var_ret > 0 ? 1.0 - (ret_all - old_v_all).var(false).item<double>() / var_ret : 0.0;
   }
 
+  const bool imitation = !t.teacher.empty();
   Rng rng(stream_seed(options_.config.seed, u, Stream::kMinibatches));
   int steps = 0;
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
@@ -264,23 +266,28 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
         max_robots = std::max(max_robots, graphs.back().robot_count());
       }
       const auto B = static_cast<int64_t>(mb.size());
+      // What the actor learns to give: PPO the actions taken, imitation the
+      // teacher's, robots without one (-1) left out.
       torch::Tensor actions = torch::zeros({B, max_robots}, torch::kInt64);
+      torch::Tensor learnt = torch::zeros({B, max_robots}, torch::kBool);
       for (int64_t b = 0; b < B; ++b) {
-        const auto& acts = samples[static_cast<std::size_t>(mb[static_cast<std::size_t>(b)])]->actions;
-        for (std::size_t r = 0; r < acts.size(); ++r) actions[b][static_cast<int64_t>(r)] = acts[r];
+        const Sample& sample = *samples[static_cast<std::size_t>(mb[static_cast<std::size_t>(b)])];
+        const auto& acts = imitation ? sample.teacher_actions : sample.actions;
+        for (std::size_t r = 0; r < acts.size(); ++r)
+          if (acts[r] >= 0) actions[b][static_cast<int64_t>(r)] = acts[r], learnt[b][static_cast<int64_t>(r)] = true;
       }
       const torch::Tensor index = torch::tensor(mb);
       const neural::GraphBatch batch = neural::make_batch(graphs);
       const torch::Tensor logits = actor_->forward(batch).logits;
       Minibatch m;
-      m.log_prob = neural::log_prob(logits, actions, batch.robot_mask);
+      m.log_prob = neural::log_prob(logits, actions, batch.robot_mask & learnt);
       m.entropy = neural::entropy(logits, batch.robot_mask);
       m.old_log_prob = old_lp_all.index_select(0, index);
       m.value = critic_->forward(torch::stack(channels).to(torch::kFloat32));
       m.old_value = old_v_all.index_select(0, index);
       m.returns = ret_all.index_select(0, index);
       m.advantages = adv_all.index_select(0, index);
-      const PpoLoss loss = ppo_loss(m, t);
+      const PpoLoss loss = imitation ? imitation_loss(m, t) : ppo_loss(m, t);
       actor_optimizer_->zero_grad();
       critic_optimizer_->zero_grad();
       loss.total.backward();

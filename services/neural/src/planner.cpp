@@ -71,6 +71,26 @@ planning::Assignment assignment_of(const planning::PlanningInput& in, const plan
   return a;
 }
 
+std::vector<int> choice_of(const planning::Observation& ob, const planning::Assignment& assignment) {
+  const std::size_t R = ob.robot_count(), F = ob.frontier_count();
+  if (assignment.goals.size() != R)
+    throw Exception(ErrorCode::kInvalidArgument, "choice_of: an assignment of " + std::to_string(assignment.goals.size()) +
+                                                     " goals for " + std::to_string(R) + " robots");
+  std::vector<int> choice(R, -1);
+  for (std::size_t r = 0; r < R; ++r) {
+    if (!assignment.goals[r]) continue;
+    const comap::Cell goal = ob.pooled.world_to_cell(*assignment.goals[r]);
+    long best = std::numeric_limits<long>::max();
+    for (std::size_t f = 0; f < F; ++f) {
+      const std::size_t rf = r * F + f;
+      if (ob.frontier_nodes[f].frontier < 0 || ob.unreachable[rf] || ob.outside_window[rf]) continue;
+      const long dx = ob.frontier_nodes[f].cell.x - goal.x, dy = ob.frontier_nodes[f].cell.y - goal.y;
+      if (dx * dx + dy * dy < best) best = dx * dx + dy * dy, choice[r] = static_cast<int>(f);
+    }
+  }
+  return choice;
+}
+
 std::filesystem::path default_model_file() {
   const std::string relative = "models/neuralcomapping.pt";
   const std::filesystem::path in_sources = COMAP_SOURCE_MODELS_DIR "/neuralcomapping.pt";

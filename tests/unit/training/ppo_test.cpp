@@ -142,5 +142,55 @@ TEST(Ppo, TheLossFallsOnAFixedSyntheticBatch) {
   EXPECT_LT(after.value.item<double>(), before_value) << "the critic did not get closer to the returns";
 }
 
+TEST(Imitation, TheTeachersActionsBecomeTheLikelyOnesOnAFixedBatch) {
+  // A tiny actor-critic over 4 features and 5 actions; the teacher takes the
+  // feature argmax, the returns are a linear function.
+  torch::manual_seed(4);
+  torch::nn::Linear actor(4, 5), critic(4, 1);
+  const std::int64_t n = 240;
+  const auto features = torch::randn({n, 4});
+  const auto teacher = features.argmax(1);
+  const auto returns = features.matmul(torch::tensor({0.5f, -1.0f, 0.25f, 2.0f}));
+  torch::Tensor old_value;
+  {
+    torch::NoGradGuard no_grad;
+    old_value = critic->forward(features).squeeze(1);
+  }
+  TrainingConfig c;
+  torch::optim::Adam actor_opt(actor->parameters(), torch::optim::AdamOptions(c.actor_lr * 20).eps(c.adam_eps));
+  torch::optim::Adam critic_opt(critic->parameters(), torch::optim::AdamOptions(c.critic_lr * 400).eps(c.adam_eps));
+  auto evaluate = [&](const torch::Tensor& idx) {
+    Minibatch b;
+    const auto logp = torch::log_softmax(actor->forward(features.index_select(0, idx)), 1);
+    b.log_prob = logp.gather(1, teacher.index_select(0, idx).unsqueeze(1)).squeeze(1);
+    b.entropy = -(logp.exp() * logp).sum(1);
+    b.value = critic->forward(features.index_select(0, idx)).squeeze(1);
+    b.old_value = old_value.index_select(0, idx);
+    b.returns = returns.index_select(0, idx);
+    return imitation_loss(b, c);
+  };
+  auto agreement = [&] {
+    torch::NoGradGuard no_grad;
+    return (actor->forward(features).argmax(1) == teacher).to(torch::kFloat).mean().item<double>();
+  };
+  const auto all = torch::arange(n);
+  const PpoLoss before = evaluate(all);
+  EXPECT_EQ(before.approx_kl, 0.0);
+  EXPECT_EQ(before.clip_fraction, 0.0);
+  const double agreed_before = agreement();
+  Rng rng(1);
+  for (int epoch = 0; epoch < 20; ++epoch)
+    for (const auto& m : minibatches(n, c.minibatches, rng)) {
+      const PpoLoss loss = evaluate(torch::tensor(m));
+      actor_opt.zero_grad(), critic_opt.zero_grad();
+      loss.total.backward();
+      actor_opt.step(), critic_opt.step();
+    }
+  const PpoLoss after = evaluate(all);
+  EXPECT_LT(after.policy.item<double>(), 0.5 * before.policy.item<double>()) << "the teacher's actions' NLL";
+  EXPECT_GT(agreement(), 0.9) << "from " << agreed_before;
+  EXPECT_LT(after.value.item<double>(), before.value.item<double>());
+}
+
 }  // namespace
 }  // namespace comap::training

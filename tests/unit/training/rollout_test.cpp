@@ -1,7 +1,8 @@
 // The collecting half of training: a round split among rollout workers gives
 // the traces one worker gives alone, and the learner the same update from
 // them; an episode's trace survives its experience payload bit for bit, and a
-// bad payload is refused with what is wrong.
+// bad payload is refused with what is wrong; with a teacher, the teacher acts
+// and labels.
 #include "comap/training/rollout.hpp"
 
 #include <gtest/gtest.h>
@@ -11,6 +12,8 @@
 #include <filesystem>
 
 #include "comap/core/result.hpp"
+#include "comap/episode/episode.hpp"
+#include "comap/sim/scene_source.hpp"
 #include "comap/training/experience.hpp"
 #include "comap/training/trainer.hpp"
 
@@ -58,6 +61,7 @@ void expect_same_trace(const Trace& a, const Trace& b) {
     SCOPED_TRACE("sample " + std::to_string(k));
     expect_same_graph(a.samples[k].graph, b.samples[k].graph);
     EXPECT_EQ(a.samples[k].actions, b.samples[k].actions);
+    EXPECT_EQ(a.samples[k].teacher_actions, b.samples[k].teacher_actions);
     EXPECT_EQ(a.samples[k].log_prob, b.samples[k].log_prob);
     EXPECT_TRUE(torch::equal(a.samples[k].channels, b.samples[k].channels));
   }
@@ -129,6 +133,53 @@ TEST_F(SplitRound, TwoWorkersGiveOneWorkersTracesAndTheSameUpdate) {
   EXPECT_EQ(whole->log().back().policy_loss, split->log().back().policy_loss);
 }
 
+TEST(Imitation, WithTheWholeShareTheTeachersOwnEpisodeIsRunAndEveryDecisionLabelled) {
+  Config c = tiny();
+  c.training.max_steps = 120;
+  c.training.teacher = "coscan";
+  RolloutWorker worker(c);
+  torch::manual_seed(1);
+  neural::Actor actor{neural::ActorConfig{}};
+  const EpisodeTask task = round_tasks(c, 1).front();
+  const Trace t = worker.collect(actor, {task}).traces.front();
+  ASSERT_GE(t.samples.size(), 2U);
+  int labelled = 0;
+  for (const Sample& s : t.samples) {
+    ASSERT_EQ(s.teacher_actions.size(), s.actions.size());
+    for (std::size_t r = 0; r < s.actions.size(); ++r) {
+      if (s.teacher_actions[r] < 0) continue;
+      ++labelled;
+      EXPECT_EQ(s.actions[r], s.teacher_actions[r]) << "the action recorded is the teacher's";
+    }
+  }
+  EXPECT_GT(labelled, static_cast<int>(t.samples.size()));
+
+  // The teacher planned every decision: the episode is CoScan's own.
+  episode::EpisodeOptions eo;
+  eo.config = c;
+  eo.config.seed = task.seed;
+  eo.global_planner = "coscan";
+  eo.max_steps = c.training.max_steps;
+  episode::Episode e(sim::resolve_scene(task.scene, c).build(), eo);
+  const episode::EpisodeResult coscan = e.run();
+  EXPECT_EQ(t.steps, coscan.steps);
+  EXPECT_EQ(t.coverage_pct, coscan.coverage_pct);
+  EXPECT_EQ(t.reward, coscan.reward);
+
+  expect_same_trace(t, decode_trace(encode_trace(t), "payload"));  // the labels travel too
+}
+
+TEST(Imitation, AnUnknownTeacherIsNamed) {
+  Config c = tiny();
+  c.training.teacher = "cosacn";
+  try {
+    RolloutWorker worker(c);
+    FAIL() << "no error";
+  } catch (const Exception& e) {
+    EXPECT_NE(std::string(e.what()).find("cosacn"), std::string::npos) << e.what();
+  }
+}
+
 // ---------------------------------------------------------------------------
 
 /// One real episode's trace, cut by a short horizon (so it has bootstrap channels).
@@ -171,7 +222,7 @@ TEST(Experience, ABadPayloadIsRefusedSayingWhatIsWrong) {
 
   auto other_version = good;
   other_version[4] = 9;
-  EXPECT_NE(error_of(other_version).find("format version 9, expected 1"), std::string::npos);
+  EXPECT_NE(error_of(other_version).find("format version 9, expected 2"), std::string::npos);
 
   auto truncated = good;
   truncated.resize(good.size() / 2);

@@ -256,6 +256,13 @@ struct TrainingConfig {
   int updates{1000};              ///< updates a run goes to (a resumed run too)
   int checkpoint_every{5};        ///< updates between checkpoints (and the last one)
   int torch_threads{0};           ///< libtorch's threads in the update; 0: one per core
+  /// Imitation instead of PPO when set: a global planner's name (coscan, say)
+  /// whose choices the actor learns to give (behaviour cloning, with DAgger's
+  /// mixing below); the critic learns the returns of the policy that acted.
+  std::string teacher;
+  /// With a teacher: the share of decisions whose goals are the teacher's;
+  /// the others are the actor's sample, labelled by the teacher all the same.
+  double teacher_share{1.0};
 
   template <class V>
   void visit(V& v) {
@@ -277,6 +284,8 @@ struct TrainingConfig {
     v.field("updates", updates, at_least(0));
     v.field("checkpoint_every", checkpoint_every, at_least(1));
     v.field("torch_threads", torch_threads, in_range(0, 256));
+    v.field("teacher", teacher);
+    v.field("teacher_share", teacher_share, in_range(0.0, 1.0));
   }
 };
 

@@ -5,7 +5,7 @@
 //
 // Layout (little-endian): "CMXP", u32 format version, u64 raw size, then the
 // deflated body: slot, the episode's outcome, the samples (graph, actions,
-// log-probability, channels), the rewards, the bootstrap channels if any.
+// teacher actions, log-probability, channels), the rewards, the bootstrap channels if any.
 
 #include <cstdint>
 #include <string>
@@ -15,7 +15,8 @@
 
 namespace comap::training {
 
-inline constexpr std::uint32_t kExperienceFormatVersion = 1;
+/// 2: a sample carries the teacher's actions (none without a teacher).
+inline constexpr std::uint32_t kExperienceFormatVersion = 2;
 
 std::vector<std::uint8_t> encode_trace(const Trace& trace);
 

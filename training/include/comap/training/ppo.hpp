@@ -54,6 +54,12 @@ struct PpoLoss {
 
 PpoLoss ppo_loss(const Minibatch& batch, const TrainingConfig& config);
 
+/// Behaviour cloning (training.teacher): the negative log-likelihood of the
+/// teacher's actions in place of the clipped surrogate, batch.log_prob being
+/// theirs (summed over the robots that have one); the value and entropy terms
+/// are ppo_loss's. approx_kl and clip_fraction stay 0: no ratio is taken.
+PpoLoss imitation_loss(const Minibatch& batch, const TrainingConfig& config);
+
 /// A seeded permutation of [0, samples) cut into `count` minibatches of
 /// nearly equal size (never an empty one: fewer when there are fewer samples).
 std::vector<std::vector<std::int64_t>> minibatches(std::int64_t samples, int count, Rng& rng);

@@ -51,8 +51,12 @@ std::uint64_t stream_seed(std::uint64_t seed, int update, Stream stream);
 /// input at that moment.
 struct Sample {
   neural::Graph graph;
-  std::vector<int> actions;  ///< a frontier per robot
-  float log_prob{0};         ///< of the actions, summed over the robots
+  std::vector<int> actions;  ///< a frontier per robot: what was done
+  float log_prob{0};         ///< of the actions under the actor, summed over the robots
+  /// With a teacher (training.teacher): its choice per robot, what the actor
+  /// learns to give (neural::choice_of: -1 where it has none to learn);
+  /// empty otherwise.
+  std::vector<int> teacher_actions;
   torch::Tensor channels;    ///< [6, 120, 120] uint8 (every channel is 0 or 1): critic_channels()
 };
 
@@ -84,9 +88,13 @@ torch::Tensor critic_channels(const planning::Observation& observation);
 
 /// Runs tasks' episodes side by side (episode::Environments) with a given
 /// actor. Keeps its environments and built scenes from one round to the next.
+/// With training.teacher, the teacher plans every decision too: a share
+/// training.teacher_share of the decisions (drawn from the action seed) take
+/// the teacher's goals, the others the actor's sample (DAgger's mixing).
 class RolloutWorker final {
  public:
-  /// `config`: the run's (episode, robots, observation, training.max_steps).
+  /// `config`: the run's (episode, robots, observation, training.max_steps,
+  /// training.teacher). Throws comap::Exception for an unknown teacher.
   explicit RolloutWorker(Config config);
   ~RolloutWorker();
   RolloutWorker(const RolloutWorker&) = delete;
@@ -104,6 +112,7 @@ class RolloutWorker final {
   const Scene& scene(const std::string& spec);
 
   Config config_;
+  std::unique_ptr<planning::GlobalPlanner> teacher_;  // training.teacher's; null without
   std::map<std::string, Scene> scenes_;
   std::unique_ptr<episode::Environments> environments_;
 };

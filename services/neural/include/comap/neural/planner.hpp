@@ -36,6 +36,14 @@ Graph graph_of(const planning::Observation& observation);
 planning::Assignment assignment_of(const planning::PlanningInput& input, const planning::Observation& observation,
                                    const std::vector<int>& choice);
 
+/// The inverse of assignment_of, for learning another planner's choices: per
+/// robot, the index into observation.frontier_nodes of the goal `assignment`
+/// gave it. That is the frontier node whose pooled cell is nearest the
+/// goal's among the nodes the deterministic mode may choose for the robot
+/// (a frontier node, not a robot cell, reachable and inside its window);
+/// -1 for a robot with no goal or no such node.
+std::vector<int> choice_of(const planning::Observation& observation, const planning::Assignment& assignment);
+
 /// The shipped model: models/neuralcomapping.pt beside the programs
 /// (<bin>/../share/comap/models) or in the source tree. Throws comap::Exception
 /// (kNotFound) naming the places looked at when there is none.
