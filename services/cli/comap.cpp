@@ -689,7 +689,7 @@ int main(int argc, char** argv) {
   auto* train_out = train_cmd->add_option("--out", train.out, "a new run's directory (checkpoint, model.pt, logs, curves)");
   auto* train_resume = train_cmd->add_option("--resume", train.resume, "continue the run in this directory from its checkpoint");
   train_out->excludes(train_resume);
-  train_cmd->add_option("--init", train.init, "a model file the actor starts from (a new run)")->excludes(train_resume);
+  train_cmd->add_option("--init", train.init, "a model file the actor starts from, or a run's checkpoint.pt its actor and critic start from (a new run)")->excludes(train_resume);
   bool train_inproc = false;
   auto* train_workers =
       train_cmd->add_option("--workers", train.workers,

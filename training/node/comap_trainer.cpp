@@ -287,7 +287,7 @@ int main(int argc, char** argv) {
   auto* out = app.add_option("--out", args.out, "a new run's directory (checkpoint, model.pt, logs, curves)");
   auto* resume = app.add_option("--resume", args.resume, "continue the run in this directory from its checkpoint");
   out->excludes(resume);
-  app.add_option("--init", args.init, "a model file the actor starts from (a new run)")->excludes(resume);
+  app.add_option("--init", args.init, "a model file the actor starts from, or a run's checkpoint.pt its actor and critic start from (a new run)")->excludes(resume);
   app.add_option("--round-timeout", args.round_timeout_s,
                  "seconds the learner waits for a round's episodes before it learns from those that came")
       ->check(comap::dds::finite_number())

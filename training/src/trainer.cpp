@@ -161,7 +161,10 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
   torch::manual_seed(c.seed);
   actor_ = neural::Actor(neural::ActorConfig{});
   critic_ = neural::Critic(critic_kind(c.training.critic));
-  if (!options_.warm_start.empty()) neural::load_actor(actor_, options_.warm_start);
+  if (!options_.warm_start.empty()) {
+    if (is_checkpoint(options_.warm_start)) load_checkpoint(options_.warm_start, /*weights_only=*/true);
+    else neural::load_actor(actor_, options_.warm_start);
+  }
   const auto& t = c.training;
   actor_optimizer_ = std::make_unique<torch::optim::Adam>(actor_->parameters(),
                                                           torch::optim::AdamOptions(t.actor_lr).eps(t.adam_eps));
@@ -400,7 +403,17 @@ void Trainer::save_checkpoint() const {
   }
 }
 
-void Trainer::load_checkpoint(const std::filesystem::path& file) {
+bool Trainer::is_checkpoint(const std::filesystem::path& file) {
+  try {
+    torch::serialize::InputArchive archive = neural::load_archive(file, checkpoint_name(file), "", "checkpoint");
+    c10::IValue format;
+    return archive.try_read("comap_format", format) && format.isString() && format.toStringRef() == kCheckpointFormat;
+  } catch (const Exception&) {
+    return false;  // load_actor names the file and what is wrong with it
+  }
+}
+
+void Trainer::load_checkpoint(const std::filesystem::path& file, bool weights_only) {
   torch::serialize::InputArchive archive =
       neural::load_archive(file, checkpoint_name(file), "a training run directory written by comap train", "checkpoint");
   c10::IValue format, version, architecture, critic_name, updates, steps, wall;
@@ -425,10 +438,11 @@ void Trainer::load_checkpoint(const std::filesystem::path& file) {
   try {
     archive.read("actor", actor);
     archive.read("critic", critic);
-    archive.read("actor_optimizer", actor_opt);
-    archive.read("critic_optimizer", critic_opt);
     actor_->load(actor);
     critic_->load(critic);
+    if (weights_only) return;  // a new run from another's weights: fresh optimisers and counters
+    archive.read("actor_optimizer", actor_opt);
+    archive.read("critic_optimizer", critic_opt);
     actor_optimizer_->load(actor_opt);
     critic_optimizer_->load(critic_opt);
   } catch (const c10::Error& e) {

@@ -105,6 +105,36 @@ TEST_F(TrainerTest, ARunWritesItsConfigLogsModelAndCheckpoint) {
   }
 }
 
+TEST_F(TrainerTest, ANewRunStartsFromAModelOrFromAnotherRunsCheckpoint) {
+  auto first = options("first");
+  first.config.training.updates = 1;
+  auto t = Trainer::start(first);
+  t->run();
+
+  auto from_checkpoint = options("from_checkpoint");
+  from_checkpoint.warm_start = dir_ / "first" / "checkpoint.pt";
+  auto c = Trainer::start(from_checkpoint);
+  expect_same_parameters(*c->actor(), *t->actor());
+  expect_same_parameters(*c->critic(), *t->critic());
+  EXPECT_EQ(c->updates_done(), 0) << "a new run: its own counters";
+
+  auto from_model = options("from_model");
+  from_model.warm_start = dir_ / "first" / "model.pt";
+  auto m = Trainer::start(from_model);
+  expect_same_parameters(*m->actor(), *t->actor());
+  auto fresh = Trainer::start(options("fresh"));
+  expect_same_parameters(*m->critic(), *fresh->critic());  // a model file has no critic: it starts as a new run's
+
+  auto neither = options("neither");
+  neither.warm_start = dir_ / "first" / "log.csv";
+  try {
+    (void)Trainer::start(neither);
+    FAIL() << "no exception";
+  } catch (const Exception& e) {
+    EXPECT_NE(std::string(e.what()).find("log.csv"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(TrainerTest, AResumedRunCutsItsLogBackToTheCheckpoint) {
   auto o = options("cut");
   o.config.training.checkpoint_every = 100;  // only the last update checkpoints

@@ -52,8 +52,10 @@ struct UpdateRecord {
 struct TrainerOptions {
   Config config;                      ///< training.*, the episode's and the planner's sections
   std::filesystem::path run_dir;
-  /// A model file (save_actor's) the actor starts from instead of random
-  /// weights; the critic starts fresh.
+  /// Where a new run's weights start from instead of random ones: a model
+  /// file (save_actor's: the actor; the critic starts fresh) or another run's
+  /// checkpoint.pt (its actor and critic; optimisers and counters start
+  /// fresh).
   std::filesystem::path warm_start;
   /// Called after each update (progress output); may be empty.
   std::function<void(const UpdateRecord&)> on_update;
@@ -106,7 +108,9 @@ class Trainer final {
   void learn(Rollout& rollout, int update_index, UpdateRecord& record);
   std::vector<float> values_of(const std::vector<const torch::Tensor*>& inputs);
   void append_log(const UpdateRecord& record) const;
-  void load_checkpoint(const std::filesystem::path& file);
+  static bool is_checkpoint(const std::filesystem::path& file);
+  /// `weights_only`: the actor and the critic, not the optimisers and counters.
+  void load_checkpoint(const std::filesystem::path& file, bool weights_only = false);
 
   TrainerOptions options_;
   neural::Actor actor_{nullptr};
