@@ -15,9 +15,14 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(ComapHelpers)
 include(ComapTorch)
 
-enable_testing()
-find_package(GTest REQUIRED)
-include(GoogleTest)
+# OFF builds the programs alone (the container image's build stage): no
+# GoogleTest or Google Benchmark needed.
+option(COMAP_BUILD_TESTS "build the tests and the benchmarks" ON)
+if(COMAP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
 
 # The source tree's ../shared (floor plans, paper) is optional: tests that read it
 # skip with a message where it is absent. Nothing at run time depends on it.
@@ -29,8 +34,10 @@ add_subdirectory(fleet_sim)
 add_subdirectory(idl)
 add_subdirectory(services)
 add_subdirectory(training)
-add_subdirectory(tests)
-add_subdirectory(bench)
+if(COMAP_BUILD_TESTS)
+  add_subdirectory(tests)
+  add_subdirectory(bench)
+endif()
 
 # cmake --install build --prefix DIR: the programs in DIR/bin (comap_add_program)
 # and what they read at run time under DIR/share/comap, where they look first
