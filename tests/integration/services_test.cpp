@@ -31,6 +31,7 @@
 #include "recorder.hpp"
 #include "services.hpp"
 #include "../file_contents.hpp"
+#include "../containers.hpp"
 #include "../two_hosts.hpp"
 
 namespace comap {
@@ -74,12 +75,13 @@ class ServiceRun {
   cli::Recorder& recorder() { return *recorder_; }
 
   /// `runner`: a program and its arguments that run the service (on another
-  /// host: "ip netns exec NS"), or none.
+  /// host: "ip netns exec NS"; in a container: "podman run ... IMAGE"), or
+  /// none; `bin_dir`: where the program is, for the runner.
   void start(const std::string& name, const std::string& program, std::vector<std::string> args,
-             std::vector<std::string> runner = {}) {
+             std::vector<std::string> runner = {}, const std::string& bin_dir = COMAP_BIN_DIR) {
     args.insert(args.begin(), {"--domain", std::to_string(domain_), "--config", config_file_});
     if (std::find(args.begin(), args.end(), "--log-level") == args.end()) args.insert(args.end(), {"--log-level", "info"});
-    std::string path = std::string(COMAP_BIN_DIR) + "/" + program;
+    std::string path = bin_dir + "/" + program;
     if (!runner.empty()) {
       args.insert(args.begin(), path);
       args.insert(args.begin(), runner.begin() + 1, runner.end());
@@ -106,6 +108,8 @@ class ServiceRun {
     children_.erase(name);
   }
   std::string path(const std::string& file) const { return (dir_ / file).string(); }
+  /// The run's folder: its config and the services' logs.
+  const fs::path& dir() const { return dir_; }
   std::string log(const std::string& name) const { return testing::read_text(dir_ / (name + ".log")); }
 
   /// Polls the recorder until `until` holds or `timeout` passes; fails the
@@ -217,6 +221,30 @@ TEST(Services, ALockstepRunAcrossTwoHostsRepeatsTheInProcessEpisode) {
     expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
     EXPECT_GT(hosts->bytes_sent(0), 10'000'000U) << "the simulator's frames did not cross the link";
     EXPECT_GT(hosts->bytes_sent(1), 100'000U) << "the map and the goals did not cross the link";
+  }
+  ::unsetenv("COMAP_DDS_PROFILE");
+}
+
+// Each service in a container of its own (comap:latest, which ./dev image
+// makes of this build's programs) on a bridge network of the test's own; this
+// test's recorder on the host, on the bridge only. The containers read their
+// profile from the image (lan.xml: UDP, no shared memory across containers).
+TEST(Containers, ALockstepRunWithEachServiceInItsOwnContainerRepeatsTheInProcessEpisode) {
+  std::string why_not;
+  const auto net = testing::ContainerNetwork::create(why_not);
+  if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
+  ::setenv("COMAP_DDS_PROFILE", net->host_profile().c_str(), 1);
+  const std::uint64_t seed = 11;
+  const Config config = config_with_seed(seed);
+  {
+    ServiceRun run("containers", config);
+    const std::string bin = testing::ContainerNetwork::image_bin();
+    auto in = [&](const std::string& service) { return net->runner(service, run.dir().string()); };
+    run.start("mapping", "comap-mapping", {}, in("mapping"), bin);
+    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, in("planner"), bin);
+    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)}, in("sim"), bin);
+    const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+    expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
   }
   ::unsetenv("COMAP_DDS_PROFILE");
 }

@@ -1,0 +1,153 @@
+#pragma once
+// Containers for tests of comap's image: a bridge network of the test's own
+// (comap-test-PID, 10.213.N.0/24, the host at 10.213.N.1) and services run in
+// containers of comap:latest on it, each in its own network namespace. The
+// image must hold the programs of this build (its label comap.build, which
+// ./dev image sets, against a digest of COMAP_BIN_DIR's programs), or the
+// test would test other binaries. Needs root and podman (./dev installs it);
+// podman runs with deploy/podman/containers.conf. Every container the test
+// started and the network are removed when the object goes, also when the
+// test fails.
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace comap::testing {
+
+class ContainerNetwork final {
+ public:
+  static constexpr const char* kImage = "comap:latest";
+
+  /// Nothing, with `why_not` set, where this machine cannot run the image.
+  static std::unique_ptr<ContainerNetwork> create(std::string& why_not) {
+    if (::geteuid() != 0) {
+      why_not = "podman runs as root here";
+      return nullptr;
+    }
+    if (!std::filesystem::exists(podman())) {
+      why_not = std::string("no ") + podman() + " (./dev installs podman)";
+      return nullptr;
+    }
+    ::setenv("CONTAINERS_CONF", COMAP_CONTAINERS_CONF, 1);  // for this process's podman calls and its children's
+    const std::string label = output(std::string(podman()) + " image inspect " + kImage +
+                                     " --format '{{index .Labels \"comap.build\"}}' 2>/dev/null");
+    const std::string built = output("cd " COMAP_BIN_DIR
+                                     " && cat comap comap-sim comap-mapping comap-planner comap-robot comap-scene "
+                                     "comap-trainer comap-rollout | sha256sum | cut -c1-16");
+    if (label.empty()) {
+      why_not = std::string("no image ") + kImage + ": ./dev image builds it (./dev test does, where podman runs)";
+      return nullptr;
+    }
+    if (label != built) {
+      why_not = std::string(kImage) + " holds other programs (comap.build " + label + ", this build " + built +
+                "): ./dev image packages this build's";
+      return nullptr;
+    }
+    auto net = std::unique_ptr<ContainerNetwork>(new ContainerNetwork);
+    if (!net->set_up(why_not)) return nullptr;
+    return net;
+  }
+  ~ContainerNetwork() {
+    run(std::string(podman()) + " ps -aq --filter label=comap.test=" + tag_ + " | xargs -r " + podman() +
+        " rm -f -t 2 >/dev/null 2>&1");
+    run(std::string(podman()) + " network rm -f " + name_ + " >/dev/null 2>&1");
+    std::filesystem::remove(profile_);
+  }
+  ContainerNetwork(const ContainerNetwork&) = delete;
+  ContainerNetwork& operator=(const ContainerNetwork&) = delete;
+
+  const std::string& name() const { return name_; }
+  /// The host's address on the network (the bridge's).
+  const std::string& host_address() const { return host_; }
+  /// A Fast DDS profile for this test's own participant: UDP on the bridge
+  /// only, so that it meets the containers there and sends nothing elsewhere.
+  const std::string& host_profile() const { return profile_; }
+
+  /// The argv prefix that runs a program of the image in a container named
+  /// for `service` on this network, with `shared` (a folder of the test's:
+  /// its config, say) mounted read-only at the same path. The program's path
+  /// in the image follows: image_bin() + "/comap-sim".
+  std::vector<std::string> runner(const std::string& service, const std::string& shared) const {
+    return {podman(), "run", "--rm", "--name", name_ + "-" + service, "--label", "comap.test=" + tag_,
+            "--network", name_, "-v", shared + ":" + shared + ":ro", kImage};
+  }
+  static const char* image_bin() { return "/opt/comap/bin"; }
+  static const char* podman() { return "/usr/bin/podman"; }
+
+ private:
+  ContainerNetwork() : tag_(std::to_string(::getpid())), name_("comap-test-" + tag_) {
+    const std::string subnet = "10.213." + std::to_string(100 + ::getpid() % 150);
+    subnet_ = subnet + ".0/24";
+    host_ = subnet + ".1";
+    profile_ = (std::filesystem::temp_directory_path() / (name_ + "-host.xml")).string();
+  }
+
+  bool set_up(std::string& why_not) {
+    run(std::string(podman()) + " network rm -f " + name_ + " >/dev/null 2>&1");  // a crashed run's leftovers
+    const std::string create = std::string(podman()) + " network create --subnet " + subnet_ + " --gateway " + host_ +
+                               " " + name_ + " 2>&1";
+    const std::string said = output(create);
+    if (said != name_) {
+      why_not = "podman network create failed: " + said;
+      return false;
+    }
+    // The bridge and the host's address on it come with the first container
+    // (and stay after it): the test's participant must find them at its start.
+    const std::string first = output(std::string(podman()) + " run --rm --network " + name_ + " --label comap.test=" +
+                                     tag_ + " " + kImage + " true 2>&1");
+    if (!first.empty()) {
+      why_not = "a first container on " + name_ + " failed: " + first;
+      return false;
+    }
+    std::ofstream(profile_) << R"(<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>bridge_udp</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+        <interfaceWhiteList><address>)" << host_ << R"(</address></interfaceWhiteList>
+      </transport_descriptor>
+    </transport_descriptors>
+    <participant profile_name="comap" is_default_profile="true">
+      <rtps>
+        <userTransports><transport_id>bridge_udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+)";
+    return true;
+  }
+
+  static int run(const std::string& command) { return std::system(command.c_str()); }
+  static std::string output(const std::string& command) {
+    std::string out;
+    if (FILE* p = ::popen(command.c_str(), "r")) {
+      char buf[256];
+      while (std::fgets(buf, sizeof buf, p)) out += buf;
+      ::pclose(p);
+    }
+    while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+    return out;
+  }
+
+  std::string tag_, name_, subnet_, host_, profile_;
+};
+
+}  // namespace comap::testing
