@@ -73,18 +73,28 @@ class ContainerNetwork final {
   /// for `service` on this network, with `shared` (a folder of the test's:
   /// its config, say) mounted read-only at the same path. The program's path
   /// in the image follows: image_bin() + "/comap-sim".
-  std::vector<std::string> runner(const std::string& service, const std::string& shared) const {
-    return {podman(), "run", "--rm", "--name", name_ + "-" + service, "--label", "comap.test=" + tag_,
-            "--network", name_, "-v", shared + ":" + shared + ":ro", kImage};
+  /// `env`: KEY=VALUE settings of the container's environment; `address`:
+  /// its fixed address on the network (address(k)), or any.
+  std::vector<std::string> runner(const std::string& service, const std::string& shared,
+                                  const std::vector<std::string>& env = {}, const std::string& address = {}) const {
+    std::vector<std::string> argv{podman(), "run", "--rm", "--name", name_ + "-" + service, "--label",
+                                  "comap.test=" + tag_, "--network", name_, "-v", shared + ":" + shared + ":ro"};
+    for (const std::string& e : env) argv.insert(argv.end(), {"-e", e});
+    if (!address.empty()) argv.insert(argv.end(), {"--ip", address});
+    argv.push_back(kImage);
+    return argv;
   }
+  /// Address k on the network (1 is the host's; podman hands out the others
+  /// from 2 up, so a fixed one is best taken from the top: 200 and above).
+  std::string address(int k) const { return prefix_ + "." + std::to_string(k); }
   static const char* image_bin() { return "/opt/comap/bin"; }
   static const char* podman() { return "/usr/bin/podman"; }
 
  private:
   ContainerNetwork() : tag_(std::to_string(::getpid())), name_("comap-test-" + tag_) {
-    const std::string subnet = "10.213." + std::to_string(100 + ::getpid() % 150);
-    subnet_ = subnet + ".0/24";
-    host_ = subnet + ".1";
+    prefix_ = "10.213." + std::to_string(100 + ::getpid() % 150);
+    subnet_ = prefix_ + ".0/24";
+    host_ = prefix_ + ".1";
     profile_ = (std::filesystem::temp_directory_path() / (name_ + "-host.xml")).string();
   }
 
@@ -147,7 +157,7 @@ class ContainerNetwork final {
     return out;
   }
 
-  std::string tag_, name_, subnet_, host_, profile_;
+  std::string tag_, name_, prefix_, subnet_, host_, profile_;
 };
 
 }  // namespace comap::testing

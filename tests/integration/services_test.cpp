@@ -249,6 +249,63 @@ TEST(Containers, ALockstepRunWithEachServiceInItsOwnContainerRepeatsTheInProcess
   ::unsetenv("COMAP_DDS_PROFILE");
 }
 
+// The same through the Fast DDS Discovery Server, itself in a container of
+// the image (fastdds-tools is in it) at a fixed address: every service and
+// the recorder its client (ROS_DISCOVERY_SERVER), so they meet through it
+// alone (a client does not announce itself by multicast).
+TEST(Containers, ALockstepRunInContainersMeetsThroughTheDiscoveryServerInAContainer) {
+  std::string why_not;
+  const auto net = testing::ContainerNetwork::create(why_not);
+  if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
+  const std::string server = net->address(200) + ":11811";
+  ::setenv("COMAP_DDS_PROFILE", net->host_profile().c_str(), 1);
+  ::setenv("ROS_DISCOVERY_SERVER", server.c_str(), 1);
+  const std::uint64_t seed = 11;
+  const Config config = config_with_seed(seed);
+  {
+    ServiceRun run("containers-ds", config);
+    const std::string bin = testing::ContainerNetwork::image_bin();
+    const std::vector<std::string> client{"ROS_DISCOVERY_SERVER=" + server};
+    auto runner = net->runner("discovery", run.dir().string(), {}, net->address(200));
+    cli::ChildProcess discovery("discovery server", runner.front(),
+                                [&] {
+                                  std::vector<std::string> a(runner.begin() + 1, runner.end());
+                                  a.insert(a.end(), {"fast-discovery-server", "-i", "0", "-l", net->address(200), "-p",
+                                                     "11811"});
+                                  return a;
+                                }(),
+                                run.path("discovery.log"));
+    auto in = [&](const std::string& service) { return net->runner(service, run.dir().string(), client); };
+    run.start("mapping", "comap-mapping", {}, in("mapping"), bin);
+    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, in("planner"), bin);
+    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)}, in("sim"), bin);
+    const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+    expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
+
+    // `comap status` in a container, a super client: through the server it
+    // sees the three services; pointed at an address where no server runs,
+    // none, though multicast works on the bridge: a client meets through
+    // its server alone, so the run above did.
+    auto status = [&](const std::string& name, const std::string& at) {
+      auto argv = net->runner(name, run.dir().string(), {"ROS_DISCOVERY_SERVER=" + at, "ROS_SUPER_CLIENT=TRUE"});
+      argv.insert(argv.end(), {"comap", "status", "--domain", std::to_string(run.domain())});
+      cli::ChildProcess st(name, argv.front(), std::vector<std::string>(argv.begin() + 1, argv.end()),
+                           run.path(name + ".log"));
+      for (const auto until = Clock::now() + 60s; st.running() && Clock::now() < until;) std::this_thread::sleep_for(50ms);
+      return std::make_pair(st.exit_code(), run.log(name));
+    };
+    const auto [found, through_server] = status("status", server);
+    EXPECT_EQ(found, 0) << through_server;
+    EXPECT_NE(through_server.find("services seen: 3"), std::string::npos) << through_server;
+    const auto [lost, no_server] = status("status-elsewhere", net->address(201) + ":11811");
+    EXPECT_NE(lost, 0) << "comap status says so when it sees no service: " << no_server;
+    EXPECT_NE(no_server.find("services seen: 0"), std::string::npos) << no_server;
+    EXPECT_TRUE(discovery.running()) << testing::read_text(run.path("discovery.log"));
+  }
+  ::unsetenv("ROS_DISCOVERY_SERVER");
+  ::unsetenv("COMAP_DDS_PROFILE");
+}
+
 // The same on a network without multicast: the hosts meet through the Fast
 // DDS Discovery Server (fast-discovery-server, fastdds-tools) on host 0,
 // every participant its client by ROS_DISCOVERY_SERVER. `comap status` on
