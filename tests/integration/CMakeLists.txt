@@ -19,7 +19,8 @@ comap_add_test(services_test
 target_include_directories(services_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
 target_compile_definitions(services_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   COMAP_LAN_PROFILE="${PROJECT_SOURCE_DIR}/deploy/profiles/lan.xml"
-  COMAP_CONTAINERS_CONF="${PROJECT_SOURCE_DIR}/deploy/podman/containers.conf")
+  COMAP_CONTAINERS_CONF="${PROJECT_SOURCE_DIR}/deploy/podman/containers.conf"
+  COMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(services_test comap-sim comap-mapping comap-planner comap-robot)
 
 # The fleet roster and domain leases (comap::dds), in one process on the loopback.

@@ -306,6 +306,45 @@ TEST(Containers, ALockstepRunInContainersMeetsThroughTheDiscoveryServerInAContai
   ::unsetenv("COMAP_DDS_PROFILE");
 }
 
+// deploy/k8s/comap.yaml played by podman on the test's network, with the
+// test's domain in its ConfigMap: a pod per service (the simulator, the
+// mapping service and its standby, the planner) runs the manifest's seeded
+// lockstep episode, which equals the in-process one.
+TEST(Containers, TheKubernetesManifestsPlayedByPodmanRunTheFleetsEpisode) {
+  std::string why_not;
+  const auto net = testing::ContainerNetwork::create(why_not);
+  if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
+  ::setenv("COMAP_DDS_PROFILE", net->host_profile().c_str(), 1);
+  std::string manifest = testing::read_text(fs::path(COMAP_SOURCE_DIR) / "deploy" / "k8s" / "comap.yaml");
+  for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{
+           {"COMAP_SCENE", "gibson-small:1"}, {"COMAP_SEED", "11"}, {"COMAP_PLANNER", "coscan"}})
+    ASSERT_NE(manifest.find(key + ": \"" + value + "\""), std::string::npos) << "the manifest's " << key;
+  const std::uint64_t seed = 11;
+  {
+    ServiceRun run("kube", config_with_seed(seed));
+    const std::string domain_line = "COMAP_DOMAIN: \"7\"";
+    const auto at = manifest.find(domain_line);
+    ASSERT_NE(at, std::string::npos) << "the manifest's domain";
+    manifest.replace(at, domain_line.size(), "COMAP_DOMAIN: \"" + std::to_string(run.domain()) + "\"");
+    const std::string played = run.path("comap.yaml");
+    std::ofstream(played) << manifest;
+    const std::string podman = testing::ContainerNetwork::podman();
+    struct Down {  // the pods go when the test does, also when it fails
+      std::string command;
+      ~Down() { (void)std::system(command.c_str()); }
+    } down{podman + " kube down " + played + " >/dev/null 2>&1; " + podman +
+           " volume rm -f comap-config >/dev/null 2>&1"};  // the ConfigMap's volume outlives `kube down` in podman 4.3
+    const std::string play = podman + " kube play --network " + net->name() + " " + played + " > " +
+                             run.path("play.log") + " 2>&1";
+    ASSERT_EQ(std::system(play.c_str()), 0) << testing::read_text(run.path("play.log"));
+    const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+    Config expected = config_with_seed(seed);
+    expected.episode.robots = 3;  // the manifest's comap-config
+    expect_same_run(dds, in_process(expected, "gibson-small:1", "coscan"));
+  }
+  ::unsetenv("COMAP_DDS_PROFILE");
+}
+
 // The same on a network without multicast: the hosts meet through the Fast
 // DDS Discovery Server (fast-discovery-server, fastdds-tools) on host 0,
 // every participant its client by ROS_DISCOVERY_SERVER. `comap status` on

@@ -43,7 +43,7 @@ std::int64_t now_ms() {
 }  // namespace
 
 void NodeArgs::add_to(CLI::App& app) {
-  app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->envname("COMAP_DOMAIN");
   app.add_option("--config", config_file, "YAML config (config/default.yaml lists every key)");
   app.add_option("--set", overrides, "override one config key, e.g. --set planning.global_period_steps=20");
   app.add_option("--profile", profile, "Fast DDS XML profile (default: $COMAP_DDS_PROFILE, else " + default_profile_path() + ")");
