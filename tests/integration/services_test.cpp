@@ -345,6 +345,37 @@ TEST(Containers, TheKubernetesManifestsPlayedByPodmanRunTheFleetsEpisode) {
   ::unsetenv("COMAP_DDS_PROFILE");
 }
 
+// deploy/compose.yaml brought up by podman-compose on the test's network
+// (COMAP_NETWORK) and domain (COMAP_DOMAIN): the four services run its seeded
+// lockstep episode, which equals the in-process one.
+TEST(Containers, TheComposeFileRunsTheFleetsEpisode) {
+  std::string why_not;
+  const auto net = testing::ContainerNetwork::create(why_not);
+  if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
+  const std::string compose = "/usr/bin/podman-compose";
+  if (!fs::exists(compose)) GTEST_SKIP() << "no " << compose << " (./dev installs podman-compose)";
+  ::setenv("COMAP_DDS_PROFILE", net->host_profile().c_str(), 1);
+  const std::uint64_t seed = 11;
+  {
+    ServiceRun run("compose", config_with_seed(seed));
+    ::setenv("COMAP_NETWORK", net->name().c_str(), 1);
+    ::setenv("COMAP_DOMAIN", std::to_string(run.domain()).c_str(), 1);
+    const std::string file = std::string(COMAP_SOURCE_DIR) + "/deploy/compose.yaml";
+    const std::string project = net->name();
+    struct Down {  // the containers go when the test does, also when it fails
+      std::string command;
+      ~Down() { (void)std::system(command.c_str()); }
+    } down{compose + " -f " + file + " -p " + project + " down >/dev/null 2>&1"};
+    const std::string up = compose + " -f " + file + " -p " + project + " up -d > " + run.path("up.log") + " 2>&1";
+    ASSERT_EQ(std::system(up.c_str()), 0) << testing::read_text(run.path("up.log"));
+    ::unsetenv("COMAP_DOMAIN");
+    ::unsetenv("COMAP_NETWORK");
+    const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+    expect_same_run(dds, in_process(config_with_seed(seed), "gibson-small:1", "coscan"));
+  }
+  ::unsetenv("COMAP_DDS_PROFILE");
+}
+
 // The same on a network without multicast: the hosts meet through the Fast
 // DDS Discovery Server (fast-discovery-server, fastdds-tools) on host 0,
 // every participant its client by ROS_DISCOVERY_SERVER. `comap status` on
