@@ -1,6 +1,7 @@
 #pragma once
 // Containers for tests of comap's image: a bridge network of the test's own
-// (comap-test-PID, 10.213.N.0/24, the host at 10.213.N.1) and services run in
+// (comap-test-PID on the bridge cmtPID, 10.213.N.0/24, the host at
+// 10.213.N.1) and services run in
 // containers of comap:latest on it, each in its own network namespace. The
 // image must hold the programs of this build (its label comap.build, which
 // ./dev image sets, against a digest of COMAP_BIN_DIR's programs), or the
@@ -8,6 +9,11 @@
 // podman runs with deploy/podman/containers.conf. Every container the test
 // started and the network are removed when the object goes, also when the
 // test fails.
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -92,28 +98,45 @@ class ContainerNetwork final {
 
  private:
   ContainerNetwork() : tag_(std::to_string(::getpid())), name_("comap-test-" + tag_) {
-    prefix_ = "10.213." + std::to_string(100 + ::getpid() % 150);
-    subnet_ = prefix_ + ".0/24";
-    host_ = prefix_ + ".1";
     profile_ = (std::filesystem::temp_directory_path() / (name_ + "-host.xml")).string();
   }
 
   bool set_up(std::string& why_not) {
     run(std::string(podman()) + " network rm -f " + name_ + " >/dev/null 2>&1");  // a crashed run's leftovers
-    const std::string create = std::string(podman()) + " network create --subnet " + subnet_ + " --gateway " + host_ +
-                               " " + name_ + " 2>&1";
-    const std::string said = output(create);
+    // One test at a time makes its network and bridge (podman names the
+    // bridge "the next free cni-podmanN" by itself); a subnet another test
+    // holds is refused, and the next one is tried.
+    const int lock = ::open("/tmp/comap-test-podman-network.lock", O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (lock >= 0) ::flock(lock, LOCK_EX);
+    std::string said;
+    for (int attempt = 0; attempt < 10; ++attempt) {
+      prefix_ = "10.213." + std::to_string(100 + (::getpid() + attempt * 17) % 150);
+      subnet_ = prefix_ + ".0/24";
+      host_ = prefix_ + ".1";
+      said = output(std::string(podman()) + " network create --subnet " + subnet_ + " --gateway " + host_ + " " +
+                    name_ + " 2>&1");
+      if (said == name_) break;
+    }
+    // The bridge and the host's address on it come with the first container
+    // (and stay after it): the test's participant must find them at its start.
+    const std::string first = said != name_ ? std::string()
+                                            : output(std::string(podman()) + " run --rm --network " + name_ +
+                                                     " --label comap.test=" + tag_ + " " + kImage + " true 2>&1");
+    if (lock >= 0) ::close(lock);
     if (said != name_) {
       why_not = "podman network create failed: " + said;
       return false;
     }
-    // The bridge and the host's address on it come with the first container
-    // (and stay after it): the test's participant must find them at its start.
-    const std::string first = output(std::string(podman()) + " run --rm --network " + name_ + " --label comap.test=" +
-                                     tag_ + " " + kImage + " true 2>&1");
     if (!first.empty()) {
       why_not = "a first container on " + name_ + " failed: " + first;
       return false;
+    }
+    for (int tries = 0; !has_address(host_); ++tries) {
+      if (tries == 100) {
+        why_not = "the host has no address " + host_ + " on " + name_ + "'s bridge after its first container";
+        return false;
+      }
+      ::usleep(100'000);
     }
     std::ofstream(profile_) << R"(<?xml version="1.0" encoding="UTF-8" ?>
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
@@ -145,6 +168,19 @@ class ContainerNetwork final {
     return true;
   }
 
+  static bool has_address(const std::string& address) {
+    ifaddrs* list = nullptr;
+    if (::getifaddrs(&list) != 0) return false;
+    bool found = false;
+    for (const ifaddrs* a = list; a && !found; a = a->ifa_next) {
+      if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET) continue;
+      char text[INET_ADDRSTRLEN] = "";
+      ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(a->ifa_addr)->sin_addr, text, sizeof text);
+      found = address == text;
+    }
+    ::freeifaddrs(list);
+    return found;
+  }
   static int run(const std::string& command) { return std::system(command.c_str()); }
   static std::string output(const std::string& command) {
     std::string out;
