@@ -1,6 +1,7 @@
 // The trainer on a small generated scene: a run stopped and resumed from its
 // checkpoint continues bit for bit, its files are there and readable, a bad
-// checkpoint is named, and the critic's input fits any map.
+// checkpoint is named, the critic's input fits any map, and a short training
+// makes a policy better than the untrained one.
 #include "comap/training/trainer.hpp"
 
 #include <gtest/gtest.h>
@@ -11,7 +12,10 @@
 #include <fstream>
 
 #include "comap/core/result.hpp"
+#include "comap/episode/episode.hpp"
 #include "comap/neural/model_file.hpp"
+#include "comap/neural/planner.hpp"
+#include "comap/sim/scene_source.hpp"
 #include "comap/plot/learning.hpp"
 
 namespace comap::training {
@@ -132,6 +136,47 @@ TEST_F(TrainerTest, ANewRunStartsFromAModelOrFromAnotherRunsCheckpoint) {
     FAIL() << "no exception";
   } catch (const Exception& e) {
     EXPECT_NE(std::string(e.what()).find("log.csv"), std::string::npos) << e.what();
+  }
+}
+
+/// One deterministic episode of the planner "neural" with `actor` on a scene
+/// the training never saw.
+episode::EpisodeResult evaluate(neural::Actor actor, const Config& config, bool sample) {
+  episode::EpisodeOptions eo;
+  eo.config = config;
+  eo.config.seed = 7;
+  auto options = neural::NeuralPlannerOptions::from(config);
+  options.sample = sample;
+  eo.planner = std::make_shared<neural::NeuralPlanner>(actor, options);
+  eo.max_steps = 500;
+  episode::Episode e(sim::resolve_scene("gibson-middle:2", config).build(), eo);
+  return e.run();
+}
+
+// Eight updates of imitating CoScan on two small scenes (about half a minute
+// here): on a scene it never saw, the policy explores as much as the
+// untrained one in fewer steps, deterministic and sampled alike (on this
+// machine: 231 -> 204 and 288 -> 241 steps, 100 % both).
+TEST_F(TrainerTest, AShortImitationMakesAPolicyThatExploresAnUnseenSceneSoonerThanTheUntrainedOne) {
+  auto o = options("short");
+  o.config.training.scenes = "gibson-small:1,gibson-middle:1";
+  o.config.training.max_steps = 200;
+  o.config.training.updates = 8;
+  o.config.training.epochs = 4;
+  o.config.training.teacher = "coscan";
+  auto t = Trainer::start(o);
+  neural::Actor untrained{neural::ActorConfig{}};
+  neural::save_actor(t->actor(), dir_ / "untrained.pt");
+  neural::load_actor(untrained, dir_ / "untrained.pt");
+  t->run();
+  for (const bool sample : {false, true}) {
+    SCOPED_TRACE(sample ? "sampled" : "deterministic");
+    const episode::EpisodeResult before = evaluate(untrained, o.config, sample);
+    const episode::EpisodeResult after = evaluate(t->actor(), o.config, sample);
+    std::printf("%s: untrained %.1f %% in %d steps, trained %.1f %% in %d steps\n", sample ? "sampled" : "deterministic",
+                before.coverage_pct, before.steps, after.coverage_pct, after.steps);
+    EXPECT_GE(after.coverage_pct, before.coverage_pct - 0.5);
+    EXPECT_LT(after.steps, before.steps);
   }
 }
 
