@@ -225,6 +225,24 @@ TEST(Services, ALockstepRunAcrossTwoHostsRepeatsTheInProcessEpisode) {
   ::unsetenv("COMAP_DDS_PROFILE");
 }
 
+/// The three services of a lockstep run, each in a container of the image
+/// on `net`, with `env` (KEY=VALUE) in their environment.
+void start_in_containers(ServiceRun& run, const testing::ContainerNetwork& net, std::uint64_t seed,
+                         const std::vector<std::string>& env = {}) {
+  const std::string bin = testing::ContainerNetwork::image_bin();
+  auto in = [&](const std::string& service) { return net.runner(service, run.dir().string(), env); };
+  run.start("mapping", "comap-mapping", {}, in("mapping"), bin);
+  run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, in("planner"), bin);
+  run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)}, in("sim"), bin);
+}
+
+/// A shell line run when the object goes: teardown that must happen also
+/// when the test fails.
+struct RunAtExit {
+  std::string command;
+  ~RunAtExit() { (void)std::system(command.c_str()); }
+};
+
 // Each service in a container of its own (comap:latest, which ./dev image
 // makes of this build's programs) on a bridge network of the test's own; this
 // test's recorder on the host, on the bridge only. The containers read their
@@ -238,11 +256,7 @@ TEST(Containers, ALockstepRunWithEachServiceInItsOwnContainerRepeatsTheInProcess
   const Config config = config_with_seed(seed);
   {
     ServiceRun run("containers", config);
-    const std::string bin = testing::ContainerNetwork::image_bin();
-    auto in = [&](const std::string& service) { return net->runner(service, run.dir().string()); };
-    run.start("mapping", "comap-mapping", {}, in("mapping"), bin);
-    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, in("planner"), bin);
-    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)}, in("sim"), bin);
+    start_in_containers(run, *net, seed);
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
   }
@@ -264,8 +278,6 @@ TEST(Containers, ALockstepRunInContainersMeetsThroughTheDiscoveryServerInAContai
   const Config config = config_with_seed(seed);
   {
     ServiceRun run("containers-ds", config);
-    const std::string bin = testing::ContainerNetwork::image_bin();
-    const std::vector<std::string> client{"ROS_DISCOVERY_SERVER=" + server};
     auto runner = net->runner("discovery", run.dir().string(), {}, net->address(200));
     cli::ChildProcess discovery("discovery server", runner.front(),
                                 [&] {
@@ -275,10 +287,7 @@ TEST(Containers, ALockstepRunInContainersMeetsThroughTheDiscoveryServerInAContai
                                   return a;
                                 }(),
                                 run.path("discovery.log"));
-    auto in = [&](const std::string& service) { return net->runner(service, run.dir().string(), client); };
-    run.start("mapping", "comap-mapping", {}, in("mapping"), bin);
-    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, in("planner"), bin);
-    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)}, in("sim"), bin);
+    start_in_containers(run, *net, seed, {"ROS_DISCOVERY_SERVER=" + server});
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
 
@@ -329,11 +338,8 @@ TEST(Containers, TheKubernetesManifestsPlayedByPodmanRunTheFleetsEpisode) {
     const std::string played = run.path("comap.yaml");
     std::ofstream(played) << manifest;
     const std::string podman = testing::ContainerNetwork::podman();
-    struct Down {  // the pods go when the test does, also when it fails
-      std::string command;
-      ~Down() { (void)std::system(command.c_str()); }
-    } down{podman + " kube down " + played + " >/dev/null 2>&1; " + podman +
-           " volume rm -f comap-config >/dev/null 2>&1"};  // the ConfigMap's volume outlives `kube down` in podman 4.3
+    const RunAtExit down{podman + " kube down " + played + " >/dev/null 2>&1; " + podman +
+                         " volume rm -f comap-config >/dev/null 2>&1"};  // the ConfigMap's volume outlives `kube down` in podman 4.3
     const std::string play = podman + " kube play --network " + net->name() + " " + played + " > " +
                              run.path("play.log") + " 2>&1";
     ASSERT_EQ(std::system(play.c_str()), 0) << testing::read_text(run.path("play.log"));
@@ -362,10 +368,7 @@ TEST(Containers, TheComposeFileRunsTheFleetsEpisode) {
     ::setenv("COMAP_DOMAIN", std::to_string(run.domain()).c_str(), 1);
     const std::string file = std::string(COMAP_SOURCE_DIR) + "/deploy/compose.yaml";
     const std::string project = net->name();
-    struct Down {  // the containers go when the test does, also when it fails
-      std::string command;
-      ~Down() { (void)std::system(command.c_str()); }
-    } down{compose + " -f " + file + " -p " + project + " down >/dev/null 2>&1"};
+    const RunAtExit down{compose + " -f " + file + " -p " + project + " down >/dev/null 2>&1"};
     const std::string up = compose + " -f " + file + " -p " + project + " up -d > " + run.path("up.log") + " 2>&1";
     ASSERT_EQ(std::system(up.c_str()), 0) << testing::read_text(run.path("up.log"));
     ::unsetenv("COMAP_DOMAIN");
