@@ -45,3 +45,6 @@ endif()
 install(FILES deploy/profiles/loopback.xml deploy/profiles/shm.xml deploy/profiles/lan.xml DESTINATION share/comap/profiles)
 install(FILES models/neuralcomapping.pt models/README.md DESTINATION share/comap/models)
 install(FILES config/default.yaml DESTINATION share/comap/config)
+# The DDS Security kit: makes a fleet's CA, identities and secure profiles
+# from the installed profiles beside it (docs/deploy.md, "DDS Security").
+install(PROGRAMS deploy/security/make-fleet-security DESTINATION share/comap/security)

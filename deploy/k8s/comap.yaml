@@ -12,6 +12,10 @@
 # network has no multicast, run the Discovery Server (docs/deploy.md) and set
 # ROS_DISCOVERY_SERVER in comap-fleet.
 #
+# Each container's liveness probe is `comap status --expect SERVICE`: live
+# while the service's health instance (services/health) is seen on the
+# domain, which is what a hung or partitioned service stops asserting.
+#
 # The commands go through sh so that the ConfigMap's values reach the
 # arguments the same way under Kubernetes and podman (podman does not expand
 # $(VAR) in args).
@@ -53,6 +57,12 @@ spec:
         - name: sim
           image: comap:latest
           imagePullPolicy: IfNotPresent
+          livenessProbe:
+            exec: {command: [comap, status, --wait, "5", --expect, sim]}
+            initialDelaySeconds: 20
+            periodSeconds: 30
+            timeoutSeconds: 15
+            failureThreshold: 3
           command: ["sh", "-c"]
           args:
             - exec comap-sim --config /etc/comap/config.yaml --scene "$COMAP_SCENE" --seed "$COMAP_SEED" --mode "$COMAP_SIM_MODE"
@@ -81,6 +91,12 @@ spec:
         - name: mapping
           image: comap:latest
           imagePullPolicy: IfNotPresent
+          livenessProbe:
+            exec: {command: [comap, status, --wait, "5", --expect, mapping]}
+            initialDelaySeconds: 20
+            periodSeconds: 30
+            timeoutSeconds: 15
+            failureThreshold: 3
           command: ["sh", "-c"]
           args:
             - exec comap-mapping --config /etc/comap/config.yaml --name mapping --strength 100
@@ -112,6 +128,12 @@ spec:
         - name: mapping-standby
           image: comap:latest
           imagePullPolicy: IfNotPresent
+          livenessProbe:
+            exec: {command: [comap, status, --wait, "5", --expect, mapping-standby]}
+            initialDelaySeconds: 20
+            periodSeconds: 30
+            timeoutSeconds: 15
+            failureThreshold: 3
           command: ["sh", "-c"]
           args:
             - exec comap-mapping --config /etc/comap/config.yaml --name mapping-standby --strength 50
@@ -140,6 +162,12 @@ spec:
         - name: planner
           image: comap:latest
           imagePullPolicy: IfNotPresent
+          livenessProbe:
+            exec: {command: [comap, status, --wait, "5", --expect, planner]}
+            initialDelaySeconds: 20
+            periodSeconds: 30
+            timeoutSeconds: 15
+            failureThreshold: 3
           command: ["sh", "-c"]
           args:
             - exec comap-planner --config /etc/comap/config.yaml --planner "$COMAP_PLANNER" --seed "$COMAP_SEED"

@@ -214,7 +214,7 @@ struct DdsOptions {
   std::string profile;
 
   void add(CLI::App* app, const char* domain_help = "DDS domain id") {
-    app->add_option("--domain", domain, domain_help)->check(CLI::Range(0, 232));
+    app->add_option("--domain", domain, domain_help)->check(CLI::Range(0, 232))->envname("COMAP_DOMAIN");
     app->add_option("--profile", profile, "Fast DDS XML profile (default: " + comap::dds::default_profile_path() + ")");
   }
 };
@@ -499,7 +499,9 @@ std::string rejected_by_reason(const msg::ServiceHealth& h) {
   return reasons.empty() ? out : out + " (" + reasons + ")";
 }
 
-int run_status(const DdsOptions& o, double wait_s) {
+/// `expect`: services that must be live (a health probe): it stops listening
+/// once all are seen, and exits 1 naming those that were not.
+int run_status(const DdsOptions& o, double wait_s, const std::vector<std::string>& expect) {
   namespace t = comap::dds::topics;
   comap::dds::Participant participant(o.domain, "comap-status", o.profile);
   comap::dds::Reader<msg::ServiceHealthPubSubType> health(participant, t::kHealth, t::presence());
@@ -521,6 +523,9 @@ int run_status(const DdsOptions& o, double wait_s) {
     while (auto e = episodes.take()) episode = *e;
     while (auto tr = trainings.take()) training = *tr;
     robots.poll();
+    if (!expect.empty() &&
+        std::all_of(expect.begin(), expect.end(), [&](const std::string& name) { return services.count(name); }))
+      break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   std::printf("DDS domain %u\n", o.domain);
@@ -552,6 +557,14 @@ int run_status(const DdsOptions& o, double wait_s) {
                 training->round(), static_cast<unsigned long long>(training->decisions()), training->episode_return(),
                 training->coverage_pct(), workers.empty() ? " none" : workers.c_str(), training->lost_episodes(),
                 training->stale_batches(), training->refused_batches());
+  }
+  std::vector<std::string> missing;
+  for (const auto& name : expect)
+    if (!services.count(name)) missing.push_back("'" + name + "'");
+  if (!missing.empty()) {
+    std::fprintf(stderr, "comap status: no live service %s on DDS domain %u (listened %s s)\n",
+                 CLI::detail::join(missing, ", ").c_str(), o.domain, CLI::detail::to_string(wait_s).c_str());
+    return 1;
   }
   return services.empty() && !episode && !training ? 2 : 0;
 }
@@ -653,6 +666,9 @@ int main(int argc, char** argv) {
   status->add_option("--wait", status_wait, "seconds to listen")
       ->check(comap::dds::finite_number())
       ->check(CLI::Range(0.1, 600.0));
+  std::vector<std::string> status_expect;
+  status->add_option("--expect", status_expect,
+                     "a service that must be live (sim, planner, mapping, ...): exit 1 if it is not seen (a health probe)");
 
   std::vector<std::string> scenes, planners;
   std::string suite, out = "out/eval", local_planner = "fmm";
@@ -749,7 +765,7 @@ int main(int argc, char** argv) {
     }
     if (*add) return run_robot_add(robot_dds, add_id, add_near, add_pose, robot_timeout);
     if (*remove) return run_robot_remove(robot_dds, remove_id, robot_timeout);
-    if (*status) return run_status(status_dds, status_wait);
+    if (*status) return run_status(status_dds, status_wait, status_expect);
     if (*plot_cmd) return run_plot(plot_files, plot_out);
     if (*view_cmd) {
       view_options.domain = view_dds.domain;

@@ -80,6 +80,7 @@ class ServiceRun {
   void start(const std::string& name, const std::string& program, std::vector<std::string> args,
              std::vector<std::string> runner = {}, const std::string& bin_dir = COMAP_BIN_DIR) {
     args.insert(args.begin(), {"--domain", std::to_string(domain_), "--config", config_file_});
+    if (auto p = profiles_.find(name); p != profiles_.end()) args.insert(args.end(), {"--profile", p->second});
     if (std::find(args.begin(), args.end(), "--log-level") == args.end()) args.insert(args.end(), {"--log-level", "info"});
     std::string path = bin_dir + "/" + program;
     if (!runner.empty()) {
@@ -101,6 +102,9 @@ class ServiceRun {
     if (realtime_) sim_args.insert(sim_args.end(), {"--mode", "realtime", "--rate-hz", "20"});
     start("sim", "comap-sim", sim_args);
   }
+  /// The DDS profile the service `name` starts with (else the environment's
+  /// or the default).
+  void use_profile(const std::string& name, const std::string& profile) { profiles_[name] = profile; }
   cli::ChildProcess& child(const std::string& name) { return children_.at(name); }
   /// kill -9, as a crash would; the run goes on without it.
   void crash(const std::string& name) {
@@ -139,6 +143,7 @@ class ServiceRun {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<cli::Recorder> recorder_;
   std::map<std::string, cli::ChildProcess> children_;
+  std::map<std::string, std::string> profiles_;
 };
 
 Config config_with_seed(std::uint64_t seed) {
@@ -1145,6 +1150,208 @@ TEST(Services, ARandomFuzzerOverEveryTopicChangesNothing) {
       },
       20s));
   std::printf("fuzzer: %d samples; rejected by reason:\n%s", sent, seen.describe().c_str());
+}
+
+
+// ---- DDS Security: deploy/security/make-fleet-security's CA, identities,
+// signed governance and permissions, and a secure profile per identity.
+
+/// A fleet's security files, made in a folder of the test's own and removed
+/// with it.
+class FleetKeys {
+ public:
+  /// `base`: the profile the secure ones extend (empty: loopback.xml).
+  explicit FleetKeys(const std::string& name, const std::vector<std::string>& robots = {},
+                     const std::string& base = "")
+      : dir_(fs::temp_directory_path() / ("comap-keys-" + name + "-" + std::to_string(getpid()))) {
+    fs::remove_all(dir_);
+    std::string command = std::string(COMAP_SOURCE_DIR) + "/deploy/security/make-fleet-security " + dir_.string();
+    if (!base.empty()) command += " --profile " + base;
+    for (const auto& r : robots) command += " --robot " + r;
+    const std::string log = dir_.string() + ".log";
+    const int code = std::system((command + " > " + log + " 2>&1").c_str());
+    made_ = code == 0;
+    if (!made_) why_ = testing::read_text(log);
+    fs::remove(log);
+  }
+  ~FleetKeys() { fs::remove_all(dir_); }
+  bool made() const { return made_; }
+  const std::string& why_not() const { return why_; }
+  std::string profile(const std::string& identity) const { return (dir_ / identity / "profile.xml").string(); }
+  fs::path dir() const { return dir_; }
+
+ private:
+  fs::path dir_;
+  bool made_ = false;
+  std::string why_;
+};
+
+/// The three services of a run, each with its own identity.
+void use_service_identities(ServiceRun& run, const FleetKeys& keys) {
+  for (const char* service : {"sim", "mapping", "planner"}) run.use_profile(service, keys.profile(service));
+}
+
+// Every service authenticated, its reads and writes access controlled, its
+// data encrypted: the lockstep run still repeats the in-process episode.
+TEST(Security, ALockstepRunWithEveryServiceAuthenticatedRepeatsTheInProcessEpisode) {
+  const FleetKeys keys("lockstep");
+  ASSERT_TRUE(keys.made()) << keys.why_not();
+  ::setenv("COMAP_DDS_PROFILE", keys.profile("operator").c_str(), 1);  // this test's recorder
+  const std::uint64_t seed = 11;
+  const Config config = config_with_seed(seed);
+  {
+    ServiceRun run("secure-lockstep", config);
+    SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+    use_service_identities(run, keys);
+    run.start_all("gibson-small:1", seed, "coscan");
+    const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+    expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
+  }
+  ::unsetenv("COMAP_DDS_PROFILE");
+}
+
+// The run across two hosts (above), every participant with its identity on
+// secure profiles made from lan.xml: still the in-process episode, and the
+// frames crossed the link.
+TEST(Security, ALockstepRunAcrossTwoHostsWithEveryServiceAuthenticatedRepeatsTheInProcessEpisode) {
+  std::string why_not;
+  const auto hosts = testing::TwoHosts::create(why_not);
+  if (!hosts) GTEST_SKIP() << "cannot make two hosts here: " << why_not;
+  ASSERT_TRUE(hosts->enter(0)) << "cannot enter " << hosts->name(0);
+  const FleetKeys keys("across-hosts", {}, COMAP_LAN_PROFILE);
+  ASSERT_TRUE(keys.made()) << keys.why_not();
+  ::setenv("COMAP_DDS_PROFILE", keys.profile("operator").c_str(), 1);
+  const std::uint64_t seed = 11;
+  const Config config = config_with_seed(seed);
+  {
+    ServiceRun run("secure-across-hosts", config);
+    use_service_identities(run, keys);
+    std::vector<std::string> on_b = hosts->on(1);
+    on_b.insert(on_b.begin(), testing::TwoHosts::ip_program());
+    run.start("mapping", "comap-mapping", {}, on_b);
+    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, on_b);
+    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
+    const episode::EpisodeResult dds = final_result(run, "coscan", seed);
+    expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
+    EXPECT_GT(hosts->bytes_sent(0), 10'000'000U) << "the simulator's frames did not cross the link";
+  }
+  ::unsetenv("COMAP_DDS_PROFILE");
+}
+
+// A running secure fleet, the operator's identity as the control: it reads
+// the map and the simulator answers its spawn request. A participant with no
+// identity, and one whose identity a CA of another fleet signed, do the same
+// and get nothing: no map, no reply, no robot. A robot's identity may not
+// write poses or spawn requests, nor read the map: refused where it asks;
+// what robots are told (control/actions) it reads.
+TEST(Security, WithoutAnIdentityOfTheFleetNoMapIsReadNoRobotSpawnedAndARobotKeepsToItsGrants) {
+  const FleetKeys keys("fleet", {"r1"});
+  ASSERT_TRUE(keys.made()) << keys.why_not();
+  const FleetKeys other("other-fleet");
+  ASSERT_TRUE(other.made()) << other.why_not();
+  ::setenv("COMAP_DDS_PROFILE", keys.profile("operator").c_str(), 1);
+  {
+    const std::uint64_t seed = 4;
+    ServiceRun run("secure-fleet", config_with_seed(seed), true);
+    SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
+    use_service_identities(run, keys);
+    run.start_all("gibson-large:1", seed, "greedy", {"--max-steps", "5000"});
+    ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s)) << run.log("sim");
+
+    // Strangers: the same requests and reads as the operator's below.
+    auto watch = [&](dds::Participant& p, const std::string& robot) {
+      auto snapshots = std::make_unique<dds::Reader<msg::MapSnapshotPubSubType>>(p, t::kMapSnapshot, t::map_snapshot());
+      auto replies = std::make_unique<dds::Reader<msg::FleetReplyPubSubType>>(p, t::kFleetReply, t::stream());
+      auto spawn = std::make_unique<dds::Writer<msg::SpawnRequestPubSubType>>(p, t::kSpawn, t::stream());
+      msg::SpawnRequest add;
+      add.robot_id(robot);
+      add.near_robot_id("robot_0");
+      add.request_id("spawn-" + robot);
+      return std::make_tuple(std::move(snapshots), std::move(replies), std::move(spawn), add);
+    };
+    dds::Participant no_identity(run.domain(), "no-identity", std::string(COMAP_SOURCE_DIR) + "/deploy/profiles/loopback.xml");
+    dds::Participant foreign(run.domain(), "foreign-identity", other.profile("operator"));
+    auto stranger = watch(no_identity, "intruder");
+    auto foreigner = watch(foreign, "foreigner");
+    const auto deadline = Clock::now() + 5s;
+    while (Clock::now() < deadline) {  // requests sent again and again: none may get through
+      std::get<2>(stranger)->write(std::get<3>(stranger));
+      std::get<2>(foreigner)->write(std::get<3>(foreigner));
+      std::this_thread::sleep_for(250ms);
+    }
+
+    // The operator: its spawn answered, the map read.
+    msg::SpawnRequest add;
+    add.robot_id("scout");
+    add.near_robot_id("robot_0");
+    const auto joined = fleet_request<msg::SpawnRequestPubSubType>(run.participant(), t::kSpawn, add, "add-scout");
+    EXPECT_TRUE(joined.ok()) << joined.error();
+    dds::Reader<msg::MapSnapshotPubSubType> map(run.participant(), t::kMapSnapshot, t::map_snapshot());
+    EXPECT_TRUE(map.take(10s).has_value()) << "the operator read no map snapshot";
+
+    for (auto* who : {&stranger, &foreigner}) {
+      auto& [snapshots, replies, spawn, request] = *who;
+      SCOPED_TRACE(request.robot_id());
+      EXPECT_EQ(spawn->matched_readers(), 0);
+      EXPECT_EQ(snapshots->matched_writers(), 0);
+      EXPECT_FALSE(snapshots->take().has_value()) << "a map snapshot reached a participant without the fleet's identity";
+      EXPECT_FALSE(replies->take().has_value()) << "the simulator answered a participant without the fleet's identity";
+    }
+    // Nor did the simulator see their requests: it knows no such robots.
+    dds::Reader<msg::RobotInfoPubSubType> robots(run.participant(), t::kRobots, t::presence());
+    std::set<std::string> seen;
+    const auto until = Clock::now() + 2s;
+    while (Clock::now() < until)
+      if (auto r = robots.take(100ms)) seen.insert(r->robot_id());
+    EXPECT_TRUE(seen.count("scout")) << "the operator's robot is not in the fleet";
+    EXPECT_FALSE(seen.count("intruder"));
+    EXPECT_FALSE(seen.count("foreigner"));
+
+    // A robot's identity: refused what its permissions do not grant, by name.
+    dds::Participant robot(run.domain(), "comap-robot-r1", keys.profile("robot-r1"));
+    auto refused = [&](const std::function<void()>& make, const std::string& topic) {
+      try {
+        make();
+        ADD_FAILURE() << "robot-r1 was let onto " << topic;
+      } catch (const Exception& e) {
+        EXPECT_NE(std::string(e.what()).find("'" + topic + "'"), std::string::npos) << e.what();
+      }
+    };
+    refused([&] { dds::Writer<msg::RobotPosePubSubType> w(robot, t::kPose, t::poses(true)); }, t::kPose);
+    refused([&] { dds::Writer<msg::DepthFramePubSubType> w(robot, t::kDepth, t::sensors(true)); }, t::kDepth);
+    refused([&] { dds::Writer<msg::SpawnRequestPubSubType> w(robot, t::kSpawn, t::stream()); }, t::kSpawn);
+    refused([&] { dds::Reader<msg::MapSnapshotPubSubType> r(robot, t::kMapSnapshot, t::map_snapshot()); }, t::kMapSnapshot);
+    dds::Reader<msg::ActionCommandPubSubType> actions(robot, t::kActions, t::steps());
+    EXPECT_TRUE(actions.take(10s).has_value()) << "robot-r1 read no actions";
+  }
+  ::unsetenv("COMAP_DDS_PROFILE");
+}
+
+// An identity whose permissions are rewritten and signed by anyone but the
+// fleet's CA cannot join at all.
+TEST(Security, PermissionsNotSignedByTheFleetsCaAreRefusedWhereTheyAreLoaded) {
+  const FleetKeys keys("forged", {"r1"});
+  ASSERT_TRUE(keys.made()) << keys.why_not();
+  auto lease = lease_domain();
+  {  // as made, the identity joins
+    dds::Participant p(lease.domain(), "robot-r1", keys.profile("robot-r1"));
+  }
+  const fs::path robot = keys.dir() / "robot-r1";
+  std::string xml = testing::read_text(robot / "permissions.xml");
+  const std::string grant = "<topic>fleet/robots</topic>";
+  ASSERT_NE(xml.find(grant), std::string::npos);
+  xml.replace(xml.find(grant), grant.size(), grant + "<topic>state/pose</topic>");
+  std::ofstream(robot / "permissions.xml") << xml;
+  const std::string sign = "openssl smime -sign -text -in " + (robot / "permissions.xml").string() + " -out " +
+                           (robot / "permissions.p7s").string() + " -signer " + (robot / "cert.pem").string() +
+                           " -inkey " + (robot / "key.pem").string() + " 2>/dev/null";
+  ASSERT_EQ(std::system(sign.c_str()), 0);
+  try {
+    dds::Participant p(lease.domain(), "forger", keys.profile("robot-r1"));
+    ADD_FAILURE() << "a participant with forged permissions joined domain " << lease.domain();
+  } catch (const Exception& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot join DDS domain"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -7,6 +7,11 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <regex>
+#include <sstream>
 
 #include "comap/core/paths.hpp"
 
@@ -52,19 +57,61 @@ Participant::Prefix Participant::prefix_of(const fdds::SampleInfo& info) {
 
 bool Participant::has_left(const Prefix& prefix) const { return departures_->has_left(prefix); }
 
+namespace {
+
+/// Loads the profile file `path` into Fast DDS once per process and returns
+/// the name its participant profile has there. Fast DDS keeps the profiles of
+/// a process in one registry by name, where a second file's "comap" (and its
+/// transport ids) would be refused and the first file's used in its place:
+/// two participants of one process with different profiles (a test's
+/// stranger beside its fleet, two secure identities) would get the same. So
+/// each file's names get a suffix of their own before Fast DDS reads it, and
+/// none is the default.
+std::string load_profile(const std::string& path) {
+  static std::mutex mutex;
+  static std::map<std::string, std::string> loaded;  // canonical path -> profile name
+  static int attempts = 0;  // a file Fast DDS refused may have left some of its names behind
+  const std::string key = std::filesystem::weakly_canonical(path).string();
+  std::lock_guard lock(mutex);
+  if (auto it = loaded.find(key); it != loaded.end()) return it->second;
+
+  std::ifstream in(path);
+  std::stringstream text;
+  if (!(text << in.rdbuf())) throw Exception(ErrorCode::kIoError, "DDS profile '" + path + "': cannot read it");
+  const std::string suffix = "@" + std::to_string(attempts++);
+  const std::regex profile_name(std::string("profile_name\\s*=\\s*\"") + kParticipantProfile + "\"");
+  std::string xml = text.str();
+  if (!std::regex_search(xml, profile_name))
+    throw Exception(ErrorCode::kNotFound, "DDS profile '" + path + "': defines no participant profile named '" +
+                                              kParticipantProfile + "'");
+  xml = std::regex_replace(xml, profile_name, std::string("profile_name=\"") + kParticipantProfile + suffix + "\"");
+  // A default profile's settings are where Fast DDS starts every profile it
+  // reads later: a secure file's properties would pass to every profile
+  // loaded after it (a participant without security would be given the
+  // first one's identity). No file is made the default.
+  xml = std::regex_replace(xml, std::regex("is_default_profile\\s*=\\s*\"true\""), "is_default_profile=\"false\"");
+  xml = std::regex_replace(xml, std::regex("<transport_id>\\s*([^<\\s]+)\\s*</transport_id>"),
+                           "<transport_id>$1" + suffix + "</transport_id>");
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_string(xml.c_str(), xml.size()) !=
+      ReturnCode_t::RETCODE_OK)
+    throw Exception(ErrorCode::kParseError, "DDS profile '" + path + "': Fast DDS could not parse it");
+  return loaded[key] = kParticipantProfile + suffix;
+}
+
+}  // namespace
+
 Participant::Participant(std::uint32_t domain_id, const std::string& name, const std::string& profile_path)
     : domain_id_(domain_id), departures_(std::make_unique<Departures>()) {
   const std::string path = profile_path.empty() ? default_profile_path() : profile_path;
   if (!std::filesystem::is_regular_file(path))
     throw Exception(ErrorCode::kNotFound, "DDS profile '" + path + "': no such file");
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  if (factory->load_XML_profiles_file(path) != ReturnCode_t::RETCODE_OK)
-    throw Exception(ErrorCode::kParseError, "DDS profile '" + path + "': Fast DDS could not parse it");
+  const std::string profile = load_profile(path);
   if (domain_id > 232)  // the RTPS port formula overflows past 232
     throw Exception(ErrorCode::kInvalidArgument, "DDS domain id must be in [0, 232], got " + std::to_string(domain_id));
 
   fdds::DomainParticipantQos qos;
-  if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) != ReturnCode_t::RETCODE_OK)
+  if (factory->get_participant_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
     throw Exception(ErrorCode::kNotFound, "DDS profile '" + path + "': defines no participant profile named '" +
                                               kParticipantProfile + "'");
   qos.name(name);

@@ -136,7 +136,8 @@ class Writer final {
       : participant_(participant) {
     writer_ = participant.publisher()->create_datawriter(participant.topic<PubSub>(topic_name),
                                                          Participant::writer_qos(qos));
-    if (!writer_) throw Exception(ErrorCode::kInternal, "cannot create a writer on topic '" + topic_name + "'");
+    if (!writer_) throw Exception(ErrorCode::kInternal, "cannot create a writer on topic '" + topic_name +
+                                            "' (with DDS Security on: do this participant's permissions grant it?)");
   }
   ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
@@ -204,7 +205,8 @@ class Reader final {
       : participant_(participant) {
     reader_ = participant.subscriber()->create_datareader(participant.topic<PubSub>(topic_name),
                                                           Participant::reader_qos(qos), listener, listener_mask);
-    if (!reader_) throw Exception(ErrorCode::kInternal, "cannot create a reader on topic '" + topic_name + "'");
+    if (!reader_) throw Exception(ErrorCode::kInternal, "cannot create a reader on topic '" + topic_name +
+                                            "' (with DDS Security on: do this participant's permissions grant it?)");
   }
   ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
   Reader(const Reader&) = delete;
