@@ -352,6 +352,20 @@ TEST(Containers, TheKubernetesManifestsPlayedByPodmanRunTheFleetsEpisode) {
     Config expected = config_with_seed(seed);
     expected.episode.robots = 3;  // the manifest's comap-config
     expect_same_run(dds, in_process(expected, "gibson-small:1", "coscan"));
+
+    // The liveness probes (comap status --expect SERVICE): healthy while the
+    // services run; the same probe for a service that is not there fails.
+    // (Podman 4.3 names a Deployment's container DEPLOYMENT-pod-0-CONTAINER.)
+    for (const char* c : {"comap-sim-pod-0-sim", "comap-mapping-pod-0-mapping",
+                          "comap-mapping-standby-pod-0-mapping-standby", "comap-planner-pod-0-planner"}) {
+      const std::string probe = podman + " healthcheck run " + c + " > " + run.path("probe.log") + " 2>&1";
+      EXPECT_EQ(std::system(probe.c_str()), 0) << c << ": " << testing::read_text(run.path("probe.log"));
+    }
+    const std::string absent = podman + " exec comap-sim-pod-0-sim comap status --wait 2 --expect trainer > " +
+                               run.path("probe.log") + " 2>&1";
+    EXPECT_NE(std::system(absent.c_str()), 0);
+    EXPECT_NE(testing::read_text(run.path("probe.log")).find("no live service 'trainer'"), std::string::npos)
+        << testing::read_text(run.path("probe.log"));
   }
   ::unsetenv("COMAP_DDS_PROFILE");
 }
