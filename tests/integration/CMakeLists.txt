@@ -22,6 +22,9 @@ target_compile_definitions(services_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_D
   COMAP_CONTAINERS_CONF="${PROJECT_SOURCE_DIR}/deploy/podman/containers.conf"
   COMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(services_test comap-sim comap-mapping comap-planner comap-robot)
+if(TARGET comap-cyclone)  # the Interop test's client on Cyclone DDS (interop/cyclone)
+  add_dependencies(services_test comap-cyclone)
+endif()
 
 # The fleet roster and domain leases (comap::dds), in one process on the loopback.
 comap_add_test(roster_test
