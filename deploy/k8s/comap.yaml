@@ -29,6 +29,8 @@ data:
   COMAP_SEED: "11"
   COMAP_PLANNER: "coscan"
   COMAP_SIM_MODE: "lockstep"      # or realtime
+  # Where the pods' network has no multicast: deploy/k8s/discovery-server.yaml, and
+  # ROS_DISCOVERY_SERVER: "comap-discovery:11811"
 ---
 apiVersion: v1
 kind: ConfigMap
