@@ -94,6 +94,24 @@ class ContainerNetwork final {
   /// from 2 up, so a fixed one is best taken from the top: 200 and above).
   std::string address(int k) const { return prefix_ + "." + std::to_string(k); }
   static const char* image_bin() { return "/opt/comap/bin"; }
+
+  /// Held while a test plays Kubernetes manifests: podman names their pods,
+  /// ConfigMap volumes and claims after the manifest alone, so two tests
+  /// playing at once would take each other's (and `kube down` remove them).
+  class KubeLock {
+   public:
+    KubeLock() : fd_(::open("/tmp/comap-test-podman-kube.lock", O_CREAT | O_RDWR | O_CLOEXEC, 0644)) {
+      if (fd_ >= 0) ::flock(fd_, LOCK_EX);
+    }
+    ~KubeLock() {
+      if (fd_ >= 0) ::close(fd_);
+    }
+    KubeLock(const KubeLock&) = delete;
+    KubeLock& operator=(const KubeLock&) = delete;
+
+   private:
+    int fd_;
+  };
   static const char* podman() { return "/usr/bin/podman"; }
 
  private:

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <random>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "comap/core/rng.hpp"
@@ -27,6 +28,7 @@
 #include "comap/msg/mapPubSubTypes.h"
 #include "comap/msg/planPubSubTypes.h"
 #include "comap/msg/sensorPubSubTypes.h"
+#include "comap/msg/trainPubSubTypes.h"
 #include "../unit/sim/office_floor_plan.hpp"
 #include "recorder.hpp"
 #include "services.hpp"
@@ -328,6 +330,7 @@ TEST(Containers, TheKubernetesManifestsPlayedByPodmanRunTheFleetsEpisode) {
   std::string why_not;
   const auto net = testing::ContainerNetwork::create(why_not);
   if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
+  const testing::ContainerNetwork::KubeLock kube;  // before anything is played, released after it is down
   ::setenv("COMAP_DDS_PROFILE", net->host_profile().c_str(), 1);
   std::string manifest = testing::read_text(fs::path(COMAP_SOURCE_DIR) / "deploy" / "k8s" / "comap.yaml");
   for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{
@@ -381,6 +384,7 @@ TEST(Containers, TheKubernetesManifestsRunTheFleetThroughTheDiscoveryServersPod)
   std::string why_not;
   const auto net = testing::ContainerNetwork::create(why_not);
   if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
+  const testing::ContainerNetwork::KubeLock kube;  // before anything is played, released after it is down
   const std::string server = net->address(200) + ":11811";
   ::setenv("COMAP_DDS_PROFILE", net->host_profile().c_str(), 1);
   ::setenv("ROS_DISCOVERY_SERVER", server.c_str(), 1);
@@ -421,6 +425,115 @@ TEST(Containers, TheKubernetesManifestsRunTheFleetThroughTheDiscoveryServersPod)
   }
   ::unsetenv("ROS_DISCOVERY_SERVER");
   ::unsetenv("COMAP_DDS_PROFILE");
+}
+
+/// A tiny training run's config: 3 updates of 3 short episodes on two small
+/// scenes (as the training service's tests).
+const char* const kTinyTrainingYaml =
+    "seed: 5\ntraining:\n  scenes: \"gibson-small:1,gibson-small:2\"\n  environments: 3\n  max_steps: 50\n"
+    "  epochs: 1\n  minibatches: 2\n  torch_threads: 1\n  updates: 3\n  checkpoint_every: 1\n";
+
+/// Follows train/status until the run is done (at most `limit`); the last
+/// status seen, and the most workers any status listed.
+std::pair<std::optional<msg::TrainingStatus>, std::size_t> follow_training(dds::Reader<msg::TrainingStatusPubSubType>& r,
+                                                                         std::chrono::seconds limit) {
+  std::optional<msg::TrainingStatus> last;
+  std::size_t most_workers = 0;
+  for (const auto until = Clock::now() + limit; Clock::now() < until && !(last && last->state() == "done");)
+    if (auto s = r.take(100ms)) {
+      most_workers = std::max(most_workers, s->workers().size());
+      last = *s;
+    }
+  return {last, most_workers};
+}
+
+/// The files of a finished run in the podman volume `volume`, under `run`.
+void expect_run_on_volume(const std::string& volume, const std::string& run, const fs::path& scratch) {
+  const std::string inspect = std::string(testing::ContainerNetwork::podman()) + " volume inspect --format '{{.Mountpoint}}' " +
+                              volume + " > " + (scratch / "volume.txt").string();
+  ASSERT_EQ(std::system(inspect.c_str()), 0);
+  std::string mount = testing::read_text(scratch / "volume.txt");
+  mount.erase(mount.find_last_not_of(" \n") + 1);
+  for (const char* file : {"model.pt", "checkpoint.pt", "log.csv"})
+    EXPECT_TRUE(fs::exists(fs::path(mount) / run / file)) << file << " is not on the volume " << volume << " (" << mount << ")";
+}
+
+// deploy/k8s/training.yaml played by podman with a tiny run in its
+// ConfigMap (3 updates of 3 short episodes on two small scenes): the
+// learner's pod and a worker's pod train it to its end over DDS, as this
+// test follows on train/status from the host, and the run's directory is on
+// the volume: its model, checkpoint and learning log.
+TEST(Containers, TheTrainingManifestRunsALearnerAndAWorkerToTheRunsEnd) {
+  std::string why_not;
+  const auto net = testing::ContainerNetwork::create(why_not);
+  if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
+  const testing::ContainerNetwork::KubeLock kube;  // before anything is played, released after it is down
+  const auto lease = lease_domain();
+  std::string manifest = testing::read_text(fs::path(COMAP_SOURCE_DIR) / "deploy" / "k8s" / "training.yaml");
+  const std::string domain_line = "COMAP_DOMAIN: \"7\"", config_lines = "    training:\n      updates: 1000\n";
+  ASSERT_NE(manifest.find(domain_line), std::string::npos) << "the manifest's domain";
+  ASSERT_NE(manifest.find(config_lines), std::string::npos) << "the manifest's config";
+  manifest.replace(manifest.find(domain_line), domain_line.size(),
+                   "COMAP_DOMAIN: \"" + std::to_string(lease.domain()) + "\"");
+  std::string tiny;  // the tiny run's config, indented into the ConfigMap's block
+  std::istringstream lines(kTinyTrainingYaml);
+  for (std::string line; std::getline(lines, line);) tiny += "    " + line + "\n";
+  manifest.replace(manifest.find(config_lines), config_lines.size(), tiny);
+  const fs::path dir = fs::temp_directory_path() / ("comap-kube-training-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string played = (dir / "training.yaml").string();
+  std::ofstream(played) << manifest;
+  const std::string podman = testing::ContainerNetwork::podman();
+  const RunAtExit down{podman + " kube down " + played + " >/dev/null 2>&1; " + podman +
+                       " volume rm -f comap-training-config comap-training-runs >/dev/null 2>&1; rm -rf " +
+                       dir.string()};
+  dds::Participant participant(lease.domain(), "services_test", net->host_profile());
+  dds::Reader<msg::TrainingStatusPubSubType> status(participant, t::kTrainingStatus, t::training_round());
+  const std::string play = podman + " kube play --network " + net->name() + " " + played + " > " +
+                           (dir / "play.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(play.c_str()), 0) << testing::read_text(dir / "play.log");
+  const auto [last, most_workers] = follow_training(status, 300s);
+  ASSERT_TRUE(last.has_value()) << "no train/status from the learner's pod";
+  EXPECT_EQ(last->state(), "done");
+  EXPECT_EQ(last->update(), 3U);
+  EXPECT_EQ(last->updates(), 3U);
+  EXPECT_GE(most_workers, 1U);
+  EXPECT_EQ(last->run(), "/var/lib/comap/runs/neural");
+  expect_run_on_volume("comap-training-runs", "neural", dir);
+}
+
+// deploy/compose.training.yaml brought up by podman-compose with the tiny
+// run's config: the learner and two workers train it to its end over DDS,
+// and the run is on the project's volume.
+TEST(Containers, TheTrainingComposeFileRunsALearnerAndTwoWorkersToTheRunsEnd) {
+  std::string why_not;
+  const auto net = testing::ContainerNetwork::create(why_not);
+  if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
+  const std::string compose = "/usr/bin/podman-compose";
+  if (!fs::exists(compose)) GTEST_SKIP() << "no " << compose << " (./dev installs podman-compose)";
+  const auto lease = lease_domain();
+  const fs::path dir = fs::temp_directory_path() / ("comap-compose-training-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "config.yaml") << kTinyTrainingYaml;
+  const std::string volume = net->name() + "-runs";
+  const std::string file = std::string(COMAP_SOURCE_DIR) + "/deploy/compose.training.yaml";
+  const std::string project = net->name() + "-training";
+  const std::string env = "COMAP_NETWORK=" + net->name() + " COMAP_DOMAIN=" + std::to_string(lease.domain()) +
+                          " COMAP_TRAINING_CONFIG=" + (dir / "config.yaml").string() + " COMAP_TRAINING_VOLUME=" + volume;
+  const RunAtExit down{env + " " + compose + " -f " + file + " -p " + project + " down >/dev/null 2>&1; " +
+                       testing::ContainerNetwork::podman() + " volume rm -f " + volume + " >/dev/null 2>&1; rm -rf " +
+                       dir.string()};
+  dds::Participant participant(lease.domain(), "services_test", net->host_profile());
+  dds::Reader<msg::TrainingStatusPubSubType> status(participant, t::kTrainingStatus, t::training_round());
+  const std::string up = env + " " + compose + " -f " + file + " -p " + project + " up -d > " +
+                         (dir / "up.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(up.c_str()), 0) << testing::read_text(dir / "up.log");
+  const auto [last, most_workers] = follow_training(status, 300s);
+  ASSERT_TRUE(last.has_value()) << "no train/status from the learner's container";
+  EXPECT_EQ(last->state(), "done");
+  EXPECT_EQ(last->update(), 3U);
+  EXPECT_EQ(most_workers, 2U);
+  expect_run_on_volume(volume, "neural", dir);
 }
 
 // deploy/compose.yaml brought up by podman-compose on the test's network
