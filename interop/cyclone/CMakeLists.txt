@@ -11,7 +11,7 @@ endif()
 set(idl_root "${PROJECT_SOURCE_DIR}/idl")
 idlc_generate(TARGET comap_cyclone_idl
   FILES "${idl_root}/comap/msg/common.idl" "${idl_root}/comap/msg/fleet.idl"
-        "${idl_root}/comap/msg/health.idl" "${idl_root}/comap/msg/sim.idl"
+        "${idl_root}/comap/msg/health.idl" "${idl_root}/comap/msg/map.idl" "${idl_root}/comap/msg/sim.idl"
   BASE_DIR "${idl_root}"
   INCLUDES "${idl_root}")
 # The generated C compiled on its own, without comap's warning flags.

@@ -3,10 +3,16 @@
 //
 // It is what a robot stack on another vendor (ROS 2 on Cyclone, say) does to
 // work with comap: it joins the fleet's domain, follows the services' health
-// (services/health) and the episode (sim/episode), and may ask the simulator
-// for a robot (fleet/spawn) and wait for its answer (fleet/reply). Nothing of
-// Fast DDS is linked here: what it reads and writes crosses the wire between
-// two implementations of DDS-RTPS.
+// (services/health), the robots (fleet/robots), the map (map/snapshot) and
+// the episode (sim/episode), and may ask the simulator for a robot
+// (fleet/spawn) and wait for its answer (fleet/reply). Nothing of Fast DDS is
+// linked here: what it reads and writes crosses the wire between two
+// implementations of DDS-RTPS.
+//
+// The map is written with exclusive ownership (the strongest live mapping
+// service's samples win): a reader must ask for exclusive ownership too, or
+// it matches no writer and silently gets no map. --map-ownership shared
+// shows that.
 //
 // On the loopback by default, as comap's default profile (loopback.xml):
 // unicast discovery on 127.0.0.1, no multicast. $CYCLONEDDS_URI, where set,
@@ -26,6 +32,7 @@
 #include "comap/core/version.hpp"
 #include "comap/msg/fleet.h"
 #include "comap/msg/health.h"
+#include "comap/msg/map.h"
 #include "comap/msg/sim.h"
 
 namespace {
@@ -53,19 +60,21 @@ dds_entity_t checked(dds_entity_t rc, const char* what) {
 }
 
 /// The QoS of comap's topics (services/dds/include/comap/dds/topics.hpp):
-/// reliable; transient local where late joiners get the state.
-dds_qos_t* qos(bool transient_local, int depth) {
+/// reliable; transient local where late joiners get the state; exclusive
+/// ownership where the writer's is (the map).
+dds_qos_t* qos(bool transient_local, int depth, bool exclusive) {
   dds_qos_t* q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_durability(q, transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
+  if (exclusive) dds_qset_ownership(q, DDS_OWNERSHIP_EXCLUSIVE);
   return q;
 }
 
 dds_entity_t endpoint(dds_entity_t participant, const dds_topic_descriptor_t* type, const char* name, bool writer,
-                      bool transient_local, int depth) {
+                      bool transient_local, int depth, bool exclusive = false) {
   const dds_entity_t topic = checked(dds_create_topic(participant, type, name, nullptr, nullptr), name);
-  dds_qos_t* q = qos(transient_local, depth);
+  dds_qos_t* q = qos(transient_local, depth, exclusive);
   const dds_entity_t e = writer ? dds_create_writer(participant, topic, q, nullptr)
                                 : dds_create_reader(participant, topic, q, nullptr);
   dds_delete_qos(q);
@@ -103,13 +112,16 @@ int matched_writers(dds_entity_t reader) {
 int main(int argc, char** argv) {
   CLI::App app{"A client of a comap fleet on Cyclone DDS: follows the services and the episode, and may add a robot"};
   std::uint32_t domain = 0;
-  std::string spawn, near;
+  std::string spawn, near, map_ownership = "exclusive";
   double wait_s = 30;
   bool until_done = false;
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->envname("COMAP_DOMAIN");
   app.add_option("--spawn", spawn, "ask the simulator for a robot with this id, and wait for its answer");
   app.add_option("--near", near, "the robot the spawned one starts beside");
   app.add_flag("--until-done", until_done, "wait for the episode to end");
+  app.add_option("--map-ownership", map_ownership,
+                 "the map reader's ownership: exclusive (as its writers') or shared (which matches none)")
+      ->check(CLI::IsMember({"exclusive", "shared"}));
   app.add_option("--wait", wait_s, "seconds to wait for all of it")->check(CLI::Range(0.1, 3600.0));
   app.set_version_flag("--version", comap::version_line("comap-cyclone"));
   CLI11_PARSE(app, argc, argv);
@@ -120,11 +132,16 @@ int main(int argc, char** argv) {
 
   const dds_entity_t health = endpoint(participant, &comap_msg_ServiceHealth_desc, "services/health", false, true, 1);
   const dds_entity_t episodes = endpoint(participant, &comap_msg_EpisodeStatus_desc, "sim/episode", false, true, 64);
+  const dds_entity_t robots = endpoint(participant, &comap_msg_RobotInfo_desc, "fleet/robots", false, true, 1);
+  const dds_entity_t maps = endpoint(participant, &comap_msg_MapSnapshot_desc, "map/snapshot", false, true, 1,
+                                     map_ownership == "exclusive");
   const dds_entity_t requests = endpoint(participant, &comap_msg_SpawnRequest_desc, "fleet/spawn", true, false, 64);
   const dds_entity_t replies = endpoint(participant, &comap_msg_FleetReply_desc, "fleet/reply", false, false, 64);
 
   const std::string request_id = "cyclone-" + std::to_string(getpid());
   std::map<std::string, std::string> services;  // name -> state
+  std::map<std::string, std::string> fleet;     // robot id -> source
+  std::optional<std::uint32_t> map_version;     // of the snapshot last printed
   bool asked = false, answered = spawn.empty(), done = false;
   int code = 1;
   std::optional<std::uint32_t> last_step;  // of the status last printed
@@ -134,6 +151,15 @@ int main(int argc, char** argv) {
       auto& state = services[h.service];
       if (state != h.state) std::printf("service %s (%s): %s\n", h.service, h.kind, h.state);
       state = h.state;
+    });
+    take_all<comap_msg_RobotInfo>(robots, [&](const comap_msg_RobotInfo& r) {
+      if (fleet.emplace(r.robot_id, r.source).second) std::printf("robot %s (%s)\n", r.robot_id, r.source);
+    });
+    take_all<comap_msg_MapSnapshot>(maps, [&](const comap_msg_MapSnapshot& m) {
+      if (map_version && m.version < *map_version + 100) return;  // the first, then one every 100 versions
+      map_version = m.version;
+      std::printf("map snapshot: version %u at step %u, %u x %u cells of %.3f m, %u bytes (%s)\n", m.version, m.step,
+                  m.frame.width, m.frame.height, m.frame.resolution, m.data._length, m.encoding);
     });
     take_all<comap_msg_EpisodeStatus>(episodes, [&](const comap_msg_EpisodeStatus& e) {
       // The first status, one every 100 steps, and the last.
@@ -167,6 +193,7 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  if (!map_version) std::printf("no map snapshot\n");
   if (code == 1)
     std::fprintf(stderr, "comap-cyclone: gave up after %g s (%zu services seen%s%s)\n", wait_s, services.size(),
                  !answered ? ", no answer to the spawn request" : "", until_done && !done ? ", episode not done" : "");

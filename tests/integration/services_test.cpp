@@ -1537,35 +1537,49 @@ TEST(Security, PermissionsNotSignedByTheFleetsCaAreRefusedWhereTheyAreLoaded) {
 
 // A client on Eclipse Cyclone DDS (interop/cyclone: idlc's types from the
 // same IDL, no Fast DDS linked) beside the Fast DDS services of a real-time
-// run: it sees the three services, follows the episode to its end with the
-// coverage this test's Fast DDS recorder reads, and asks for a robot, which
-// the simulator adds.
-TEST(Interop, ACycloneDdsClientFollowsTheEpisodeAndAddsARobot) {
+// run: it sees the three services and the robots, reads the map, follows the
+// episode to its end with the coverage this test's Fast DDS recorder reads,
+// and asks for a robot, which the simulator adds. A second client whose map
+// reader keeps the default shared ownership follows the same episode and
+// gets no map: the map's writers are exclusive.
+TEST(Interop, ACycloneDdsClientReadsTheFleetAndTheMapAndAddsARobot) {
   const std::string client = std::string(COMAP_BIN_DIR) + "/comap-cyclone";
   if (!fs::exists(client)) GTEST_SKIP() << "no " << client << ": built where Cyclone DDS is (./dev installs cyclonedds-dev)";
   const std::uint64_t seed = 4;
   ServiceRun run("cyclone", config_with_seed(seed), true);
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
   run.start_all("gibson-large:1", seed, "greedy", {"--max-steps", "300"});
-  const std::string log = run.path("cyclone.log");
+  const std::string domain = std::to_string(run.domain());
   cli::ChildProcess cyclone("comap-cyclone", client,
-                            {"--domain", std::to_string(run.domain()), "--spawn", "cyclone-scout", "--near", "robot_0",
-                             "--until-done", "--wait", "120"},
-                            log);
+                            {"--domain", domain, "--spawn", "cyclone-scout", "--near", "robot_0", "--until-done",
+                             "--wait", "120"},
+                            run.path("cyclone.log"));
+  cli::ChildProcess shared("comap-cyclone shared", client,
+                           {"--domain", domain, "--map-ownership", "shared", "--until-done", "--wait", "120"},
+                           run.path("cyclone-shared.log"));
   const episode::EpisodeResult r = final_result(run, "greedy", seed);
-  for (const auto until = Clock::now() + 30s; cyclone.running() && Clock::now() < until;) std::this_thread::sleep_for(50ms);
-  const std::string said = testing::read_text(log);
+  for (const auto until = Clock::now() + 30s; (cyclone.running() || shared.running()) && Clock::now() < until;)
+    std::this_thread::sleep_for(50ms);
+  const std::string said = run.log("cyclone"), said_shared = run.log("cyclone-shared");
   ASSERT_FALSE(cyclone.running()) << said;
+  ASSERT_FALSE(shared.running()) << said_shared;
   EXPECT_EQ(cyclone.exit_code(), 0) << said;
   EXPECT_NE(said.find("robot 'cyclone-scout' added"), std::string::npos) << said;
-  for (const char* service : {"service sim (sim)", "service mapping (mapping)", "service planner (planner)"})
-    EXPECT_NE(said.find(service), std::string::npos) << service << " not seen:\n" << said;
+  for (const char* line : {"service sim (sim)", "service mapping (mapping)", "service planner (planner)",
+                           "robot robot_0 (sim)", "robot robot_2 (sim)", "robot cyclone-scout (sim)",
+                           "map snapshot: version ", "480 x 480 cells of 0.100 m"})
+    EXPECT_NE(said.find(line), std::string::npos) << "'" << line << "' not in:\n" << said;
   char last[160];
   std::snprintf(last, sizeof last, "step %d of 300, coverage %.3f %%, done: horizon", r.steps, r.coverage_pct);
   EXPECT_NE(said.find(last), std::string::npos) << "expected '" << last << "' in:\n" << said;
   EXPECT_TRUE(std::any_of(r.robot_records.begin(), r.robot_records.end(),
                           [](const auto& rec) { return rec.id.str() == "cyclone-scout"; }))
       << "the recorder saw no robot 'cyclone-scout'";
+
+  EXPECT_EQ(shared.exit_code(), 0) << said_shared;
+  EXPECT_NE(said_shared.find(last), std::string::npos) << said_shared;
+  EXPECT_EQ(said_shared.find("map snapshot: version"), std::string::npos) << said_shared;
+  EXPECT_NE(said_shared.find("no map snapshot"), std::string::npos) << said_shared;
 }
 
 }  // namespace
