@@ -33,6 +33,12 @@ class Recorder final {
   /// Whether a planner status came in: from then on the planner it came from
   /// is the one followed.
   bool heard_planner() const { return planner_status_.has_value(); }
+  /// Whether the planner's status has come up to the episode's last step: it
+  /// may arrive after the simulator's end (from another host, or repaired
+  /// after a lost packet), and the result's plan counts come from it.
+  bool planner_caught_up() const {
+    return status_ && planner_status_ && planner_status_->step() >= status_->step();
+  }
 
   /// The result so far (final once done()). `planner` and `seed` are for the record.
   episode::EpisodeResult result(const std::string& planner, std::uint64_t seed) const;

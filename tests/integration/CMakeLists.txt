@@ -14,14 +14,14 @@ add_dependencies(idl_loopback_test idl_smoke_writer)
 # watched through the same recorder `comap demo` uses.
 comap_add_test(services_test
   SOURCES services_test.cpp ${PROJECT_SOURCE_DIR}/services/cli/recorder.cpp ${PROJECT_SOURCE_DIR}/services/cli/services.cpp
-  DEPS comap::episode comap::dds
+  DEPS comap::episode comap::dds comap::plot
   LABELS integration)
 target_include_directories(services_test PRIVATE ${PROJECT_SOURCE_DIR}/services/cli)
 target_compile_definitions(services_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   COMAP_LAN_PROFILE="${PROJECT_SOURCE_DIR}/deploy/profiles/lan.xml"
   COMAP_CONTAINERS_CONF="${PROJECT_SOURCE_DIR}/deploy/podman/containers.conf"
   COMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(services_test comap-sim comap-mapping comap-planner comap-robot)
+add_dependencies(services_test comap-sim comap-mapping comap-planner comap-robot comap-trainer comap-rollout)
 if(TARGET comap-cyclone)  # the Interop test's client on Cyclone DDS (interop/cyclone)
   add_dependencies(services_test comap-cyclone)
 endif()

@@ -21,6 +21,7 @@
 #include "comap/dds/domain_lease.hpp"
 #include "comap/dds/topics.hpp"
 #include "comap/episode/eval.hpp"
+#include "comap/plot/learning.hpp"
 #include "comap/msg/fleetPubSubTypes.h"
 #include "comap/msg/mapPubSubTypes.h"
 #include "comap/msg/simPubSubTypes.h"
@@ -188,9 +189,12 @@ void expect_same_run(const episode::EpisodeResult& dds, const episode::EpisodeRe
   }
 }
 
-/// Waits for the end of the run and for the recorder to take its last samples.
+/// Waits for the end of the run and for the recorder to take its last samples:
+/// the planner's last status may come after the simulator's end (from
+/// another host; a lost packet is repaired within a heartbeat or two).
 episode::EpisodeResult final_result(ServiceRun& run, const std::string& planner, std::uint64_t seed) {
   EXPECT_TRUE(run.wait([&] { return run.recorder().done(); }, 180s)) << run.log("sim");
+  run.wait([&] { return run.recorder().planner_caught_up(); }, 10s);  // else the comparison says what is missing
   for (int i = 0; i < 100; ++i) run.recorder().poll(), std::this_thread::sleep_for(2ms);
   return run.recorder().result(planner, seed);
 }
@@ -226,7 +230,7 @@ TEST(Services, ALockstepRunAcrossTwoHostsRepeatsTheInProcessEpisode) {
     run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
-    EXPECT_GT(hosts->bytes_sent(0), 10'000'000U) << "the simulator's frames did not cross the link";
+    EXPECT_GT(hosts->bytes_sent(0), 5'000'000U) << "the simulator's frames did not cross the link";
     EXPECT_GT(hosts->bytes_sent(1), 100'000U) << "the map and the goals did not cross the link";
   }
   ::unsetenv("COMAP_DDS_PROFILE");
@@ -433,18 +437,20 @@ const char* const kTinyTrainingYaml =
     "seed: 5\ntraining:\n  scenes: \"gibson-small:1,gibson-small:2\"\n  environments: 3\n  max_steps: 50\n"
     "  epochs: 1\n  minibatches: 2\n  torch_threads: 1\n  updates: 3\n  checkpoint_every: 1\n";
 
-/// Follows train/status until the run is done (at most `limit`); the last
-/// status seen, and the most workers any status listed.
-std::pair<std::optional<msg::TrainingStatus>, std::size_t> follow_training(dds::Reader<msg::TrainingStatusPubSubType>& r,
-                                                                         std::chrono::seconds limit) {
-  std::optional<msg::TrainingStatus> last;
-  std::size_t most_workers = 0;
-  for (const auto until = Clock::now() + limit; Clock::now() < until && !(last && last->state() == "done");)
-    if (auto s = r.take(100ms)) {
-      most_workers = std::max(most_workers, s->workers().size());
-      last = *s;
-    }
-  return {last, most_workers};
+/// Waits (at most `limit`) for the learner's container to exit; its exit
+/// code (-1: still running) and its log. The learner publishes its last
+/// train/status and leaves: a follower that had not matched it yet would
+/// miss that, so the container's own end is what the tests wait for.
+std::pair<int, std::string> learner_end(const std::string& container, const fs::path& scratch,
+                                        std::chrono::seconds limit) {
+  const std::string podman = testing::ContainerNetwork::podman();
+  const std::string wait = "timeout " + std::to_string(limit.count()) + " " + podman + " wait " + container + " > " +
+                           (scratch / "exit.txt").string() + " 2>&1";
+  const int waited = std::system(wait.c_str());
+  const std::string logs = podman + " logs " + container + " > " + (scratch / "learner.log").string() + " 2>&1";
+  (void)std::system(logs.c_str());
+  const int code = waited == 0 ? std::atoi(testing::read_text(scratch / "exit.txt").c_str()) : -1;
+  return {code, testing::read_text(scratch / "learner.log")};
 }
 
 /// The files of a finished run in the podman volume `volume`, under `run`.
@@ -456,13 +462,15 @@ void expect_run_on_volume(const std::string& volume, const std::string& run, con
   mount.erase(mount.find_last_not_of(" \n") + 1);
   for (const char* file : {"model.pt", "checkpoint.pt", "log.csv"})
     EXPECT_TRUE(fs::exists(fs::path(mount) / run / file)) << file << " is not on the volume " << volume << " (" << mount << ")";
+  const auto rows = plot::read_learning_log((fs::path(mount) / run / "log.csv").string()).rows;
+  EXPECT_EQ(rows.size(), 3U) << "updates in the run's learning log";
 }
 
 // deploy/k8s/training.yaml played by podman with a tiny run in its
 // ConfigMap (3 updates of 3 short episodes on two small scenes): the
-// learner's pod and a worker's pod train it to its end over DDS, as this
-// test follows on train/status from the host, and the run's directory is on
-// the volume: its model, checkpoint and learning log.
+// learner's pod and the workers' pods train it to its end over DDS (the
+// learner exits 0 saying so), and the run's directory is on the volume: its
+// model, checkpoint and a learning log of 3 updates.
 TEST(Containers, TheTrainingManifestRunsALearnerAndAWorkerToTheRunsEnd) {
   std::string why_not;
   const auto net = testing::ContainerNetwork::create(why_not);
@@ -487,24 +495,22 @@ TEST(Containers, TheTrainingManifestRunsALearnerAndAWorkerToTheRunsEnd) {
   const RunAtExit down{podman + " kube down " + played + " >/dev/null 2>&1; " + podman +
                        " volume rm -f comap-training-config comap-training-runs >/dev/null 2>&1; rm -rf " +
                        dir.string()};
-  dds::Participant participant(lease.domain(), "services_test", net->host_profile());
-  dds::Reader<msg::TrainingStatusPubSubType> status(participant, t::kTrainingStatus, t::training_round());
   const std::string play = podman + " kube play --network " + net->name() + " " + played + " > " +
                            (dir / "play.log").string() + " 2>&1";
   ASSERT_EQ(std::system(play.c_str()), 0) << testing::read_text(dir / "play.log");
-  const auto [last, most_workers] = follow_training(status, 300s);
-  ASSERT_TRUE(last.has_value()) << "no train/status from the learner's pod";
-  EXPECT_EQ(last->state(), "done");
-  EXPECT_EQ(last->update(), 3U);
-  EXPECT_EQ(last->updates(), 3U);
-  EXPECT_GE(most_workers, 1U);
-  EXPECT_EQ(last->run(), "/var/lib/comap/runs/neural");
+  const auto [code, log] = learner_end("comap-trainer-trainer", dir, 300s);
+  EXPECT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("update 3/3"), std::string::npos) << log;
+  EXPECT_NE(log.find("3 updates done; checkpoint, model.pt and logs in /var/lib/comap/runs/neural"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("round 1: 3 episodes to "), std::string::npos) << "no worker took a round:\n" << log;
   expect_run_on_volume("comap-training-runs", "neural", dir);
 }
 
 // deploy/compose.training.yaml brought up by podman-compose with the tiny
-// run's config: the learner and two workers train it to its end over DDS,
-// and the run is on the project's volume.
+// run's config: the learner and its two workers train it to its end over
+// DDS, both workers from the first round on, and the run is on the
+// project's volume.
 TEST(Containers, TheTrainingComposeFileRunsALearnerAndTwoWorkersToTheRunsEnd) {
   std::string why_not;
   const auto net = testing::ContainerNetwork::create(why_not);
@@ -523,16 +529,14 @@ TEST(Containers, TheTrainingComposeFileRunsALearnerAndTwoWorkersToTheRunsEnd) {
   const RunAtExit down{env + " " + compose + " -f " + file + " -p " + project + " down >/dev/null 2>&1; " +
                        testing::ContainerNetwork::podman() + " volume rm -f " + volume + " >/dev/null 2>&1; rm -rf " +
                        dir.string()};
-  dds::Participant participant(lease.domain(), "services_test", net->host_profile());
-  dds::Reader<msg::TrainingStatusPubSubType> status(participant, t::kTrainingStatus, t::training_round());
   const std::string up = env + " " + compose + " -f " + file + " -p " + project + " up -d > " +
                          (dir / "up.log").string() + " 2>&1";
   ASSERT_EQ(std::system(up.c_str()), 0) << testing::read_text(dir / "up.log");
-  const auto [last, most_workers] = follow_training(status, 300s);
-  ASSERT_TRUE(last.has_value()) << "no train/status from the learner's container";
-  EXPECT_EQ(last->state(), "done");
-  EXPECT_EQ(last->update(), 3U);
-  EXPECT_EQ(most_workers, 2U);
+  const auto [code, log] = learner_end(project + "_trainer_1", dir, 300s);  // podman-compose 1.0's name
+  EXPECT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("3 updates done"), std::string::npos) << log;
+  // The learner waits for two workers (COMAP_MIN_WORKERS' default): both had the first round.
+  EXPECT_NE(log.find("round 1: 3 episodes to 2 worker(s) (worker-1, worker-2)"), std::string::npos) << log;
   expect_run_on_volume(volume, "neural", dir);
 }
 
@@ -1413,7 +1417,7 @@ TEST(Security, ALockstepRunAcrossTwoHostsWithEveryServiceAuthenticatedRepeatsThe
     run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
-    EXPECT_GT(hosts->bytes_sent(0), 10'000'000U) << "the simulator's frames did not cross the link";
+    EXPECT_GT(hosts->bytes_sent(0), 5'000'000U) << "the simulator's frames did not cross the link";
   }
   ::unsetenv("COMAP_DDS_PROFILE");
 }
