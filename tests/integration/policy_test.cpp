@@ -178,15 +178,21 @@ TEST_F(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProce
 // A planner that starts after the policy was published gets it (transient
 // local) without a new publication: its plan/status names the version. Until
 // discovery has delivered it, the planner plans with its model file: in runs
-// here it planned with the policy from cycle 0, 1 or 4.
+// here it planned with the policy from cycle 0, 1 or 4, and once, under the
+// whole suite's load, only from cycle 6, when gibson-small:2's lockstep
+// episode had already ended (99 steps in 0.44 s). So the episode is a long
+// one, stopped as soon as the policy is in use.
 TEST_F(PolicyPush, APlannerStartedLaterGetsTheCurrentPolicy) {
   ASSERT_TRUE(policy_->write(update(5, read_bytes(dir_ / "other.pt"), "policy_test, published before the planner started")));
-  cli::ChildProcess fleet = up("gibson-small:2", 120);
+  cli::ChildProcess fleet = up("gibson-large:1", 2000);
   std::optional<msg::PlannerStatus> first_with_it;
+  bool ended = false;  // the planner's episode, without the policy
   const auto deadline = Clock::now() + 120s;
-  while (!first_with_it && Clock::now() < deadline && fleet.running()) {
-    while (auto s = statuses_->take())
+  while (!first_with_it && !ended && Clock::now() < deadline && fleet.running()) {
+    while (auto s = statuses_->take()) {
       if (s->policy_version() == 5 && !first_with_it) first_with_it = *s;
+      ended = ended || s->done();
+    }
     std::this_thread::sleep_for(2ms);
   }
   fleet.stop(10000ms);
