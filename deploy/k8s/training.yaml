@@ -62,6 +62,12 @@ spec:
           fi
       envFrom:
         - configMapRef: {name: comap-training}
+      livenessProbe:        # the learner's health instance on services/health
+        exec: {command: [comap, status, --wait, "5", --expect, trainer]}
+        initialDelaySeconds: 30
+        periodSeconds: 30
+        timeoutSeconds: 15
+        failureThreshold: 3
       volumeMounts:
         - {name: config, mountPath: /etc/comap, readOnly: true}
         - {name: runs, mountPath: /var/lib/comap/runs}

@@ -102,4 +102,4 @@ target_include_directories(training_service_test PRIVATE ${PROJECT_SOURCE_DIR}/s
 target_compile_definitions(training_service_test PRIVATE COMAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   COMAP_LAN_PROFILE="${PROJECT_SOURCE_DIR}/deploy/profiles/lan.xml"
   COMAP_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/neuralcomapping.pt")
-add_dependencies(training_service_test comap-trainer comap-rollout)
+add_dependencies(training_service_test comap comap-trainer comap-rollout)

@@ -136,9 +136,17 @@ class TrainingOverDds : public ::testing::Test {
 };
 
 TEST_F(TrainingOverDds, TheLearnerOverDdsGivesTheInProcessTrainersWeights) {
+  auto& l = learner("dds", {"--min-workers", "2"});
+  // While it waits for its workers, `comap status --expect trainer` (the
+  // manifests' liveness probe) sees it on services/health.
+  cli::ChildProcess probe("probe", std::string(COMAP_BIN_DIR) + "/comap",
+                          {"status", "--domain", domain_, "--profile", COMAP_LOOPBACK_PROFILE, "--wait", "30", "--expect",
+                           "trainer"},
+                          (dir_ / "probe.log").string());
+  ASSERT_EQ(wait_exit(probe), 0) << read_text(dir_ / "probe.log");
+  EXPECT_NE(read_text(dir_ / "probe.log").find("trainer "), std::string::npos) << read_text(dir_ / "probe.log");
   worker("w1");
   worker("w2");
-  auto& l = learner("dds", {"--min-workers", "2"});
   ASSERT_EQ(wait_exit(l), 0) << read_text(l.log_path());
   const std::string log = read_text(l.log_path());
   EXPECT_NE(log.find("round 1: 3 episodes to 2 worker(s) (w1, w2)"), std::string::npos) << log;

@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <map>
 #include <optional>
 #include <thread>
@@ -55,7 +56,8 @@ class LearnerService {
   LearnerService(const TrainerArgs& args, const Config& config)
       : args_(args),
         learner_(static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count())),
-        participant_(args.node.domain, "comap-trainer", args.node.profile) {
+        participant_(args.node.domain, "comap-trainer", args.node.profile),
+        health_(participant_, "trainer", "trainer", args.node.health_every, &rejected_) {
     training::TrainerOptions o;
     o.config = config;
     o.run_dir = args.resume.empty() ? args.out : args.resume;
@@ -258,11 +260,16 @@ class LearnerService {
     s.stale_batches(stale_);
     s.refused_batches(refused_);
     status_w_->write(s);
+    // services/health too: what `comap status` lists and its --expect probes.
+    char detail[96];
+    std::snprintf(detail, sizeof detail, "update %u of %u, %zu worker(s)", s.update(), s.updates(), heard_.size());
+    health_.report(0, s.update(), state, rejected_.count(), detail);
   }
 
   TrainerArgs args_;
   std::uint64_t learner_;
   dds::Participant participant_;
+  dds::Health health_;
   std::unique_ptr<training::Trainer> trainer_;
   std::string run_dir_;
   std::unique_ptr<dds::Writer<msg::PolicyUpdatePubSubType>> policy_w_;
