@@ -18,6 +18,7 @@ x-comap: &comap
 services:
   trainer:
     <<: *comap
+    healthcheck: {test: ["CMD", "comap", "status", "--wait", "5", "--expect", "trainer"], interval: 30s, timeout: 15s, retries: 3}
     volumes:
       - runs:/var/lib/comap/runs
       - ${COMAP_TRAINING_CONFIG:-../config/default.yaml}:/etc/comap/config.yaml:ro
@@ -33,10 +34,12 @@ services:
         fi
   worker-1:
     <<: *comap
-    command: ["comap-rollout", "--id", "worker-1", "--threads", "1"]
+    healthcheck: {test: ["CMD", "comap", "status", "--wait", "5", "--expect", "worker-1"], interval: 30s, timeout: 15s, retries: 3}
+    command: ["comap-rollout", "--id", "1", "--threads", "1"]  # on services/health as worker-1
   worker-2:
     <<: *comap
-    command: ["comap-rollout", "--id", "worker-2", "--threads", "1"]
+    healthcheck: {test: ["CMD", "comap", "status", "--wait", "5", "--expect", "worker-2"], interval: 30s, timeout: 15s, retries: 3}
+    command: ["comap-rollout", "--id", "2", "--threads", "1"]  # on services/health as worker-2
 
 volumes:
   runs:

@@ -96,6 +96,12 @@ spec:
           imagePullPolicy: IfNotPresent
           command: ["sh", "-c"]
           args:
-            - exec comap-rollout --threads 1
+            - exec comap-rollout --id "$HOSTNAME" --threads 1
           envFrom:
             - configMapRef: {name: comap-training}
+          livenessProbe:    # the worker's health instance, named after its pod
+            exec: {command: ["sh", "-c", "comap status --wait 5 --expect \"worker-$HOSTNAME\" > /dev/null"]}
+            initialDelaySeconds: 30
+            periodSeconds: 30
+            timeoutSeconds: 15
+            failureThreshold: 3

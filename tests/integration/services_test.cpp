@@ -536,8 +536,14 @@ TEST(Containers, TheTrainingComposeFileRunsALearnerAndTwoWorkersToTheRunsEnd) {
   EXPECT_EQ(code, 0) << log;
   EXPECT_NE(log.find("3 updates done"), std::string::npos) << log;
   // The learner waits for two workers (COMAP_MIN_WORKERS' default): both had the first round.
-  EXPECT_NE(log.find("round 1: 3 episodes to 2 worker(s) (worker-1, worker-2)"), std::string::npos) << log;
+  EXPECT_NE(log.find("round 1: 3 episodes to 2 worker(s) (1, 2)"), std::string::npos) << log;
   expect_run_on_volume(volume, "neural", dir);
+  // The workers' healthchecks (comap status --expect worker-N) pass while they run.
+  for (const char* worker : {"worker-1", "worker-2"}) {
+    const std::string probe = std::string(testing::ContainerNetwork::podman()) + " healthcheck run " + project + "_" + worker +
+                              "_1 > " + (dir / "probe.log").string() + " 2>&1";
+    EXPECT_EQ(std::system(probe.c_str()), 0) << worker << ": " << testing::read_text(dir / "probe.log");
+  }
 }
 
 // deploy/compose.yaml brought up by podman-compose on the test's network
@@ -564,6 +570,12 @@ TEST(Containers, TheComposeFileRunsTheFleetsEpisode) {
     ::unsetenv("COMAP_NETWORK");
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config_with_seed(seed), "gibson-small:1", "coscan"));
+    // Each service's healthcheck (comap status --expect NAME) passes.
+    for (const char* service : {"sim", "mapping", "mapping-standby", "planner"}) {
+      const std::string probe = testing::ContainerNetwork::podman() + std::string(" healthcheck run ") + project + "_" +
+                                service + "_1 > " + run.path("probe.log") + " 2>&1";
+      EXPECT_EQ(std::system(probe.c_str()), 0) << service << ": " << testing::read_text(run.path("probe.log"));
+    }
   }
   ::unsetenv("COMAP_DDS_PROFILE");
 }

@@ -138,7 +138,8 @@ class TrainingOverDds : public ::testing::Test {
 TEST_F(TrainingOverDds, TheLearnerOverDdsGivesTheInProcessTrainersWeights) {
   auto& l = learner("dds", {"--min-workers", "2"});
   // While it waits for its workers, `comap status --expect trainer` (the
-  // manifests' liveness probe) sees it on services/health.
+  // manifests' liveness probe) sees it on services/health; then the same
+  // for the workers.
   cli::ChildProcess probe("probe", std::string(COMAP_BIN_DIR) + "/comap",
                           {"status", "--domain", domain_, "--profile", COMAP_LOOPBACK_PROFILE, "--wait", "30", "--expect",
                            "trainer"},
@@ -147,6 +148,11 @@ TEST_F(TrainingOverDds, TheLearnerOverDdsGivesTheInProcessTrainersWeights) {
   EXPECT_NE(read_text(dir_ / "probe.log").find("trainer "), std::string::npos) << read_text(dir_ / "probe.log");
   worker("w1");
   worker("w2");
+  cli::ChildProcess workers_probe("workers probe", std::string(COMAP_BIN_DIR) + "/comap",
+                                  {"status", "--domain", domain_, "--profile", COMAP_LOOPBACK_PROFILE, "--wait", "30",
+                                   "--expect", "worker-w1", "--expect", "worker-w2"},
+                                  (dir_ / "workers-probe.log").string());
+  ASSERT_EQ(wait_exit(workers_probe), 0) << read_text(dir_ / "workers-probe.log");
   ASSERT_EQ(wait_exit(l), 0) << read_text(l.log_path());
   const std::string log = read_text(l.log_path());
   EXPECT_NE(log.find("round 1: 3 episodes to 2 worker(s) (w1, w2)"), std::string::npos) << log;

@@ -49,7 +49,8 @@ class RolloutService {
  public:
   explicit RolloutService(const RolloutArgs& args)
       : args_(args), id_(args.id.empty() ? default_id() : args.id),
-        participant_(args.node.domain, "comap-rollout", args.node.profile) {
+        participant_(args.node.domain, "comap-rollout", args.node.profile),
+        health_(participant_, "worker-" + id_, "worker", args.node.health_every, &rejected_) {
     namespace t = dds::topics;
     status_.worker_id(id_);
     status_.state("idle");
@@ -61,6 +62,7 @@ class RolloutService {
     round_r_ = std::make_unique<dds::Reader<msg::TrainingRoundPubSubType>>(participant_, t::kRound,
                                                                            t::training_round());
     heartbeat_ = std::thread([this] { beat(); });
+    health_.report(0, 0, "idle", 0, "waiting for a round");
   }
   ~RolloutService() {
     set_state("stopping");
@@ -153,6 +155,9 @@ class RolloutService {
       if (learner) status_.learner(learner), status_.round(round);
     }
     publish();
+    // services/health too (from this thread alone): `comap status` lists the
+    // worker, and `comap status --expect worker-ID` is its liveness probe.
+    health_.report(0, status_.round(), state, rejected_.count(), "round " + std::to_string(status_.round()));
   }
   void publish() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -168,6 +173,7 @@ class RolloutService {
   RolloutArgs args_;
   std::string id_;
   dds::Participant participant_;
+  dds::Health health_;
   std::unique_ptr<dds::Writer<msg::RolloutWorkerStatusPubSubType>> status_w_;
   std::unique_ptr<dds::Writer<msg::ExperienceBatchPubSubType>> experience_w_;
   std::unique_ptr<dds::Reader<msg::PolicyUpdatePubSubType>> policy_r_;
