@@ -570,6 +570,14 @@ TEST(Containers, TheComposeFileRunsTheFleetsEpisode) {
     ::unsetenv("COMAP_NETWORK");
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config_with_seed(seed), "gibson-small:1", "coscan"));
+    if (::testing::Test::HasFailure())  // what the containers said, before `down` removes them
+      for (const char* service : {"sim", "mapping", "planner"}) {
+        const std::string logs = std::string(testing::ContainerNetwork::podman()) + " logs " + project + "_" +
+                                 service + "_1 > " + run.path(std::string(service) + "-container.log") + " 2>&1";
+        (void)std::system(logs.c_str());
+        ADD_FAILURE() << service << "'s container said:\n"
+                      << testing::read_text(run.path(std::string(service) + "-container.log"));
+      }
     // Each service's healthcheck (comap status --expect NAME) passes.
     for (const char* service : {"sim", "mapping", "mapping-standby", "planner"}) {
       const std::string probe = testing::ContainerNetwork::podman() + std::string(" healthcheck run ") + project + "_" +
