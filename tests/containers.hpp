@@ -56,6 +56,13 @@ class ContainerNetwork final {
       return nullptr;
     }
     auto net = std::unique_ptr<ContainerNetwork>(new ContainerNetwork);
+    // One container test at a time, from here to the network's removal: two
+    // side by side (ctest -j2) failed here now and then, the fleet in its
+    // containers running its episode and the test's participant on the host
+    // hearing none of it; and podman names a manifest's pods, ConfigMap
+    // volumes and claims after the manifest alone.
+    net->lock_ = ::open("/tmp/comap-test-podman.lock", O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (net->lock_ >= 0) ::flock(net->lock_, LOCK_EX);
     if (!net->set_up(why_not)) return nullptr;
     return net;
   }
@@ -64,6 +71,7 @@ class ContainerNetwork final {
         " rm -f -t 2 >/dev/null 2>&1");
     run(std::string(podman()) + " network rm -f " + name_ + " >/dev/null 2>&1");
     std::filesystem::remove(profile_);
+    if (lock_ >= 0) ::close(lock_);
   }
   ContainerNetwork(const ContainerNetwork&) = delete;
   ContainerNetwork& operator=(const ContainerNetwork&) = delete;
@@ -95,23 +103,6 @@ class ContainerNetwork final {
   std::string address(int k) const { return prefix_ + "." + std::to_string(k); }
   static const char* image_bin() { return "/opt/comap/bin"; }
 
-  /// Held while a test plays Kubernetes manifests: podman names their pods,
-  /// ConfigMap volumes and claims after the manifest alone, so two tests
-  /// playing at once would take each other's (and `kube down` remove them).
-  class KubeLock {
-   public:
-    KubeLock() : fd_(::open("/tmp/comap-test-podman-kube.lock", O_CREAT | O_RDWR | O_CLOEXEC, 0644)) {
-      if (fd_ >= 0) ::flock(fd_, LOCK_EX);
-    }
-    ~KubeLock() {
-      if (fd_ >= 0) ::close(fd_);
-    }
-    KubeLock(const KubeLock&) = delete;
-    KubeLock& operator=(const KubeLock&) = delete;
-
-   private:
-    int fd_;
-  };
   static const char* podman() { return "/usr/bin/podman"; }
 
  private:
@@ -212,6 +203,7 @@ class ContainerNetwork final {
   }
 
   std::string tag_, name_, prefix_, subnet_, host_, profile_;
+  int lock_ = -1;  // held while the network lives
 };
 
 }  // namespace comap::testing

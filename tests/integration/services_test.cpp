@@ -334,7 +334,6 @@ TEST(Containers, TheKubernetesManifestsPlayedByPodmanRunTheFleetsEpisode) {
   std::string why_not;
   const auto net = testing::ContainerNetwork::create(why_not);
   if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
-  const testing::ContainerNetwork::KubeLock kube;  // before anything is played, released after it is down
   ::setenv("COMAP_DDS_PROFILE", net->host_profile().c_str(), 1);
   std::string manifest = testing::read_text(fs::path(COMAP_SOURCE_DIR) / "deploy" / "k8s" / "comap.yaml");
   for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{
@@ -388,7 +387,6 @@ TEST(Containers, TheKubernetesManifestsRunTheFleetThroughTheDiscoveryServersPod)
   std::string why_not;
   const auto net = testing::ContainerNetwork::create(why_not);
   if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
-  const testing::ContainerNetwork::KubeLock kube;  // before anything is played, released after it is down
   const std::string server = net->address(200) + ":11811";
   ::setenv("COMAP_DDS_PROFILE", net->host_profile().c_str(), 1);
   ::setenv("ROS_DISCOVERY_SERVER", server.c_str(), 1);
@@ -475,7 +473,6 @@ TEST(Containers, TheTrainingManifestRunsALearnerAndAWorkerToTheRunsEnd) {
   std::string why_not;
   const auto net = testing::ContainerNetwork::create(why_not);
   if (!net) GTEST_SKIP() << "cannot run comap's image here: " << why_not;
-  const testing::ContainerNetwork::KubeLock kube;  // before anything is played, released after it is down
   const auto lease = lease_domain();
   std::string manifest = testing::read_text(fs::path(COMAP_SOURCE_DIR) / "deploy" / "k8s" / "training.yaml");
   const std::string domain_line = "COMAP_DOMAIN: \"7\"", config_lines = "    training:\n      updates: 1000\n";
