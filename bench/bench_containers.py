@@ -17,77 +17,40 @@ across containers): the rows say so. Needs root, podman and the image
     bench_containers.py BIN_DIR [--repeats 3] [--scenes gibson-small:1,mp3d-middle:1]
 """
 import argparse
-import datetime
 import os
-import re
 import statistics
 import subprocess
 import tempfile
 import time
+
+import lockstep_run
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 CONF = os.path.join(ROOT, "deploy", "podman", "containers.conf")
 LOOPBACK = os.path.join(ROOT, "deploy", "profiles", "loopback.xml")
 NETWORK = "comap-bench-containers"
 IMAGE = "comap:latest"
-STAMP = re.compile(r"^\[(\d\d):(\d\d):(\d\d)\.(\d{3})\]")
 
 
 def podman(*args, check=True):
     return subprocess.run(["podman", *args], check=check, capture_output=True, text=True).stdout.strip()
 
 
-def stamp(line):
-    m = STAMP.match(line)
-    if not m:
-        return None
-    h, mi, s, ms = (int(g) for g in m.groups())
-    return ((h * 60 + mi) * 60 + s) + ms / 1000.0
-
-
 def run_once(bin_dir, scene, seed, domain, in_containers, workdir):
     """Seconds from the start of the services to the episode's end, and its steps."""
-    services = {
-        "mapping": ["comap-mapping"],
-        "planner": ["comap-planner", "--planner", "coscan", "--seed", str(seed)],
-        "sim": ["comap-sim", "--scene", scene, "--seed", str(seed)],
-    }
-    procs, logs = [], {}
-    start = datetime.datetime.now()
-    t0 = (start.hour * 60 + start.minute) * 60 + start.second + start.microsecond / 1e6
-    for name, argv in services.items():
-        argv = argv + ["--domain", str(domain), "--log-level", "info"]
-        log = os.path.join(workdir, f"{name}-{domain}.log")
-        logs[name] = log
+    commands = {}
+    for name, argv in lockstep_run.services(scene, seed, domain).items():
         if in_containers:
-            command = ["podman", "run", "--rm", "--name", f"{NETWORK}-{name}", "--network", NETWORK, IMAGE, *argv]
-            env = dict(os.environ, CONTAINERS_CONF=CONF)
+            commands[name] = ["podman", "run", "--rm", "--name", f"{NETWORK}-{name}", "--network", NETWORK, IMAGE, *argv]
         else:
-            command = [os.path.join(bin_dir, argv[0]), *argv[1:]]
-            env = dict(os.environ, COMAP_DDS_PROFILE=LOOPBACK)
-        procs.append(subprocess.Popen(command, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env))
-    deadline = time.time() + 600
-    end = steps = None
-    while end is None and time.time() < deadline:
-        time.sleep(0.2)
-        with open(logs["sim"]) as f:
-            for line in f:
-                if "episode over at step" in line:
-                    end = stamp(line)
-                    steps = int(re.search(r"episode over at step (\d+)", line).group(1))
-    for p in procs:
-        p.terminate()
-    for p in procs:
-        try:
-            p.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            p.kill()
-    if in_containers:
-        for name in services:
-            podman("rm", "-f", "-t", "2", f"{NETWORK}-{name}", check=False)
-    if end is None:
-        raise SystemExit(f"no episode end within 600 s: see {logs['sim']}")
-    return (end - t0) % 86400, steps
+            commands[name] = [os.path.join(bin_dir, argv[0]), *argv[1:]]
+    env = dict(os.environ, CONTAINERS_CONF=CONF) if in_containers else dict(os.environ, COMAP_DDS_PROFILE=LOOPBACK)
+    try:
+        return lockstep_run.timed_run(commands, workdir, str(domain), env=env)
+    finally:
+        if in_containers:
+            for name in commands:
+                podman("rm", "-f", "-t", "2", f"{NETWORK}-{name}", check=False)
 
 
 def main():

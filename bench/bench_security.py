@@ -14,19 +14,17 @@ handshakes) and every step's messages.
     bench_security.py BIN_DIR [--repeats 3] [--scenes gibson-small:1,mp3d-middle:1]
 """
 import argparse
-import datetime
 import fcntl
 import os
-import re
 import statistics
 import subprocess
 import tempfile
-import time
+
+import lockstep_run
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 LOOPBACK = os.path.join(ROOT, "deploy", "profiles", "loopback.xml")
 MAKE_KEYS = os.path.join(ROOT, "deploy", "security", "make-fleet-security")
-STAMP = re.compile(r"^\[(\d\d):(\d\d):(\d\d)\.(\d{3})\]")
 
 
 def lease_domain(first=150, last=200):
@@ -42,49 +40,11 @@ def lease_domain(first=150, last=200):
     raise SystemExit(f"every DDS domain in {first}..{last} is held")
 
 
-def stamp(line):
-    m = STAMP.match(line)
-    if not m:
-        return None
-    h, mi, s, ms = (int(g) for g in m.groups())
-    return ((h * 60 + mi) * 60 + s) + ms / 1000.0
-
-
 def run_once(bin_dir, scene, seed, domain, profiles, workdir):
     """Seconds from the start of the services to the episode's end, and its steps."""
-    services = {
-        "mapping": ["comap-mapping"],
-        "planner": ["comap-planner", "--planner", "coscan", "--seed", str(seed)],
-        "sim": ["comap-sim", "--scene", scene, "--seed", str(seed)],
-    }
-    procs, logs = [], {}
-    start = datetime.datetime.now()
-    t0 = (start.hour * 60 + start.minute) * 60 + start.second + start.microsecond / 1e6
-    for name, argv in services.items():
-        log = os.path.join(workdir, f"{name}-{domain}.log")
-        logs[name] = log
-        command = [os.path.join(bin_dir, argv[0]), *argv[1:], "--domain", str(domain), "--log-level", "info",
-                   "--profile", profiles[name]]
-        procs.append(subprocess.Popen(command, stdout=open(log, "w"), stderr=subprocess.STDOUT))
-    deadline = time.time() + 600
-    end = steps = None
-    while end is None and time.time() < deadline:
-        time.sleep(0.2)
-        with open(logs["sim"]) as f:
-            for line in f:
-                if "episode over at step" in line:
-                    end = stamp(line)
-                    steps = int(re.search(r"episode over at step (\d+)", line).group(1))
-    for p in procs:
-        p.terminate()
-    for p in procs:
-        try:
-            p.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            p.kill()
-    if end is None:
-        raise SystemExit(f"no episode end within 600 s: see {logs['sim']}")
-    return (end - t0) % 86400, steps
+    commands = {name: [os.path.join(bin_dir, argv[0]), *argv[1:], "--profile", profiles[name]]
+                for name, argv in lockstep_run.services(scene, seed, domain).items()}
+    return lockstep_run.timed_run(commands, workdir, f"{domain}-{len(os.listdir(workdir))}")
 
 
 def main():
