@@ -90,14 +90,8 @@ def main():
     print(f"image {IMAGE}: {size / 2**30:.2f} GiB; podman run of `comap --version`, start to exit: "
           f"median {statistics.median(starts):.2f} s of 5 ({', '.join(f'{s:.2f}' for s in starts)})")
     print()
-    print("| scene | steps (host, containers) | host processes s (loopback.xml) | containers s (lan.xml on a bridge) | containers / host |")
-    print("|---|---|---|---|---|")
-    for scene, steps, times in rows:
-        h, c = statistics.median(times[False]), statistics.median(times[True])
-        print(f"| {scene} | {steps[False]}, {steps[True]} | {h:.2f} ({', '.join(f'{t:.2f}' for t in times[False])}) | "
-              f"{c:.2f} ({', '.join(f'{t:.2f}' for t in times[True])}) | {c / h:.2f} |")
-    print(f"\nmedians of {args.repeats} runs each, taking turns; seed {args.seed}, coscan, lockstep")
-
+    lockstep_run.print_table(rows, "host, containers", "host processes s (loopback.xml)",
+                             "containers s (lan.xml on a bridge)", "containers / host", args.repeats, args.seed)
 
 if __name__ == "__main__":
     main()

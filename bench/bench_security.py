@@ -16,7 +16,6 @@ handshakes) and every step's messages.
 import argparse
 import fcntl
 import os
-import statistics
 import subprocess
 import tempfile
 
@@ -71,14 +70,9 @@ def main():
                 steps[with_security] = n
         rows.append((scene, steps, times))
     lock.close()
-    print("| scene | steps (plain, secure) | loopback.xml s | secure profiles s | secure / plain |")
-    print("|---|---|---|---|---|")
-    for scene, steps, times in rows:
-        p, s = statistics.median(times[False]), statistics.median(times[True])
-        print(f"| {scene} | {steps[False]}, {steps[True]} | {p:.2f} ({', '.join(f'{t:.2f}' for t in times[False])}) | "
-              f"{s:.2f} ({', '.join(f'{t:.2f}' for t in times[True])}) | {s / p:.2f} |")
-    print(f"\nmedians of {args.repeats} runs each, taking turns; seed {args.seed}, coscan, lockstep, domain {domain}")
-
+    lockstep_run.print_table(rows, "plain, secure", "loopback.xml s", "secure profiles s",
+                             "secure / plain", args.repeats, args.seed,
+                             f", domain {domain}")
 
 if __name__ == "__main__":
     main()

@@ -6,6 +6,7 @@ machine's one wall clock), so start-up and discovery are in it."""
 import datetime
 import os
 import re
+import statistics
 import subprocess
 import time
 
@@ -58,3 +59,16 @@ def timed_run(commands, workdir, tag, env=None, limit_s=600):
     if end is None:
         raise SystemExit(f"no episode end within {limit_s} s: see {logs['sim']}")
     return (end - t0) % 86400, steps
+
+
+def print_table(rows, what, anchor, other, ratio, repeats, seed, extra=""):
+    """The Markdown table of `rows` (scene, steps {False, True}, times
+    {False, True}): the anchor's (False) and the other's (True) median
+    seconds with every run in brackets, and other / anchor."""
+    print(f"| scene | steps ({what}) | {anchor} | {other} | {ratio} |")
+    print("|---|---|---|---|---|")
+    for scene, steps, times in rows:
+        a, o = statistics.median(times[False]), statistics.median(times[True])
+        print(f"| {scene} | {steps[False]}, {steps[True]} | {a:.2f} ({', '.join(f'{t:.2f}' for t in times[False])}) | "
+              f"{o:.2f} ({', '.join(f'{t:.2f}' for t in times[True])}) | {o / a:.2f} |")
+    print(f"\nmedians of {repeats} runs each, taking turns; seed {seed}, coscan, lockstep{extra}")

@@ -209,6 +209,17 @@ TEST(Services, ALockstepRunRepeatsTheInProcessEpisode) {
   expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
 }
 
+/// The seeded coscan run on gibson-small:1 across two hosts: the simulator
+/// on host 0 (where this test's recorder is), the mapping service and the
+/// planner on host 1.
+void start_across_hosts(ServiceRun& run, const testing::TwoHosts& hosts, std::uint64_t seed) {
+  std::vector<std::string> on_b = hosts.on(1);
+  on_b.insert(on_b.begin(), testing::TwoHosts::ip_program());
+  run.start("mapping", "comap-mapping", {}, on_b);
+  run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, on_b);
+  run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
+}
+
 // The simulator (and this test's recorder) on one host, the mapping service
 // and the planner on another: two network namespaces joined by a veth pair,
 // every participant on deploy/profiles/lan.xml. The lockstep run still
@@ -223,11 +234,7 @@ TEST(Services, ALockstepRunAcrossTwoHostsRepeatsTheInProcessEpisode) {
   const Config config = config_with_seed(seed);
   {
     ServiceRun run("across-hosts", config);
-    std::vector<std::string> on_b = hosts->on(1);
-    on_b.insert(on_b.begin(), testing::TwoHosts::ip_program());
-    run.start("mapping", "comap-mapping", {}, on_b);
-    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, on_b);
-    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
+    start_across_hosts(run, *hosts, seed);
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
     EXPECT_GT(hosts->bytes_sent(0), 5'000'000U) << "the simulator's frames did not cross the link";
@@ -611,15 +618,12 @@ TEST(Services, ALockstepRunAcrossTwoHostsWithoutMulticastMeetsThroughTheDiscover
     cli::ChildProcess discovery("discovery server", server_program, {"-i", "0", "-l", hosts->address(0), "-p", "11811"},
                                 log.string());
     ServiceRun run("discovery-server", config);
-    std::vector<std::string> on_b = hosts->on(1);
-    on_b.insert(on_b.begin(), testing::TwoHosts::ip_program());
-    run.start("mapping", "comap-mapping", {}, on_b);
-    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, on_b);
-    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
+    start_across_hosts(run, *hosts, seed);
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
 
-    std::vector<std::string> status = on_b;
+    std::vector<std::string> status = hosts->on(1);  // on host 1, as the mapping service and the planner
+    status.insert(status.begin(), testing::TwoHosts::ip_program());
     status.insert(status.end(), {"env", "ROS_SUPER_CLIENT=TRUE", std::string(COMAP_BIN_DIR) + "/comap", "status",
                                  "--domain", std::to_string(run.domain())});
     const fs::path status_log = fs::temp_directory_path() / ("comap-ds-status-" + std::to_string(::getpid()) + ".log");
@@ -1432,11 +1436,7 @@ TEST(Security, ALockstepRunAcrossTwoHostsWithEveryServiceAuthenticatedRepeatsThe
   {
     ServiceRun run("secure-across-hosts", config);
     use_service_identities(run, keys);
-    std::vector<std::string> on_b = hosts->on(1);
-    on_b.insert(on_b.begin(), testing::TwoHosts::ip_program());
-    run.start("mapping", "comap-mapping", {}, on_b);
-    run.start("planner", "comap-planner", {"--planner", "coscan", "--seed", std::to_string(seed)}, on_b);
-    run.start("sim", "comap-sim", {"--scene", "gibson-small:1", "--seed", std::to_string(seed)});
+    start_across_hosts(run, *hosts, seed);
     const episode::EpisodeResult dds = final_result(run, "coscan", seed);
     expect_same_run(dds, in_process(config, "gibson-small:1", "coscan"));
     EXPECT_GT(hosts->bytes_sent(0), 5'000'000U) << "the simulator's frames did not cross the link";
