@@ -27,6 +27,8 @@ sim:                        # comap's Bullet simulator
   step_duration_s: 0.25
   physics_substeps: 10
   threads: 0                # rendering threads; 0 = every core
+  depth_reach: mapping      # rays traced as far as the mapper reads (mapping.range_m, up to its obstacle
+                            # band's top): the same map for less work; camera: to camera.max_range_m
 mapping:
   range_m: 3.2              # code: depth beyond 3.2 m is not mapped
   floor_offset_m: 0.05      # code: obstacles start 5 cm above the floor

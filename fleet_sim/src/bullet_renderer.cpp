@@ -50,15 +50,18 @@ class BulletRenderer final : public DepthRenderer {
       const btCollisionObject* self = view.self >= 0 ? robots_[view.self].object.get() : nullptr;
       const double c = std::cos(view.camera.pose.theta), s = std::sin(view.camera.pose.theta);
       const btVector3 from(view.camera.pose.x, view.camera.pose.y, view.camera.height_m);
-      for (int v = 0; v < cam.height; ++v)
+      for (int v = 0; v < cam.height; ++v) {
+        const double reach = cam.row_reach(v, view.camera.height_m);
+        if (reach <= 0) continue;
         for (int u = 0; u < cam.width; ++u) {
           const double xc = (u - cam.cx) / cam.fx, yc = (v - cam.cy) / cam.fy;
           const btVector3 dir(c + xc * s, s - xc * c, -yc);  // forward component 1: t is depth
-          const btVector3 to = from + dir * cam.max_range_m;
+          const btVector3 to = from + dir * reach;
           SkipSelf hit(from, to, self);
           world_.rayTest(from, to, hit);
-          if (hit.hasHit()) img[static_cast<std::size_t>(v) * cam.width + u] = static_cast<float>(hit.m_closestHitFraction * cam.max_range_m);
+          if (hit.hasHit()) img[static_cast<std::size_t>(v) * cam.width + u] = static_cast<float>(hit.m_closestHitFraction * reach);
         }
+      }
     }
   }
 

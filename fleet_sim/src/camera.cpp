@@ -1,5 +1,6 @@
 #include "comap/sim/camera.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "comap/core/result.hpp"
@@ -18,6 +19,12 @@ CameraModel CameraModel::from_config(const CameraConfig& c) {
   m.cy = 0.5 * (c.height - 1);
   m.max_range_m = c.max_range_m;
   return m;
+}
+
+double CameraModel::row_reach(int v, double camera_height_m) const {
+  const double yc = (v - cy) / fy;  // image y points down: an upward ray has yc < 0
+  if (yc >= 0 || !std::isfinite(ceiling_m)) return max_range_m;
+  return std::clamp((ceiling_m - camera_height_m) / -yc, 0.0, max_range_m);
 }
 
 std::unique_ptr<DepthRenderer> make_renderer(const std::string& name, const Scene& scene,

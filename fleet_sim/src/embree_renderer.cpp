@@ -113,14 +113,16 @@ class EmbreeRenderer final : public DepthRenderer {
         if (span) nearby[i].push_back(*span);
       }
     const std::size_t rows = views.size() * static_cast<std::size_t>(cam.height);
-    arena_.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows, 8), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t row = r.begin(); row != r.end(); ++row) {
-          const std::size_t vi = row / cam.height;
-          render_row(cam, views[vi], nearby[vi], static_cast<int>(row % cam.height), out[vi]);
-        }
-      });
-    });
+    const auto render_rows = [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t row = r.begin(); row != r.end(); ++row) {
+        const std::size_t vi = row / cam.height;
+        render_row(cam, views[vi], nearby[vi], static_cast<int>(row % cam.height), out[vi]);
+      }
+    };
+    // On one thread, without TBB: its arena would still wake a worker and
+    // yield to it, a few per cent of a step for nothing.
+    if (arena_.max_concurrency() == 1) render_rows(tbb::blocked_range<std::size_t>(0, rows));
+    else arena_.execute([&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows, 8), render_rows); });
   }
 
  private:
@@ -134,7 +136,7 @@ class EmbreeRenderer final : public DepthRenderer {
     const float o[3] = {static_cast<float>(view.camera.pose.x), static_cast<float>(view.camera.pose.y),
                         static_cast<float>(view.camera.height_m)};
     const float yc = static_cast<float>((v - cam.cy) / cam.fy);
-    const float t_max = static_cast<float>(cam.max_range_m);
+    const float t_max = static_cast<float>(cam.row_reach(v, view.camera.height_m));
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;

@@ -63,6 +63,21 @@ Pose2 pose_of(const btRigidBody& body) {
   return Pose2(t.getOrigin().x(), t.getOrigin().y(), yaw);
 }
 
+/// The camera with its rays cut where nothing reads the depth any more
+/// (sim.depth_reach "mapping"): the mapper maps no point beyond
+/// mapping.range_m nor above robot height + mapping.head_offset_m, and
+/// counts a ray with no return as free to the range, as it does one whose
+/// hit lies beyond. The margins (1 % and 1 cm) keep every hit it reads, after
+/// the depth's rounding to millimetres too, so the map is the same as with
+/// every ray traced to the camera's range.
+CameraModel traced_camera(const CameraModel& camera, const Config& c) {
+  CameraModel traced = camera;
+  if (c.sim.depth_reach != "mapping") return traced;
+  traced.max_range_m = std::min(camera.max_range_m, 1.01 * c.mapping.range_m + 0.01);
+  traced.ceiling_m = c.robot.height_m + c.mapping.head_offset_m + 0.01;
+  return traced;
+}
+
 std::string format_xy(Point2 p) {
   // Built with append: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string&&.
   std::string s = "(";
@@ -77,6 +92,7 @@ FleetSim::FleetSim(Scene scene, const Config& config)
     : scene_(std::move(scene)),
       config_(config),
       camera_(CameraModel::from_config(config.camera)),
+      traced_camera_(traced_camera(camera_, config)),
       rng_(config.seed),
       statics_shape_(std::make_unique<BulletSceneShape>(scene_)),
       physics_(std::make_unique<Physics>(*statics_shape_)),
@@ -321,7 +337,7 @@ std::vector<Observation> FleetSim::observe() {
     views.push_back({{s.pose, config_.camera.mount_height_m}, static_cast<int>(i)});
   }
   std::vector<DepthImage> images;
-  renderer_->render(camera_, views, bodies, images);
+  renderer_->render(traced_camera_, views, bodies, images);
   std::vector<Observation> obs;
   for (std::size_t i = 0; i < robots_.size(); ++i) {
     for (float& d : images[i]) d = round_depth_to_mm(d);  // what a depth camera, and sensor/depth, carries

@@ -64,7 +64,10 @@ void Episode::start() {
 
   for (int i = 0; i < c.episode.robots; ++i) add_robot().value();
   observe_and_map();
-  const auto cov = referee::coverage(mapper_->map(), sim_->scene());
+  // Counted once here, then kept up to date from the cells each step explores.
+  mapper_->keep_newly_explored();
+  coverage_.emplace(mapper_->map(), sim_->scene());
+  const auto& cov = coverage_->coverage();
   coverage_curve_.push_back(cov.percent);
   explored_m2_ = cov.covered_m2;
   period_start_step_ = 0;
@@ -193,7 +196,8 @@ void Episode::finish_step() {
     r.trajectory.push_back(state->pose);
     r.bumps += state->bumped;
   }
-  const auto cov = referee::coverage(mapper_->map(), sim_->scene());
+  coverage_->add(mapper_->take_newly_explored());
+  const auto& cov = coverage_->coverage();
   coverage_curve_.push_back(cov.percent);
   explored_m2_ = cov.covered_m2;
   time_.bookkeeping += seconds_since(t0);

@@ -23,6 +23,7 @@ constexpr double kSurfaceStep = 0.02;
 struct Mapper::Scratch {
   pcl::PointCloud<pcl::PointXYZ> camera;
   pcl::PointCloud<pcl::PointXYZ> world;
+  std::vector<int> columns;  ///< the image column of each point of `camera`
   std::vector<double> free_depth;
 };
 
@@ -39,6 +40,8 @@ Mapper::Mapper(const Mapper& o)
       robots_(o.robots_),
       rejections_(o.rejections_),
       changed_(o.changed_),
+      keep_newly_explored_(o.keep_newly_explored_),
+      newly_explored_(o.newly_explored_),
       scratch_(std::make_unique<Scratch>()) {}
 
 Mapper::Mapper(const GridGeometry& geometry, const MappingConfig& mapping, const RobotConfig& robot)
@@ -58,6 +61,7 @@ void Mapper::refresh_cell(Cell c) {
   const std::uint8_t explored = static_.explored()[c] | covered;
   const std::uint8_t occupied = static_.occupied()[c] | covered;
   if (fused_.explored()[c] == explored && fused_.occupied()[c] == occupied) return;
+  if (keep_newly_explored_ && explored && !fused_.explored()[c]) newly_explored_.push_back(c);
   fused_.explored()[c] = explored;
   fused_.occupied()[c] = occupied;
   dirty_tiles_(c.x / tile_, c.y / tile_) = 1;
@@ -155,25 +159,23 @@ Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
   const double h = f.camera_height_m;
   IntegrateReport report;
 
-  // The camera-frame cloud (x right, y down, z forward), organised like the image.
+  // The camera-frame cloud of the hits in range (x right, y down, z
+  // forward), and the image column of each point.
   pcl::PointCloud<pcl::PointXYZ>& cloud = scratch_->camera;
-  if (cloud.width != static_cast<std::uint32_t>(k.width) || cloud.height != static_cast<std::uint32_t>(k.height))
-    cloud = pcl::PointCloud<pcl::PointXYZ>(k.width, k.height);
-  cloud.is_dense = false;
+  std::vector<int>& columns = scratch_->columns;
+  cloud.clear();
+  columns.clear();
   // Per column, how far along its ground ray the space is definitively free.
   std::vector<double>& free_depth = scratch_->free_depth;
   free_depth.assign(k.width, 0.0);
-  constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
   for (int v = 0; v < k.height; ++v) {
     const double yc = (v - k.cy) / k.fy;
     // An upward ray leaves the obstacle band here: beyond, it may pass over one.
     const double leave_band = yc < 0 ? (band_hi - h) / -yc : std::numeric_limits<double>::infinity();
     for (int u = 0; u < k.width; ++u) {
       const float d = f.depth[static_cast<std::size_t>(v) * k.width + u];
-      pcl::PointXYZ& p = cloud(u, v);
       if (!std::isfinite(d) || d < 0.0f) {
         ++report.bad_pixels;
-        p.x = p.y = p.z = kNaN;
         continue;
       }
       const bool hit = d > 0.0f && d <= range;
@@ -181,13 +183,13 @@ Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
       free_depth[u] = std::max(free_depth[u], std::min(visible, leave_band));
       if (hit) {
         const double xc = (u - k.cx) / k.fx;
-        p.x = static_cast<float>(xc * d), p.y = static_cast<float>(yc * d), p.z = d;
-        ++report.points;
-      } else {
-        p.x = p.y = p.z = kNaN;
+        cloud.push_back(pcl::PointXYZ(static_cast<float>(xc * d), static_cast<float>(yc * d), d));
+        columns.push_back(u);
       }
     }
   }
+  cloud.is_dense = true;
+  report.points = cloud.size();
 
   // Camera to world: the camera axes (right, down, forward) in world terms.
   const double c = std::cos(f.pose.theta), s = std::sin(f.pose.theta);
@@ -242,7 +244,6 @@ Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
   }
   for (std::size_t i = 0; i < world.points.size(); ++i) {
     const pcl::PointXYZ& p = world.points[i];
-    if (!std::isfinite(p.x)) continue;
     Point2 at{p.x, p.y};
     bool on_robot = false;
     if (p.z <= body_top)
@@ -254,7 +255,7 @@ Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
       // it into the surface along the ray, so that it marks that cell and not
       // the free one in front (which would thicken walls by a cell and close
       // narrow passages in the map).
-      at = at + kSurfaceStep * column_dir[i % static_cast<std::size_t>(k.width)];
+      at = at + kSurfaceStep * column_dir[static_cast<std::size_t>(columns[i])];
     }
     const Cell cell = g.world_to_cell(at);
     if (!g.contains(cell)) continue;

@@ -7,7 +7,10 @@
 
 namespace comap::referee {
 
-Coverage coverage(const OccupancyMap& map, const Scene& scene) {
+namespace {
+
+/// The scene grid's offset on the map's, in cells; throws when the two are not aligned.
+Cell scene_offset(const OccupancyMap& map, const Scene& scene) {
   const auto& mg = map.geometry();
   const auto& sg = scene.grid;
   const double dx = (sg.origin.x - mg.origin.x) / mg.resolution, dy = (sg.origin.y - mg.origin.y) / mg.resolution;
@@ -21,6 +24,15 @@ Coverage coverage(const OccupancyMap& map, const Scene& scene) {
                   sg.origin.y);
     throw Exception(ErrorCode::kInvalidArgument, what);
   }
+  return {ox, oy};
+}
+
+}  // namespace
+
+Coverage coverage(const OccupancyMap& map, const Scene& scene) {
+  const auto& mg = map.geometry();
+  const auto& sg = scene.grid;
+  const auto [ox, oy] = scene_offset(map, scene);
   Coverage c;
   c.explored_m2 = map.explored_area_m2();
   std::size_t explorable = 0, covered = 0;
@@ -35,6 +47,38 @@ Coverage coverage(const OccupancyMap& map, const Scene& scene) {
   c.covered_m2 = covered * sg.cell_area();
   c.percent = explorable ? 100.0 * covered / explorable : 0.0;
   return c;
+}
+
+CoverageMeter::CoverageMeter(const OccupancyMap& map, const Scene& scene)
+    : explorable_(map.geometry(), 0), cell_area_(scene.grid.cell_area()) {
+  const auto& sg = scene.grid;
+  const auto [ox, oy] = scene_offset(map, scene);
+  for (int y = 0; y < sg.height; ++y)
+    for (int x = 0; x < sg.width; ++x) {
+      if (!scene.explorable(x, y)) continue;
+      ++explorable_cells_;  // scene cells outside the map count too, as unexplored
+      const Cell m{x + ox, y + oy};
+      if (explorable_.contains(m)) explorable_[m] = 1;
+    }
+  explored_ = map.explored_cells();
+  const auto& e = map.explored().data();
+  const auto& f = explorable_.data();
+  for (std::size_t i = 0; i < e.size(); ++i) covered_ += e[i] && f[i];
+  update();
+}
+
+void CoverageMeter::add(const std::vector<Cell>& newly_explored) {
+  explored_ += newly_explored.size();
+  for (const Cell& c : newly_explored) covered_ += explorable_[c];
+  update();
+}
+
+void CoverageMeter::update() {
+  // As coverage() computes them, so that the numbers are the same to the bit.
+  coverage_.explored_m2 = explored_ * explorable_.geometry().cell_area();
+  coverage_.explorable_m2 = explorable_cells_ * cell_area_;
+  coverage_.covered_m2 = covered_ * cell_area_;
+  coverage_.percent = explorable_cells_ ? 100.0 * covered_ / explorable_cells_ : 0.0;
 }
 
 }  // namespace comap::referee

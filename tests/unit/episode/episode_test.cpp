@@ -94,6 +94,39 @@ TEST(Episode, RobotsJoinAndLeaveMidEpisode) {
   EXPECT_GE(r.coverage_pct, 80.0);
 }
 
+TEST(Episode, TheCoverageItKeepsStepByStepIsTheOneCountedOverTheWholeMap) {
+  EpisodeOptions o = options("greedy");
+  o.max_steps = 240;
+  Episode ep(sim::generate_scene("gibson-large", 3), o);
+  for (int t = 0; t < o.max_steps && !ep.done(); ++t) {
+    if (t == 60) {
+      ASSERT_TRUE(ep.add_robot({.near = ep.sim().robot_ids()[0]}).ok());
+    }
+    if (t == 150) {
+      ASSERT_TRUE(ep.remove_robot(ep.sim().robot_ids()[1]).ok());
+    }
+    ep.step();
+    ASSERT_EQ(ep.result().coverage_curve.back(), ep.coverage_pct()) << "step " << ep.step_count();
+  }
+  EXPECT_GT(ep.coverage_pct(), 20.0);
+}
+
+TEST(Episode, DepthTracedOnlyAsFarAsTheMapperReadsGivesTheSameEpisode) {
+  const Scene scene = sim::generate_scene("gibson-middle", 2);
+  EpisodeOptions o = options("coscan", 4);
+  o.max_steps = 300;
+  ASSERT_EQ(o.config.sim.depth_reach, "mapping");  // the default
+  const auto cut = Episode(scene, o).run();
+  o.config.sim.depth_reach = "camera";
+  const auto whole = Episode(scene, o).run();
+  EXPECT_EQ(cut.coverage_curve, whole.coverage_curve);
+  ASSERT_EQ(cut.robot_records.size(), whole.robot_records.size());
+  for (std::size_t i = 0; i < cut.robot_records.size(); ++i) {
+    EXPECT_EQ(cut.robot_records[i].trajectory, whole.robot_records[i].trajectory);
+    EXPECT_EQ(cut.robot_records[i].goals, whole.robot_records[i].goals);
+  }
+}
+
 TEST(Episode, ThreeRobotsExploreA54By59MetreOfficeToTheEnd) {
   // Larger than the paper's 48 m map and not square: the map follows the scene.
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("comap_office_" + std::to_string(::getpid()));

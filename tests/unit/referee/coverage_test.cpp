@@ -97,5 +97,40 @@ TEST(Coverage, CountsTheExploredShareOfASimulatedRoom) {
   EXPECT_GT(c.explored_m2, c.covered_m2);  // explored cells outside the room do not count
 }
 
+void expect_same(const Coverage& a, const Coverage& b) {
+  EXPECT_EQ(a.explored_m2, b.explored_m2);
+  EXPECT_EQ(a.explorable_m2, b.explorable_m2);
+  EXPECT_EQ(a.covered_m2, b.covered_m2);
+  EXPECT_EQ(a.percent, b.percent);
+}
+
+TEST(CoverageMeter, FedTheNewlyExploredCellsGivesCoveragesNumbersToTheBit) {
+  const Scene s = strip_scene();
+  // A map offset by 3 cells (scene cells x < 3 lie outside it), already
+  // partly explored when the meter starts.
+  OccupancyMap m(GridGeometry{20, 20, 0.1, {0.3, 0.0}});
+  m.set({0, 3}, CellState::kFree);
+  m.set({15, 15}, CellState::kFree);
+  CoverageMeter meter(m, s);
+  expect_same(meter.coverage(), coverage(m, s));
+  // Then row by row, each newly explored cell handed to the meter once.
+  for (int y = 0; y < 20; ++y) {
+    std::vector<Cell> newly;
+    for (int x = 0; x < 20; ++x)
+      if (!m.explored()[Cell{x, y}]) {
+        m.set({x, y}, (x + y) % 3 ? CellState::kFree : CellState::kOccupied);
+        newly.push_back({x, y});
+      }
+    meter.add(newly);
+    expect_same(meter.coverage(), coverage(m, s));
+  }
+  EXPECT_NEAR(meter.coverage().percent, 100.0 * 20 / 24, 1e-9);
+}
+
+TEST(CoverageMeter, RefusesAMapNotAlignedWithTheScene) {
+  EXPECT_THAT([&] { CoverageMeter(OccupancyMap(GridGeometry{10, 10, 0.1, {0.05, 0.0}}), strip_scene()); },
+              ThrowsMessage<Exception>(HasSubstr("not aligned")));
+}
+
 }  // namespace
 }  // namespace comap::referee

@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <numbers>
+#include <string>
+
 #include "comap/core/result.hpp"
 
 #include "comap/sim/scene_analysis.hpp"
@@ -117,6 +120,26 @@ TEST(FleetSim, CameraSeesAnotherRobot) {
   EXPECT_NEAR(obs[0].depth[centre], 0.82, 0.01);
   EXPECT_GT(obs_alone[0].depth[centre], 1.5);
   EXPECT_EQ(obs[0].camera.height_m, 0.5);
+}
+
+TEST(FleetSim, TracesDepthOnlyAsFarAsTheMapperReadsUnlessAskedForTheCamerasRange) {
+  for (const std::string reach : {"mapping", "camera"}) {
+    SCOPED_TRACE(reach);
+    Config c = quiet_config();
+    c.sim.depth_reach = reach;
+    FleetSim sim(room_with_table(), c);
+    sim.add_robot({.pose = Pose2(0, 0, 0)}).value();                  // the wall at x = 2 ahead
+    sim.add_robot({.pose = Pose2(1.0, 1.5, std::numbers::pi)}).value();            // the wall at x = -4, 5 m ahead
+    const auto obs = sim.observe();
+    const int w = sim.camera().width;
+    const auto pixel = [&](int robot, int row) { return obs[robot].depth[row * w + w / 2]; };
+    const bool whole = reach == "camera";
+    EXPECT_NEAR(pixel(0, 48), 2.0, 0.01);                             // within both reaches
+    // 8 rows above the centre the ray meets the wall at 0.81 m, above the
+    // mapper's band (0.58 m): not traced that far for the mapper.
+    EXPECT_NEAR(pixel(0, 40), whole ? 2.0 : 0.0, 0.01);
+    EXPECT_NEAR(pixel(1, 48), whole ? 5.0 : 0.0, 0.01);               // beyond mapping.range_m (3.2 m)
+  }
 }
 
 TEST(FleetSim, SpawnsWithinTheSpawnRadiusWithoutOverlap) {

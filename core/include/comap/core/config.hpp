@@ -123,6 +123,10 @@ struct SimConfig {
   double step_duration_s{0.25};    ///< simulated time per action (6.5 cm at a TurtleBot's 0.26 m/s)
   int physics_substeps{10};
   int threads{0};                  ///< rendering threads; 0 = every core
+  /// How far depth rays are traced: "mapping", as far as the mapper reads
+  /// (mapping.range_m, and no higher than the top of its obstacle band: the
+  /// same map for less ray work), or "camera", to camera.max_range_m.
+  std::string depth_reach{"mapping"};
 
   template <class V>
   void visit(V& v) {
@@ -130,6 +134,7 @@ struct SimConfig {
     v.field("step_duration_s", step_duration_s, in_range(0.01, 10.0));
     v.field("physics_substeps", physics_substeps, in_range(1, 1000));
     v.field("threads", threads, in_range(0, 256));
+    v.field("depth_reach", depth_reach, one_of({"mapping", "camera"}));
   }
 };
 

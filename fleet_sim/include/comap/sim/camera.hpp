@@ -7,6 +7,7 @@
 // hit within max_range. Pixel (u, v) has row v from the top of the image.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +24,13 @@ struct CameraModel {
   double fx{48.0}, fy{48.0};  ///< focal lengths in pixels
   double cx{47.5}, cy{47.5};  ///< principal point in pixels
   double max_range_m{10.0};
+  /// Rays are traced no higher than this above the floor: an upward ray
+  /// stops where it crosses it, and a pixel whose hit lies beyond is 0 (no
+  /// return), as one beyond max_range_m is. Infinity: every ray to max_range_m.
+  double ceiling_m{std::numeric_limits<double>::infinity()};
+
+  /// The depth at which the ray of image row v, from a camera at camera_height_m, stops.
+  double row_reach(int v, double camera_height_m) const;
 
   /// Square pixels, principal point at the image centre, fx from the horizontal FOV.
   static CameraModel from_config(const CameraConfig& c);

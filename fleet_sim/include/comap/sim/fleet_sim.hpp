@@ -105,6 +105,7 @@ class FleetSim final {
   Scene scene_;
   Config config_;
   CameraModel camera_;
+  CameraModel traced_camera_;  ///< camera_ with its rays cut where the depth is no longer read (sim.depth_reach)
   Rng rng_;
   GridMap<std::uint8_t> body_free_;  ///< body-free centres (any region), for pose checks
   std::unique_ptr<BulletSceneShape> statics_shape_;

@@ -26,6 +26,7 @@
 #include "comap/core/scene.hpp"
 #include "comap/mapping/mapper.hpp"
 #include "comap/planning/fleet_planner.hpp"
+#include "comap/referee/coverage.hpp"
 #include "comap/referee/rules.hpp"
 #include "comap/sim/fleet_sim.hpp"
 
@@ -157,6 +158,7 @@ class Episode final {
   std::shared_ptr<const planning::GlobalPlanner> policy_;  ///< what step() and run() plan with
   std::unique_ptr<sim::FleetSim> sim_;
   std::optional<mapping::Mapper> mapper_;
+  std::optional<referee::CoverageMeter> coverage_;  ///< of mapper_'s map, step by step
   std::unique_ptr<planning::FleetPlanner> planner_;
   std::vector<planning::RobotStatus> fleet_;  ///< the fleet as the step in progress began
   std::vector<RobotRecord> robots_;    ///< in the fleet now, in the simulator's order

@@ -24,6 +24,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "comap/core/config.hpp"
@@ -107,6 +108,15 @@ class Mapper final {
   std::vector<Cell> take_changed_tiles();
   int tile_size() const { return tile_; }
 
+  /// From now on, keeps the cells of map() that become explored, for
+  /// take_newly_explored(): a caller can then keep a count over the map up to
+  /// date instead of recounting it every step.
+  void keep_newly_explored() { keep_newly_explored_ = true; }
+  /// The cells of map() that became explored since the last call (or since
+  /// keep_newly_explored()), each once: an explored cell stays explored,
+  /// until a restore().
+  std::vector<Cell> take_newly_explored() { return std::exchange(newly_explored_, {}); }
+
  private:
   struct Scratch;  // per-frame buffers (PCL clouds), kept to avoid reallocating them
 
@@ -124,6 +134,8 @@ class Mapper final {
   std::map<RobotId, Pose2> robots_;
   RejectionCounts rejections_;
   std::size_t changed_{0};
+  bool keep_newly_explored_{false};
+  std::vector<Cell> newly_explored_;
   std::unique_ptr<Scratch> scratch_;
 };
 
