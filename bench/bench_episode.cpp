@@ -13,9 +13,13 @@
 
 using namespace comap;
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   comap::keep_freed_memory();  // as the services do: the in-process episode plans as fast as theirs
   const std::string planner = argc > 1 ? argv[1] : "coscan";
+  if (planner == "-h" || planner == "--help") {
+    std::printf("usage: bench_episode [planner] [scene-preset:seed ...]\n");
+    return 0;
+  }
   std::vector<std::string> scenes;
   for (int i = 2; i < argc; ++i) scenes.push_back(argv[i]);
   if (scenes.empty()) scenes = {"gibson-small:1", "gibson-middle:1", "gibson-large:1", "mp3d-middle:1"};
@@ -53,4 +57,7 @@ int main(int argc, char** argv) {
   std::printf("\nper step (all scenes): sim + depth %.3f ms, mapping %.3f ms, local planning %.3f ms, global planning %.3f ms\n",
               1e3 * total.sim / steps_total, 1e3 * total.mapping / steps_total, 1e3 * total.local_planning / steps_total,
               1e3 * total.global_planning / steps_total);
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "bench_episode: %s\n", e.what());
+  return 2;
 }
