@@ -27,14 +27,24 @@ Cell scene_offset(const OccupancyMap& map, const Scene& scene) {
   return {ox, oy};
 }
 
+/// The numbers from the counts, one formula for coverage() and the meter
+/// alike, so that the two agree to the bit.
+Coverage from_counts(std::size_t explored, double map_cell_area, std::size_t explorable, std::size_t covered,
+                     double scene_cell_area) {
+  Coverage c;
+  c.explored_m2 = explored * map_cell_area;
+  c.explorable_m2 = explorable * scene_cell_area;
+  c.covered_m2 = covered * scene_cell_area;
+  c.percent = explorable ? 100.0 * covered / explorable : 0.0;
+  return c;
+}
+
 }  // namespace
 
 Coverage coverage(const OccupancyMap& map, const Scene& scene) {
   const auto& mg = map.geometry();
   const auto& sg = scene.grid;
   const auto [ox, oy] = scene_offset(map, scene);
-  Coverage c;
-  c.explored_m2 = map.explored_area_m2();
   std::size_t explorable = 0, covered = 0;
   for (int y = 0; y < sg.height; ++y)
     for (int x = 0; x < sg.width; ++x) {
@@ -43,10 +53,7 @@ Coverage coverage(const OccupancyMap& map, const Scene& scene) {
       const Cell m{x + ox, y + oy};
       covered += mg.contains(m) && map.explored()[m];
     }
-  c.explorable_m2 = explorable * sg.cell_area();
-  c.covered_m2 = covered * sg.cell_area();
-  c.percent = explorable ? 100.0 * covered / explorable : 0.0;
-  return c;
+  return from_counts(map.explored_cells(), mg.cell_area(), explorable, covered, sg.cell_area());
 }
 
 CoverageMeter::CoverageMeter(const OccupancyMap& map, const Scene& scene)
@@ -74,11 +81,7 @@ void CoverageMeter::add(const std::vector<Cell>& newly_explored) {
 }
 
 void CoverageMeter::update() {
-  // As coverage() computes them, so that the numbers are the same to the bit.
-  coverage_.explored_m2 = explored_ * explorable_.geometry().cell_area();
-  coverage_.explorable_m2 = explorable_cells_ * cell_area_;
-  coverage_.covered_m2 = covered_ * cell_area_;
-  coverage_.percent = explorable_cells_ ? 100.0 * covered_ / explorable_cells_ : 0.0;
+  coverage_ = from_counts(explored_, explorable_.geometry().cell_area(), explorable_cells_, covered_, cell_area_);
 }
 
 }  // namespace comap::referee
