@@ -16,8 +16,7 @@ namespace comap::cli {
 
 int run_policy_push(const PolicyPush& push) {
   // A file the planners would refuse is refused here, with the same message.
-  neural::Actor actor;
-  neural::load_actor(actor, push.file);
+  const neural::Actor actor = neural::read_actor(push.file);
   std::ifstream in(push.file, std::ios::binary);
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!in.good() && !in.eof()) throw Exception(ErrorCode::kIoError, "model file '" + push.file + "' could not be read");

@@ -111,8 +111,7 @@ class RolloutService {
         worker_ = std::make_unique<training::RolloutWorker>(config);
         worker_config_ = round.config();
       }
-      neural::Actor actor{neural::ActorConfig{}};
-      neural::load_actor(actor, policy.model(), "train/policy version " + std::to_string(policy.version()));
+      neural::Actor actor = neural::read_actor(policy.model(), "train/policy version " + std::to_string(policy.version()));
       set_state("collecting", round.learner(), round.round());
       const auto t0 = std::chrono::steady_clock::now();
       training::Rollout rollout = worker_->collect(actor, tasks, [] { return dds::stop_requested(); });

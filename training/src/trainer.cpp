@@ -159,7 +159,9 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
   for (const auto& spec : training_scenes(c.training)) (void)sim::resolve_scene(spec, c);
   if (!c.training.teacher.empty()) (void)planning::make_global_planner(c.training.teacher, c);  // an unknown one fails here
   torch::manual_seed(c.seed);
-  actor_ = neural::Actor(neural::ActorConfig{});
+  actor_ = neural::Actor(neural::ActorConfig{
+      .use_history = c.training.actor_history,
+      .affinity = neural::affinity_from(c.training.actor_affinity, "training.actor_affinity")});
   critic_ = neural::Critic(critic_kind(c.training.critic));
   if (!options_.warm_start.empty()) {
     if (is_checkpoint(options_.warm_start)) load_checkpoint(options_.warm_start, /*weights_only=*/true);

@@ -50,6 +50,12 @@ void load_actor_from(Actor& actor, torch::serialize::InputArchive& archive, cons
   for (auto& p : actor->named_parameters()) p.value().copy_(source[p.key()]);
 }
 
+Actor read_actor_from(torch::serialize::InputArchive& archive, const std::string& what) {
+  Actor actor(ActorConfig::from_architecture(header_of(archive, what).architecture, what));
+  load_actor_from(actor, archive, what);
+  return actor;
+}
+
 }  // namespace
 
 void save_actor(const Actor& actor, const std::filesystem::path& file) {
@@ -89,6 +95,16 @@ void load_actor(Actor& actor, const std::filesystem::path& file) {
 void load_actor(Actor& actor, const std::vector<std::uint8_t>& model_file, const std::string& what) {
   auto archive = load_archive(model_file, what, "model archive");
   load_actor_from(actor, archive, what);
+}
+
+Actor read_actor(const std::filesystem::path& file) {
+  auto archive = open_archive(file);
+  return read_actor_from(archive, quoted(file));
+}
+
+Actor read_actor(const std::vector<std::uint8_t>& model_file, const std::string& what) {
+  auto archive = load_archive(model_file, what, "model archive");
+  return read_actor_from(archive, what);
 }
 
 }  // namespace comap::neural

@@ -3,8 +3,11 @@
 #include <torch/nn/modules/activation.h>
 
 #include <cmath>
+#include <iterator>
 #include <limits>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "comap/core/result.hpp"
 
@@ -104,9 +107,49 @@ GraphBatch make_batch(const std::vector<Graph>& graphs) {
   return b;
 }
 
+const char* to_string(Affinity affinity) {
+  switch (affinity) {
+    case Affinity::kLearned: return "learned";
+    case Affinity::kGeodesic: return "geodesic";
+    case Affinity::kNodeCorrelation: return "node-correlation";
+  }
+  return "?";
+}
+
+Affinity affinity_from(const std::string& name, const std::string& what) {
+  for (Affinity a : {Affinity::kLearned, Affinity::kGeodesic, Affinity::kNodeCorrelation})
+    if (name == to_string(a)) return a;
+  throw Exception(ErrorCode::kInvalidArgument,
+                  what + ": unknown affinity '" + name + "', expected learned, geodesic or node-correlation");
+}
+
 std::string ActorConfig::architecture() const {
-  return std::string("neuralcomapping-mgnn d32 sscscs h4 ") + (use_history ? "history" : "no-history") + " sinkhorn" +
-         std::to_string(sinkhorn_iterations);
+  std::string a = std::string("neuralcomapping-mgnn d32 sscscs h4 ") + (use_history ? "history" : "no-history") +
+                  " sinkhorn" + std::to_string(sinkhorn_iterations);
+  // The method's name stays as it always was, so its model files still load.
+  if (affinity != Affinity::kLearned) a += std::string(" affinity-") + to_string(affinity);
+  return a;
+}
+
+ActorConfig ActorConfig::from_architecture(const std::string& architecture, const std::string& what) {
+  // "neuralcomapping-mgnn d32 sscscs h4 HISTORY sinkhornN [affinity-NAME]",
+  // taken apart and accepted only if it is written back the same.
+  std::istringstream words(architecture);
+  std::vector<std::string> w{std::istream_iterator<std::string>(words), std::istream_iterator<std::string>()};
+  ActorConfig c;
+  try {
+    if (w.size() >= 6 && w[5].rfind("sinkhorn", 0) == 0) {
+      c.use_history = w[4] == "history";
+      c.sinkhorn_iterations = std::stoi(w[5].substr(8));
+      if (w.size() == 7 && w[6].rfind("affinity-", 0) == 0) c.affinity = affinity_from(w[6].substr(9), what);
+      if (c.sinkhorn_iterations >= 1 && c.architecture() == architecture) return c;
+    }
+  } catch (const std::exception&) {
+  }
+  throw Exception(ErrorCode::kInvalidArgument,
+                  what + " holds architecture '" + architecture + "', which this build does not know; expected '" +
+                      ActorConfig{}.architecture() + "' or an ablation of it (comap train's training.actor_affinity, "
+                      "training.actor_history)");
 }
 
 // ---------------------------------------------------------------- layers
@@ -215,6 +258,12 @@ torch::Tensor log_optimal_transport(const torch::Tensor& scores, const torch::Te
 ActorImpl::ActorImpl(ActorConfig config) : config_(config) {
   expect(config_.sinkhorn_iterations >= 1,
          "ActorConfig.sinkhorn_iterations: " + std::to_string(config_.sinkhorn_iterations) + ", expected >= 1");
+  // Registered last (the order of parameters() is the optimiser state's in a checkpoint).
+  auto register_bin_score = [this] { bin_score_ = register_parameter("bin_score", torch::tensor(1.0)); };
+  if (config_.affinity == Affinity::kGeodesic) {  // nothing else reaches Sinkhorn
+    register_bin_score();
+    return;
+  }
   node_encoder_ = register_module("node_encoder", make_mlp({4, 32, 64, 128, 256, kDim}, true));
   edge_encoder_ = register_module("edge_encoder", make_mlp({1, kDim, kDim}, false));
   for (int l = 0; l < kLayers; ++l) {
@@ -228,24 +277,16 @@ ActorImpl::ActorImpl(ActorConfig config) : config_(config) {
       history_goal_layers_.push_back(register_module("history_goal" + std::to_string(l), SelfPropagation()));
     }
   }
-  bin_score_ = register_parameter("bin_score", torch::tensor(1.0));
+  if (config_.affinity == Affinity::kNodeCorrelation) {
+    // The authors' score_layer, MLP_64-32-1 on cat(robot, frontier).
+    score_hidden_ = register_module("score_hidden", torch::nn::Linear(2 * kDim, kDim));
+    score_out_ = register_module("score_out", torch::nn::Linear(kDim, 1));
+  }
+  register_bin_score();
 }
 
-ActorOutput ActorImpl::forward(const GraphBatch& batch) {
+torch::Tensor ActorImpl::gnn_affinity(const GraphBatch& batch) {
   const int64_t B = batch.size(), R = batch.robots.size(1), F = batch.frontiers.size(1);
-  expect(B >= 1 && R >= 1 && F >= 1, "GraphBatch: robots " + shape_of(batch.robots) + ", frontiers " +
-                                         shape_of(batch.frontiers) + ", expected at least one graph, robot and frontier");
-  expect_shape(batch.robots, "robots", {B, R, 4});
-  expect_shape(batch.frontiers, "frontiers", {B, F, 4});
-  expect_shape(batch.robot_mask, "robot_mask", {B, R});
-  expect_shape(batch.frontier_mask, "frontier_mask", {B, F});
-  expect_shape(batch.distance, "distance", {B, R, F});
-  expect_shape(batch.unreachable, "unreachable", {B, R, F});
-  expect_shape(batch.outside_window, "outside_window", {B, R, F});
-  expect_shape(batch.history_robots, "history_robots", {B, -1, 4});
-  expect_shape(batch.history_goals, "history_goals", {B, -1, 4});
-  expect_shape(batch.history_robot_mask, "history_robot_mask", {B, batch.history_robots.size(1)});
-  expect_shape(batch.history_goal_mask, "history_goal_mask", {B, batch.history_goals.size(1)});
   const auto dtype = batch.robots.scalar_type();
 
   // Every node set through the shared encoder in one call.
@@ -275,7 +316,9 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
   const auto history_robot_keys = with_robot_history ? padding(batch.history_robot_mask) : torch::Tensor();
   const auto history_goal_keys = with_goal_history ? padding(batch.history_goal_mask) : torch::Tensor();
 
-  torch::Tensor affinity;
+  // With the learned affinity the last cross layer's logits are the output:
+  // its updates reach nothing. With node correlation every layer counts.
+  const bool learned = config_.affinity == Affinity::kLearned;
   for (int l = 0; l < kLayers; ++l) {
     // Every update of a layer comes from the descriptors entering it.
     torch::Tensor d_frontiers, d_robots, d_history_robots, d_history_goals;
@@ -285,18 +328,17 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
       d_robots = layer(robots, robots, robot_keys);
       // History nodes updated here reach an output only through a cross
       // layer before the last.
-      const bool history_is_read = l + 2 < kLayers;
+      const bool history_is_read = !learned || l + 2 < kLayers;
       if (with_robot_history && history_is_read)
         d_history_robots = history_robot_layers_[l](history_robots, history_robots, history_robot_keys);
       if (with_goal_history && history_is_read)
         d_history_goals = history_goal_layers_[l](history_goals, history_goals, history_goal_keys);
-    } else if (l == kLayers - 1) {
+    } else if (learned && l == kLayers - 1) {
       // The affinity is all the last layer gives: its updates (and the
       // history updates of layers 4 and 5) reach no output, so they are not
       // computed. The authors' model has these parameters too; they never
       // get a gradient.
-      affinity = cross_layers_.back()->logits(robots, frontiers, edge);
-      break;
+      return cross_layers_.back()->logits(robots, frontiers, edge);
     } else {
       auto& layer = cross_layers_[l / 2];
       d_frontiers = layer(frontiers, robots, edge_t, robot_keys).update;
@@ -316,6 +358,32 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
     if (d_history_robots.defined()) history_robots = history_robots + d_history_robots;
     if (d_history_goals.defined()) history_goals = history_goals + d_history_goals;
   }
+  // Node correlation (the authors' ablation 1): MLP_64-32-1 on cat(r_i, f_j),
+  // its first layer projected per node set as in CrossPropagation::logits.
+  const auto& w = score_hidden_->weight;  // [32, 64]: robot, frontier columns
+  const auto hr = torch::matmul(robots, w.narrow(1, 0, kDim).t());        // [B, R, 32]
+  const auto hf = torch::matmul(frontiers, w.narrow(1, kDim, kDim).t());  // [B, F, 32]
+  return score_out_(torch::relu(hr.unsqueeze(2) + hf.unsqueeze(1) + score_hidden_->bias)).squeeze(-1);
+}
+
+ActorOutput ActorImpl::forward(const GraphBatch& batch) {
+  const int64_t B = batch.size(), R = batch.robots.size(1), F = batch.frontiers.size(1);
+  expect(B >= 1 && R >= 1 && F >= 1, "GraphBatch: robots " + shape_of(batch.robots) + ", frontiers " +
+                                         shape_of(batch.frontiers) + ", expected at least one graph, robot and frontier");
+  expect_shape(batch.robots, "robots", {B, R, 4});
+  expect_shape(batch.frontiers, "frontiers", {B, F, 4});
+  expect_shape(batch.robot_mask, "robot_mask", {B, R});
+  expect_shape(batch.frontier_mask, "frontier_mask", {B, F});
+  expect_shape(batch.distance, "distance", {B, R, F});
+  expect_shape(batch.unreachable, "unreachable", {B, R, F});
+  expect_shape(batch.outside_window, "outside_window", {B, R, F});
+  expect_shape(batch.history_robots, "history_robots", {B, -1, 4});
+  expect_shape(batch.history_goals, "history_goals", {B, -1, 4});
+  expect_shape(batch.history_robot_mask, "history_robot_mask", {B, batch.history_robots.size(1)});
+  expect_shape(batch.history_goal_mask, "history_goal_mask", {B, batch.history_goals.size(1)});
+  const auto dtype = batch.robots.scalar_type();
+  // The authors' ablation 2: 2 / (d + 1e-3) on the same capped 5 m units.
+  const auto affinity = config_.affinity == Affinity::kGeodesic ? 2 / (batch.distance + 1e-3) : gnn_affinity(batch);
 
   // Log-softmax over the robot axis (padded robots excluded), then Sinkhorn.
   const auto log_assign = affinity.masked_fill(~batch.robot_mask.unsqueeze(2), kMaskedScore).log_softmax(1);

@@ -109,9 +109,9 @@ NeuralPlannerOptions NeuralPlannerOptions::from(const Config& c) {
   return o;
 }
 
-NeuralPlanner::NeuralPlanner(NeuralPlannerOptions options) : options_(std::move(options)), actor_(options_.actor) {
+NeuralPlanner::NeuralPlanner(NeuralPlannerOptions options) : options_(std::move(options)) {
   if (options_.model.empty()) options_.model = default_model_file();
-  load_actor(actor_, options_.model);
+  actor_ = read_actor(options_.model);  // the method or an ablation, as the file says
   actor_->eval();
 }
 
@@ -125,6 +125,8 @@ Actor NeuralPlanner::actor() const {
   return actor_;
 }
 
+std::string NeuralPlanner::architecture() const { return actor()->config().architecture(); }
+
 std::uint32_t NeuralPlanner::policy_version() const {
   std::lock_guard lock(mutex_);
   return version_;
@@ -132,7 +134,7 @@ std::uint32_t NeuralPlanner::policy_version() const {
 
 void NeuralPlanner::use_policy(const std::vector<std::uint8_t>& model_file, std::uint32_t version,
                                const std::string& what) {
-  Actor fresh(options_.actor);
+  Actor fresh(actor()->config());
   load_actor(fresh, model_file, what);  // throws with `what` named; nothing changed yet
   fresh->eval();
   std::lock_guard lock(mutex_);

@@ -127,6 +127,43 @@ TEST_F(ModelFileTest, AnotherArchitectureIsRefusedNamingBoth) {
   EXPECT_NO_THROW(load_actor(matching, file));
 }
 
+TEST_F(ModelFileTest, ReadActorBuildsTheArchitectureTheFileNamesWithItsWeights) {
+  for (ActorConfig config : {ActorConfig{}, ActorConfig{.use_history = false},
+                             ActorConfig{.affinity = Affinity::kGeodesic}, ActorConfig{.affinity = Affinity::kNodeCorrelation}}) {
+    const fs::path file = dir_ / "model.pt";
+    torch::manual_seed(3);
+    Actor saved(config);
+    {
+      torch::NoGradGuard no_grad;
+      for (auto& p : saved->parameters()) p.add_(0.25);  // weights no fresh actor has
+    }
+    save_actor(saved, file);
+    const Actor read = read_actor(file);
+    EXPECT_EQ(read->config().architecture(), config.architecture());
+    const auto theirs = read->named_parameters();
+    ASSERT_EQ(theirs.size(), saved->named_parameters().size()) << config.architecture();
+    for (const auto& p : saved->named_parameters())
+      EXPECT_TRUE(torch::equal(theirs[p.key()], p.value())) << config.architecture() << " " << p.key();
+    // From bytes (train/policy) too.
+    EXPECT_EQ(read_actor(model_bytes(saved), "train/policy version 1")->config().architecture(), config.architecture());
+  }
+  // An architecture this build does not know is named, with the file.
+  const fs::path file = dir_ / "unknown.pt";
+  torch::serialize::OutputArchive archive;
+  archive.write("comap_format", c10::IValue(std::string(kModelFormat)));
+  archive.write("comap_format_version", c10::IValue(kModelFormatVersion));
+  archive.write("comap_architecture", c10::IValue(std::string("ans-cen cnn")));
+  Actor()->save(archive);
+  archive.save_to(file.string());
+  try {
+    (void)read_actor(file);
+    ADD_FAILURE() << "read an unknown architecture";
+  } catch (const Exception& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_TRUE(contains(e, "unknown.pt' holds architecture 'ans-cen cnn', which this build does not know")) << e.what();
+  }
+}
+
 TEST_F(ModelFileTest, AnotherFormatVersionIsRefused) {
   const fs::path file = dir_ / "future.pt";
   torch::serialize::OutputArchive archive;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <string>
 
@@ -48,6 +49,7 @@ TEST_F(NeuralTest, ParameterCountFollowsTheArchitecture) {
   EXPECT_EQ(parameter_count(*Actor()), expected);
   EXPECT_EQ(expected, 238052);  // the authors' 240165 less their unused ablation score_layer (2113)
   EXPECT_EQ(parameter_count(*Actor(ActorConfig{.use_history = false})), expected - 12 * self_layer);
+  EXPECT_EQ(parameter_count(*Actor(ActorConfig{.affinity = Affinity::kNodeCorrelation})), expected + lin(64, 32) + lin(32, 1));
 }
 
 TEST_F(NeuralTest, ReorderingRobotsOrFrontiersPermutesTheOutput) {
@@ -103,8 +105,10 @@ TEST_F(NeuralTest, SinkhornColumnsMeetTheirMarginalsAndRowsConverge) {
   }
 }
 
-TEST_F(NeuralTest, GradientsMatchFiniteDifferencesOnATinyGraph) {
-  Actor actor = double_actor(5);
+/// Checks one entry of every live weight and bias of `actor` against central
+/// finite differences on a tiny graph; `dead` names the parameters that must
+/// get no gradient. Returns the number of entries checked.
+int expect_gradients_match_finite_differences(Actor& actor, const std::function<bool(const std::string&)>& dead) {
   Graph g;
   g.robots = {{10, 10}, {30, 40}};
   g.frontiers = {{12, 50}, {80, 20}, {60, 60}, {10, 10}, {30, 40}};
@@ -124,6 +128,36 @@ TEST_F(NeuralTest, GradientsMatchFiniteDifferencesOnATinyGraph) {
   loss_of().backward();
   Rng rng(11);
   int checked = 0;
+  for (auto& p : actor->named_parameters()) {
+    if (dead(p.key())) {
+      EXPECT_FALSE(p.value().grad().defined()) << p.key();
+      continue;
+    }
+    EXPECT_TRUE(p.value().grad().defined()) << p.key() << " gets no gradient";
+    if (!p.value().grad().defined()) continue;
+    auto flat = p.value().detach().view({-1});
+    const auto grad = p.value().grad().view({-1});
+    const int64_t i = rng.uniform_int(0, flat.numel() - 1);
+    const double eps = 1e-6, original = flat[i].item<double>();
+    double up = 0, down = 0;
+    {
+      torch::NoGradGuard no_grad;
+      flat[i] = original + eps;
+      up = loss_of().item<double>();
+      flat[i] = original - eps;
+      down = loss_of().item<double>();
+      flat[i] = original;
+    }
+    const double numeric = (up - down) / (2 * eps), analytic = grad[i].item<double>();
+    EXPECT_NEAR(analytic, numeric, 1e-5 * std::max(1.0, std::abs(numeric))) << p.key() << "[" << i << "]";
+    ++checked;
+  }
+  EXPECT_NE(actor->named_parameters()["bin_score"].grad().item<double>(), 0.0);
+  return checked;
+}
+
+TEST_F(NeuralTest, GradientsMatchFiniteDifferencesOnATinyGraph) {
+  Actor actor = double_actor(5);
   // The authors' dead parameters: the last layer's update and the history
   // layers 4 and 5 reach no output.
   auto dead = [](const std::string& name) {
@@ -131,33 +165,61 @@ TEST_F(NeuralTest, GradientsMatchFiniteDifferencesOnATinyGraph) {
       if (name.rfind(prefix, 0) == 0) return true;
     return false;
   };
-  for (auto& p : actor->named_parameters()) {
-    if (dead(p.key())) {
-      EXPECT_FALSE(p.value().grad().defined()) << p.key();
-      continue;
+  EXPECT_GT(expect_gradients_match_finite_differences(actor, dead), 100);  // one entry of every live weight and bias
+}
+
+TEST_F(NeuralTest, TheNodeCorrelationAblationRunsEveryLayerAndLearnsItsScoreLayer) {
+  Actor actor = double_actor(5, ActorConfig{.affinity = Affinity::kNodeCorrelation});
+  // Its affinity reads the descriptors leaving the last layer: nothing is dead.
+  EXPECT_GT(expect_gradients_match_finite_differences(actor, [](const std::string&) { return false; }), 130);
+  EXPECT_TRUE(actor->named_parameters()["score_hidden.weight"].grad().defined());
+}
+
+TEST_F(NeuralTest, TheGeodesicAblationIsTwoOverTheDistanceThroughSinkhornWithOnlyItsDustbinLearned) {
+  Actor actor = double_actor(5, ActorConfig{.affinity = Affinity::kGeodesic});
+  EXPECT_EQ(parameter_count(*actor), 1);
+  EXPECT_EQ(expect_gradients_match_finite_differences(actor, [](const std::string&) { return false; }), 1);
+  const Graph g = random_graph({.robots = 3, .frontiers = 12, .history_robots = 2, .history_goals = 2}, 4);
+  const auto out = run(actor, {g});
+  for (int r = 0; r < g.robot_count(); ++r)
+    for (int f = 0; f < g.frontier_count(); ++f) {
+      const double d = std::min(g.distance[static_cast<std::size_t>(r * g.frontier_count() + f)], kDistanceCap);
+      EXPECT_NEAR(out.affinity[0][r][f].item<double>(), 2 / (d + 1e-3), 1e-5 * (2 / (d + 1e-3)));
     }
-    ASSERT_TRUE(p.value().grad().defined()) << p.key() << " gets no gradient";
-    auto flat = p.value().detach().view({-1});
-    const auto grad = p.value().grad().view({-1});
-    for (int k = 0; k < 1; ++k) {
-      const int64_t i = rng.uniform_int(0, flat.numel() - 1);
-      const double eps = 1e-6, original = flat[i].item<double>();
-      double up = 0, down = 0;
-      {
-        torch::NoGradGuard no_grad;
-        flat[i] = original + eps;
-        up = loss_of().item<double>();
-        flat[i] = original - eps;
-        down = loss_of().item<double>();
-        flat[i] = original;
+  // Only the distances matter: other node positions give the same logits.
+  Graph moved = g;
+  for (auto& c : moved.robots) c = {c.row + 3, c.col + 1};
+  for (auto& c : moved.frontiers) c = {c.row + 1, c.col + 2};
+  moved.history_robots.clear();
+  EXPECT_TRUE(torch::equal(run(actor, {moved}).logits, out.logits));
+}
+
+TEST_F(NeuralTest, EveryArchitectureNameIsReadBackAsItsConfigAndAnUnknownOneIsNamed) {
+  for (bool history : {true, false})
+    for (Affinity affinity : {Affinity::kLearned, Affinity::kGeodesic, Affinity::kNodeCorrelation})
+      for (int iterations : {1, 5, 12}) {
+        const ActorConfig c{.use_history = history, .sinkhorn_iterations = iterations, .affinity = affinity};
+        const ActorConfig back = ActorConfig::from_architecture(c.architecture(), "model");
+        EXPECT_EQ(back.use_history, history) << c.architecture();
+        EXPECT_EQ(back.sinkhorn_iterations, iterations) << c.architecture();
+        EXPECT_EQ(back.affinity, affinity) << c.architecture();
       }
-      const double numeric = (up - down) / (2 * eps), analytic = grad[i].item<double>();
-      EXPECT_NEAR(analytic, numeric, 1e-5 * std::max(1.0, std::abs(numeric))) << p.key() << "[" << i << "]";
-      ++checked;
+  // The shipped model's name is the one it always had.
+  EXPECT_EQ(ActorConfig{}.architecture(), "neuralcomapping-mgnn d32 sscscs h4 history sinkhorn5");
+  for (const char* bad : {"", "neuralcomapping-mgnn d32 sscscs h4 history sinkhorn0",
+                          "neuralcomapping-mgnn d32 sscscs h4 history sinkhorn5 affinity-learned",
+                          "neuralcomapping-mgnn d32 sscscs h4 history sinkhorn5 affinity-cosine", "ans-cen"}) {
+    try {
+      (void)ActorConfig::from_architecture(bad, "model file 'm.pt'");
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const Exception& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+      EXPECT_NE(std::string(e.what()).find("model file 'm.pt' holds architecture '" + std::string(bad) + "'"),
+                std::string::npos)
+          << e.what();
     }
   }
-  EXPECT_GT(checked, 100);  // one entry of every live weight and bias
-  EXPECT_NE(actor->named_parameters()["bin_score"].grad().item<double>(), 0.0);
+  EXPECT_THROW((void)affinity_from("cosine", "training.actor_affinity"), Exception);
 }
 
 TEST_F(NeuralTest, BatchedForwardWithPaddingEqualsThePerGraphForwards) {

@@ -180,6 +180,41 @@ TEST_F(TrainerTest, AShortImitationMakesAPolicyThatExploresAnUnseenSceneSoonerTh
   }
 }
 
+// The ablations of the paper's Table 4 train as the method does: the run's
+// model file names the ablated architecture, its weights moved, and the
+// planner "neural" given that file plans an episode with it.
+TEST_F(TrainerTest, AnAblatedActorTrainsAndItsModelFilePlansAsTheNeuralPlanner) {
+  for (const auto& [affinity, history] : {std::pair{"geodesic", true}, {"node-correlation", true}, {"learned", false}}) {
+    SCOPED_TRACE(std::string(affinity) + (history ? "" : ", no history"));
+    auto o = options(std::string("ablation-") + affinity + (history ? "" : "-no-history"));
+    o.config.training.actor_affinity = affinity;
+    o.config.training.actor_history = history;
+    o.config.training.updates = 1;
+    auto t = Trainer::start(o);
+    const neural::ActorConfig expected{.use_history = history,
+                                       .affinity = neural::affinity_from(affinity, "test")};
+    EXPECT_EQ(t->actor()->config().architecture(), expected.architecture());
+    const float bin_before = t->actor()->named_parameters()["bin_score"].item<float>();
+    t->run();
+    EXPECT_NE(t->actor()->named_parameters()["bin_score"].item<float>(), bin_before) << "the dustbin score learned nothing";
+    const fs::path model = o.run_dir / "model.pt";
+    EXPECT_EQ(neural::read_model_header(model).architecture, expected.architecture());
+
+    Config c = o.config;
+    c.planning.neural_model = model.string();
+    episode::EpisodeOptions eo;
+    eo.config = c;
+    eo.planner = std::make_shared<neural::NeuralPlanner>(neural::NeuralPlannerOptions::from(c));  // reads the file
+    eo.max_steps = 120;
+    episode::Episode e(sim::resolve_scene("gibson-small:2", c).build(), eo);
+    const episode::EpisodeResult r = e.run();
+    EXPECT_GT(r.coverage_curve.back(), r.coverage_curve.front());
+    std::size_t goals = 0;
+    for (const auto& robot : r.robot_records) goals += robot.goals.size();
+    EXPECT_GE(goals, r.robot_records.size()) << "the ablated planner gave the robots no goals";
+  }
+}
+
 TEST_F(TrainerTest, AResumedRunCutsItsLogBackToTheCheckpoint) {
   auto o = options("cut");
   o.config.training.checkpoint_every = 100;  // only the last update checkpoints

@@ -258,6 +258,11 @@ struct TrainingConfig {
   int environments{4};            ///< episodes side by side per update (one update per round of episodes)
   int max_steps{1500};            ///< a training episode's horizon (0: the paper's); cut ones bootstrap
   std::string critic{"light"};    ///< light (152k parameters) or authors (3.0M)
+  /// The actor: the method (learned, with history) or an ablation of the
+  /// paper's Table 4: the affinity from the geodesic distance alone or from
+  /// node correlation, or no history node sets.
+  std::string actor_affinity{"learned"};
+  bool actor_history{true};
   int updates{1000};              ///< updates a run goes to (a resumed run too)
   int checkpoint_every{5};        ///< updates between checkpoints (and the last one)
   int torch_threads{0};           ///< libtorch's threads in the update; 0: one per core
@@ -286,6 +291,8 @@ struct TrainingConfig {
     v.field("environments", environments, in_range(1, 256));
     v.field("max_steps", max_steps, at_least(0));
     v.field("critic", critic, one_of({"light", "authors"}));
+    v.field("actor_affinity", actor_affinity, one_of({"learned", "geodesic", "node-correlation"}));
+    v.field("actor_history", actor_history);
     v.field("updates", updates, at_least(0));
     v.field("checkpoint_every", checkpoint_every, at_least(1));
     v.field("torch_threads", torch_threads, in_range(0, 256));

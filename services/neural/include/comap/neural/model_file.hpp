@@ -46,4 +46,11 @@ void load_actor(Actor& actor, const std::filesystem::path& file);
 /// "train/policy version 3".
 void load_actor(Actor& actor, const std::vector<std::uint8_t>& model_file, const std::string& what);
 
+/// A new actor of the architecture the model file names (the method or an
+/// ablation: ActorConfig::from_architecture) with its weights, for whoever
+/// serves any policy (a planner, a rollout worker). The errors of
+/// load_actor, and kInvalidArgument for an architecture this build does not know.
+Actor read_actor(const std::filesystem::path& file);
+Actor read_actor(const std::vector<std::uint8_t>& model_file, const std::string& what);
+
 }  // namespace comap::neural

@@ -59,13 +59,32 @@ struct GraphBatch {
 /// batch. Throws comap::Exception for an empty list or a bad graph.
 GraphBatch make_batch(const std::vector<Graph>& graphs);
 
+/// Where the robot-frontier affinity that enters Sinkhorn comes from: the
+/// method, or one of the two ablations of the paper's Table 4 (the authors'
+/// `--ablation` 2 and 1).
+enum class Affinity {
+  kLearned,          ///< the last cross layer's logits over robot, frontier and the encoded distance (the method)
+  kGeodesic,         ///< 2 / (geodesic distance in 5 m units + 0.001): no network before Sinkhorn, only its dustbin score is learned
+  kNodeCorrelation,  ///< MLP_64-32-1 over each robot's and frontier's final descriptors, all six layers run
+};
+const char* to_string(Affinity affinity);
+/// "learned", "geodesic" or "node-correlation"; throws comap::Exception
+/// (kInvalidArgument) naming `what` and the valid names for another.
+Affinity affinity_from(const std::string& name, const std::string& what);
+
 /// What the actor is; saved with its weights (model_file.hpp).
 struct ActorConfig {
   bool use_history{true};      ///< the history-robot and history-goal node sets
   int sinkhorn_iterations{5};  ///< the authors' 5
+  Affinity affinity{Affinity::kLearned};
   /// The architecture name written into a model file, e.g.
-  /// "neuralcomapping-mgnn d32 sscscs h4 history sinkhorn5".
+  /// "neuralcomapping-mgnn d32 sscscs h4 history sinkhorn5" (an ablated
+  /// affinity adds " affinity-geodesic" or " affinity-node-correlation").
   std::string architecture() const;
+  /// The config whose architecture() is `architecture`; throws
+  /// comap::Exception (kInvalidArgument) naming `what` for a name this build
+  /// does not know.
+  static ActorConfig from_architecture(const std::string& architecture, const std::string& what);
 };
 
 /// A stack of linear layers with ReLU between them (none after the last),
@@ -143,7 +162,9 @@ struct ActorOutput {
 /// dustbin (init 1.0), masks and x15. As in the authors' model, the last
 /// cross layer's update MLP and the history layers 4 and 5 reach no output
 /// (the affinity comes from the descriptors entering the last layer): they
-/// are kept, so the parameter count matches, but never computed.
+/// are kept, so the parameter count matches, but never computed. With the
+/// node-correlation affinity they are, and a score MLP is added; with the
+/// geodesic one the actor holds only the dustbin score.
 class ActorImpl : public torch::nn::Module {
  public:
   explicit ActorImpl(ActorConfig config = {});
@@ -151,11 +172,15 @@ class ActorImpl : public torch::nn::Module {
   const ActorConfig& config() const { return config_; }
 
  private:
+  /// [B, R, F] the robot->frontier affinity from the multiplex GNN.
+  torch::Tensor gnn_affinity(const GraphBatch& batch);
+
   ActorConfig config_;
   torch::nn::Sequential node_encoder_{nullptr}, edge_encoder_{nullptr};
   std::vector<SelfPropagation> self_layers_;    // layers 0, 2, 4
   std::vector<CrossPropagation> cross_layers_;  // layers 1, 3, 5
   std::vector<SelfPropagation> history_robot_layers_, history_goal_layers_;  // one per layer
+  torch::nn::Linear score_hidden_{nullptr}, score_out_{nullptr};  // node correlation only
   torch::Tensor bin_score_;
 };
 TORCH_MODULE(Actor);

@@ -52,7 +52,6 @@ std::filesystem::path default_model_file();
 struct NeuralPlannerOptions {
   std::filesystem::path model;  ///< empty: default_model_file()
   bool sample{false};           ///< draw from the policy instead of the linear assignment
-  ActorConfig actor;
   planning::ObservationOptions observation;
   /// planning.neural_model, planning.neural_sample, the observation's options.
   static NeuralPlannerOptions from(const Config& config);
@@ -77,7 +76,8 @@ class NeuralPlanner final : public PolicyPlanner {
 
   std::uint32_t policy_version() const override;
   void use_policy(const std::vector<std::uint8_t>& model_file, std::uint32_t version, const std::string& what) override;
-  std::string architecture() const override { return options_.actor.architecture(); }
+  /// Its model file's (a policy pushed later must have the same).
+  std::string architecture() const override;
 
  private:
   /// The actor plans use now (a handle: a plan keeps the one it started with).
