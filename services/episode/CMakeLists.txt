@@ -4,6 +4,6 @@ find_package(nlohmann_json REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 comap_add_library(episode
-  SOURCES src/episode.cpp src/environments.cpp src/eval.cpp src/figures.cpp
+  SOURCES src/behaviour.cpp src/episode.cpp src/environments.cpp src/eval.cpp src/figures.cpp
   PUBLIC_DEPS comap::sim comap::mapping comap::planning comap::referee
   PRIVATE_DEPS comap::plot nlohmann_json::nlohmann_json ${OpenCV_LIBS})

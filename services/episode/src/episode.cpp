@@ -50,6 +50,7 @@ void Episode::start() {
   departed_.clear();
   coverage_curve_.clear();
   trajectory_ = GridMap<std::uint8_t>(mapper_->map().geometry(), 0);
+  behaviour_.emplace(mapper_->map().geometry(), 0.5, planning::LocalPlannerOptions{}.goal_radius_m);
   step_ = 0;
   max_steps_ = referee::horizon_steps(c.episode, sim_->scene().explorable_area_m2, options_.max_steps);
   done_ = false;
@@ -192,6 +193,7 @@ void Episode::finish_step() {
   ++step_;
   for (RobotRecord& r : robots_) {
     const auto state = sim_->robot(r.id);
+    behaviour_->add(r.id, r.trajectory.back().translation(), state->pose.translation(), planner_->goal_of(r.id));
     planning::mark_trajectory(trajectory_, r.trajectory.back().translation(), state->pose.translation());
     r.trajectory.push_back(state->pose);
     r.bumps += state->bumped;
@@ -258,6 +260,7 @@ EpisodeResult Episode::result() const {
   r.global_plans = stats.plans;
   r.goals_given_up = stats.goals_given_up;
   r.coverage_curve = coverage_curve_;
+  r.behaviour = behaviour_->behaviour();
   r.robot_records = departed_;
   r.robot_records.insert(r.robot_records.end(), robots_.begin(), robots_.end());
   for (auto& rec : r.robot_records) rec.goals = planner_->goals_given(rec.id);

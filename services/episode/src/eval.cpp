@@ -166,18 +166,67 @@ EvalResult run_eval(const EvalSpec& spec, const std::function<void(int, int, con
   return result;
 }
 
-std::string results_table(const EvalSpec& spec, const EvalResult& result) {
-  // Columns: the size bins, or one per scene.
+namespace {
+
+/// A table's columns: the size bins, or one per scene.
+std::vector<SizeBin> table_columns(const EvalSpec& spec) {
   std::vector<SizeBin> bins = size_bins(spec.binning);
-  std::vector<std::vector<int>> column_of_scene(spec.scenes.size());
   if (bins.empty())
     for (std::size_t s = 0; s < spec.scenes.size(); ++s) bins.push_back({spec.scenes[s].name, 0, 0});
-  auto column = [&](const EpisodeRow& row) {
-    if (spec.binning == Binning::kPerScene) return row.scene_index;
-    for (std::size_t b = 0; b < bins.size(); ++b)
-      if (row.result.scene_area_m2 >= bins[b].lo && row.result.scene_area_m2 < bins[b].hi) return static_cast<int>(b);
-    return static_cast<int>(bins.size()) - 1;
-  };
+  return bins;
+}
+
+int column_of(const EvalSpec& spec, const std::vector<SizeBin>& bins, const EpisodeRow& row) {
+  if (spec.binning == Binning::kPerScene) return row.scene_index;
+  for (std::size_t b = 0; b < bins.size(); ++b)
+    if (row.result.scene_area_m2 >= bins[b].lo && row.result.scene_area_m2 < bins[b].hi) return static_cast<int>(b);
+  return static_cast<int>(bins.size()) - 1;
+}
+
+}  // namespace
+
+std::string behaviour_table(const EvalSpec& spec, const EvalResult& result) {
+  const std::vector<SizeBin> bins = table_columns(spec);
+  const std::size_t P = spec.planners.size(), B = bins.size();
+  std::vector<std::vector<Behaviour>> sum(P, std::vector<Behaviour>(B));
+  std::vector<std::vector<int>> n(P, std::vector<int>(B, 0));
+  for (const auto& row : result.rows) {
+    if (!row.result.behaviour) continue;
+    const auto p = std::find(spec.planners.begin(), spec.planners.end(), row.result.planner) - spec.planners.begin();
+    const int b = column_of(spec, bins, row);
+    Behaviour& s = sum[p][b];
+    const Behaviour& e = *row.result.behaviour;
+    s.robot_steps += e.robot_steps, s.idle_robot_steps += e.idle_robot_steps, s.cell_entries += e.cell_entries;
+    s.overlap_entries += e.overlap_entries, s.backtrack_entries += e.backtrack_entries;
+    s.goal_switches += e.goal_switches, s.path_m += e.path_m;
+    ++n[p][b];
+  }
+  std::ostringstream t;
+  t << "| Method |";
+  for (const auto& b : bins) t << " " << b.label << " idle (%) | overlap (%) | backtracking (%) | goal switches / 100 steps |";
+  t << "\n|---|";
+  for (std::size_t b = 0; b < B; ++b) t << "---|---|---|---|";
+  t << "\n";
+  for (std::size_t p = 0; p < P; ++p) {
+    t << "| " << spec.planners[p] << " |";
+    for (std::size_t b = 0; b < B; ++b) {
+      const Behaviour& s = sum[p][b];
+      if (!n[p][b]) t << " - | - | - | - |";
+      else
+        t << " " << fixed(s.idle_pct(), 1) << " | " << fixed(s.overlap_pct(), 1) << " | " << fixed(s.backtrack_pct(), 1)
+          << " | " << fixed(s.switches_per_100_steps(), 2) << " |";
+    }
+    t << "\n";
+  }
+  t << "\nPooled over the episodes of each column. Idle: robot-steps without a goal or at the goal. Overlap and "
+       "backtracking: of the 0.5 m cells the robots entered, those another robot, or the same one, had entered "
+       "before. Goal switches: goals replaced or dropped before the robot reached them.\n";
+  return t.str();
+}
+
+std::string results_table(const EvalSpec& spec, const EvalResult& result) {
+  const std::vector<SizeBin> bins = table_columns(spec);
+  auto column = [&](const EpisodeRow& row) { return column_of(spec, bins, row); };
   // Means per (planner, column).
   const std::size_t P = spec.planners.size(), B = bins.size();
   std::vector<std::vector<double>> cov(P, std::vector<double>(B, 0)), steps(P, std::vector<double>(B, 0));
@@ -253,6 +302,14 @@ std::string write_results(const EvalSpec& spec, const EvalResult& result, const 
                              {"global_plan_ms_mean", r.global_plan_ms_mean},
                              {"bumps", r.bumps},
                              {"coverage_curve", rounded_curve(r.coverage_curve)}});
+    if (const auto& b = r.behaviour)
+      j["episodes"].back()["behaviour"] = {{"robot_steps", b->robot_steps},
+                                           {"idle_robot_steps", b->idle_robot_steps},
+                                           {"cell_entries", b->cell_entries},
+                                           {"overlap_entries", b->overlap_entries},
+                                           {"backtrack_entries", b->backtrack_entries},
+                                           {"goal_switches", b->goal_switches},
+                                           {"path_m", b->path_m}};
     csv << r.scene << "," << fixed(r.scene_area_m2, 2) << "," << r.planner << "," << r.robots << "," << r.seed << ","
         << row.episode << "," << fixed(r.coverage_pct, 3) << "," << r.steps << "," << r.terminated_by << ","
         << fixed(r.global_plan_ms_mean, 3) << "," << r.bumps << "\n";
@@ -261,6 +318,8 @@ std::string write_results(const EvalSpec& spec, const EvalResult& result, const 
   write_file(fs::path(dir) / "results.csv", csv.str());
   const std::string table = results_table(spec, result);
   write_file(fs::path(dir) / "table.md", table);
+  if (std::any_of(result.rows.begin(), result.rows.end(), [](const EpisodeRow& r) { return r.result.behaviour; }))
+    write_file(fs::path(dir) / "behaviour.md", behaviour_table(spec, result));
   return table;
 }
 

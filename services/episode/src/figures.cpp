@@ -46,6 +46,32 @@ void add_missing(std::vector<std::string>& names, const std::string& name) {
   if (index_of(names, name) == names.size()) names.push_back(name);
 }
 
+/// One bar chart of how the fleets moved: a per-episode value.
+struct BehaviourMetric {
+  const char* stem;
+  const char* title;
+  const char* y_label;
+  double (*value)(const Behaviour&);
+};
+
+const std::vector<BehaviourMetric>& behaviour_metrics() {
+  static const std::vector<BehaviourMetric> metrics = {
+      {"idle", "robots idle: no goal, or standing at it", "% of robot-steps", [](const Behaviour& b) { return b.idle_pct(); }},
+      {"overlap", "robots entering cells another robot had entered", "% of 0.5 m cells entered",
+       [](const Behaviour& b) { return b.overlap_pct(); }},
+      {"backtracking", "robots entering cells they had entered before", "% of 0.5 m cells entered",
+       [](const Behaviour& b) { return b.backtrack_pct(); }},
+      {"goal-switches", "goals replaced or dropped before they were reached", "per robot per 100 steps",
+       [](const Behaviour& b) { return b.switches_per_100_steps(); }},
+  };
+  return metrics;
+}
+
+bool has_behaviour(const EvalFigures& f) {
+  return !f.episodes.empty() &&
+         std::all_of(f.episodes.begin(), f.episodes.end(), [](const FigureEpisode& e) { return e.behaviour.has_value(); });
+}
+
 }  // namespace
 
 std::string file_stem(std::string name) {
@@ -64,7 +90,7 @@ EvalFigures eval_figures(const EvalSpec& spec, const EvalResult& result) {
   f.planners = spec.planners;
   for (const auto& row : result.rows)
     f.episodes.push_back({f.scenes.at(row.scene_index), row.result.scene_area_m2, row.result.planner, row.result.steps,
-                          row.result.coverage_curve});
+                          row.result.coverage_curve, row.result.behaviour});
   return f;
 }
 
@@ -106,7 +132,8 @@ EvalFigures read_eval_figures(const std::string& path) {
                      get<double>(e, "scene_area_m2", at),
                      get<std::string>(e, "planner", at),
                      get<int>(e, "steps", at),
-                     {}};
+                     {},
+                     std::nullopt};
     const auto curve = e.find("coverage_curve");
     if (curve == e.end())
       throw Exception(ErrorCode::kParseError, at + ": no 'coverage_curve' (results.json has carried the curves since "
@@ -115,6 +142,14 @@ EvalFigures read_eval_figures(const std::string& path) {
         !std::all_of(curve->begin(), curve->end(), [](const json& v) { return v.is_number(); }))
       throw Exception(ErrorCode::kParseError, at + ": 'coverage_curve' is not a non-empty list of numbers");
     ep.coverage_curve = curve->get<std::vector<double>>();
+    if (const auto b = e.find("behaviour"); b != e.end()) {
+      const std::string bat = at + " behaviour";
+      if (!b->is_object()) throw Exception(ErrorCode::kParseError, bat + ": not an object");
+      ep.behaviour = Behaviour{get<long>(*b, "robot_steps", bat),     get<long>(*b, "idle_robot_steps", bat),
+                               get<long>(*b, "cell_entries", bat),    get<long>(*b, "overlap_entries", bat),
+                               get<long>(*b, "backtrack_entries", bat), get<long>(*b, "goal_switches", bat),
+                               get<double>(*b, "path_m", bat)};
+    }
     add_missing(f.scenes, ep.scene);
     add_missing(f.planners, ep.planner);
     f.episodes.push_back(std::move(ep));
@@ -125,7 +160,10 @@ EvalFigures read_eval_figures(const std::string& path) {
 std::vector<std::string> eval_figure_names(const EvalFigures& f) {
   std::vector<std::string> names;
   for (const auto& scene : f.scenes) names.push_back(file_stem(scene) + "__coverage");
-  names.push_back((f.suite.empty() ? "scenes" : file_stem(f.suite)) + "__steps");
+  const std::string suite = f.suite.empty() ? "scenes" : file_stem(f.suite);
+  names.push_back(suite + "__steps");
+  if (has_behaviour(f))
+    for (const auto& m : behaviour_metrics()) names.push_back(suite + "__" + m.stem);
   return names;
 }
 
@@ -158,31 +196,38 @@ std::vector<std::string> write_eval_figures(const EvalFigures& f, const std::str
     written.push_back(plot::write_coverage_figure("coverage on " + scene + robots + spread, series, stem(i)).png);
   }
 
-  // Steps per size bin (the table's columns) and planner.
-  plot::BarChart chart;
-  std::vector<SizeBin> bins = size_bins(f.binning);
-  if (bins.empty())
-    for (const auto& s : f.scenes) bins.push_back({s, 0, 0});
-  for (const auto& b : bins) chart.groups.push_back(b.label);
-  chart.series = f.planners;
-  std::vector<std::vector<std::vector<double>>> steps(f.planners.size(), std::vector<std::vector<double>>(bins.size()));
-  for (const auto& e : f.episodes) {
-    std::size_t b = 0;
-    if (f.binning == Binning::kPerScene)
-      b = index_of(f.scenes, e.scene);
-    else
-      while (b + 1 < bins.size() && !(e.scene_area_m2 >= bins[b].lo && e.scene_area_m2 < bins[b].hi)) ++b;
-    steps[index_of(f.planners, e.planner)][b].push_back(e.steps);
-  }
-  for (const auto& per_planner : steps) {
-    chart.values.emplace_back();
-    for (const auto& samples : per_planner) chart.values.back().push_back(plot::summarize(samples));
-  }
-  chart.title = "time to explore" + robots + " (mean ± s.d. over episodes)";
-  chart.y_label = "steps";
-  plot::FigureSize size;
-  size.width_px = std::max(size.width_px, 300 * static_cast<int>(bins.size()) + 160);
-  written.push_back(plot::write_bar_chart(chart, stem(f.scenes.size()), size).png);
+  // Per size bin (the table's columns) and planner: the steps, then how the fleets moved.
+  auto bar_chart = [&](const std::string& title, const std::string& y_label, auto value, std::size_t figure) {
+    plot::BarChart chart;
+    std::vector<SizeBin> bins = size_bins(f.binning);
+    if (bins.empty())
+      for (const auto& s : f.scenes) bins.push_back({s, 0, 0});
+    for (const auto& b : bins) chart.groups.push_back(b.label);
+    chart.series = f.planners;
+    std::vector<std::vector<std::vector<double>>> samples(f.planners.size(), std::vector<std::vector<double>>(bins.size()));
+    for (const auto& e : f.episodes) {
+      std::size_t b = 0;
+      if (f.binning == Binning::kPerScene)
+        b = index_of(f.scenes, e.scene);
+      else
+        while (b + 1 < bins.size() && !(e.scene_area_m2 >= bins[b].lo && e.scene_area_m2 < bins[b].hi)) ++b;
+      samples[index_of(f.planners, e.planner)][b].push_back(value(e));
+    }
+    for (const auto& per_planner : samples) {
+      chart.values.emplace_back();
+      for (const auto& s : per_planner) chart.values.back().push_back(plot::summarize(s));
+    }
+    chart.title = title + robots + " (mean ± s.d. over episodes)";
+    chart.y_label = y_label;
+    plot::FigureSize size;
+    size.width_px = std::max(size.width_px, 300 * static_cast<int>(bins.size()) + 160);
+    written.push_back(plot::write_bar_chart(chart, stem(figure), size).png);
+  };
+  std::size_t figure = f.scenes.size();
+  bar_chart("time to explore", "steps", [](const FigureEpisode& e) { return static_cast<double>(e.steps); }, figure++);
+  if (has_behaviour(f))
+    for (const auto& m : behaviour_metrics())
+      bar_chart(m.title, m.y_label, [&](const FigureEpisode& e) { return m.value(*e.behaviour); }, figure++);
   return written;
 }
 

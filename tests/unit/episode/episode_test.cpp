@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "comap/core/result.hpp"
@@ -146,6 +147,28 @@ TEST(Episode, ThreeRobotsExploreA54By59MetreOfficeToTheEnd) {
   EXPECT_GE(r.coverage_pct, 90.0);
 }
 
+// The behaviour an episode counts adds up with its own records: a robot-step
+// per robot per step, the path its trajectories draw.
+TEST(Episode, TheBehaviourItCountsAddsUpToItsRecords) {
+  const Scene scene = sim::generate_scene("gibson-middle", 2);
+  EpisodeOptions o = options("coscan", 9);
+  o.max_steps = 300;
+  const auto r = Episode(scene, o).run();
+  ASSERT_TRUE(r.behaviour);
+  const Behaviour& b = *r.behaviour;
+  EXPECT_EQ(b.robot_steps, static_cast<long>(r.steps) * r.robots);
+  double path = 0;
+  for (const auto& rec : r.robot_records)
+    for (std::size_t i = 1; i < rec.trajectory.size(); ++i)
+      path += (rec.trajectory[i].translation() - rec.trajectory[i - 1].translation()).norm();
+  EXPECT_NEAR(b.path_m, path, 1e-6);
+  EXPECT_GT(b.cell_entries, static_cast<long>(path / 0.5 / 2));  // most 0.5 m of path enter a new cell
+  EXPECT_LE(b.cell_entries, static_cast<long>(path / 0.5 * 1.5) + r.robots);
+  EXPECT_GT(b.idle_robot_steps, 0);  // each robot arrives somewhere and looks around
+  EXPECT_LT(b.idle_robot_steps, b.robot_steps / 2);
+  EXPECT_LE(b.overlap_entries + b.backtrack_entries, 2 * b.cell_entries);
+}
+
 TEST(Eval, ResultsJsonFollowsTheSchema) {
   EvalSpec spec;
   spec.config.seed = 4;
@@ -169,6 +192,11 @@ TEST(Eval, ResultsJsonFollowsTheSchema) {
     for (const char* key : {"robots", "seed", "episode", "steps", "bumps"}) EXPECT_TRUE(e[key].is_number_integer()) << key;
     EXPECT_EQ(e["scene"], "gibson-small:1");
     EXPECT_LE(e["steps"].get<int>(), 60);
+    ASSERT_TRUE(e["behaviour"].is_object());
+    for (const char* key : {"robot_steps", "idle_robot_steps", "cell_entries", "overlap_entries", "backtrack_entries",
+                            "goal_switches"})
+      EXPECT_TRUE(e["behaviour"][key].is_number_integer()) << key;
+    EXPECT_EQ(e["behaviour"]["robot_steps"].get<int>(), e["steps"].get<int>() * e["robots"].get<int>());
   }
   // Episode e starts alike for every planner.
   EXPECT_EQ(j["episodes"][0]["seed"], j["episodes"][2]["seed"]);
@@ -176,6 +204,10 @@ TEST(Eval, ResultsJsonFollowsTheSchema) {
   EXPECT_THAT(table, HasSubstr("| greedy |"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/results.csv"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/table.md"));
+  std::ifstream behaviour(dir + "/behaviour.md");
+  const std::string text((std::istreambuf_iterator<char>(behaviour)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(text, HasSubstr("| coscan |"));
+  EXPECT_THAT(text, HasSubstr("goal switches / 100 steps"));
   std::filesystem::remove_all(dir);
 }
 

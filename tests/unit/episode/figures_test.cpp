@@ -109,8 +109,22 @@ TEST_F(Figures, EvalWritesTheCurvesThatPlotReads) {
     EXPECT_EQ(read.episodes[i].planner, direct.episodes[i].planner);
   }
   EXPECT_EQ(read.scenes, direct.scenes);
+  for (std::size_t i = 0; i < read.episodes.size(); ++i) {
+    ASSERT_TRUE(read.episodes[i].behaviour && direct.episodes[i].behaviour);
+    const Behaviour &a = *read.episodes[i].behaviour, &b = *direct.episodes[i].behaviour;
+    EXPECT_EQ(a.robot_steps, b.robot_steps);
+    EXPECT_EQ(a.idle_robot_steps, b.idle_robot_steps);
+    EXPECT_EQ(a.cell_entries, b.cell_entries);
+    EXPECT_EQ(a.overlap_entries, b.overlap_entries);
+    EXPECT_EQ(a.backtrack_entries, b.backtrack_entries);
+    EXPECT_EQ(a.goal_switches, b.goal_switches);
+    EXPECT_DOUBLE_EQ(a.path_m, b.path_m);
+  }
   expect_not_blank((dir_ / "eval_figures/gibson-small-1__coverage.png").string(), 960, 600);
   expect_not_blank((dir_ / "eval_figures/scenes__steps.png").string(), 960, 600);
+  // How the fleets moved, one chart a measure.
+  for (const char* m : {"idle", "overlap", "backtracking", "goal-switches"})
+    expect_not_blank((dir_ / ("eval_figures/scenes__" + std::string(m) + ".png")).string(), 960, 600);
 }
 
 TEST_F(Figures, BadResultsJsonNamesTheFileAndWhatIsWrong) {

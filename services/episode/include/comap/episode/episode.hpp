@@ -24,6 +24,7 @@
 
 #include "comap/core/config.hpp"
 #include "comap/core/scene.hpp"
+#include "comap/episode/behaviour.hpp"
 #include "comap/mapping/mapper.hpp"
 #include "comap/planning/fleet_planner.hpp"
 #include "comap/referee/coverage.hpp"
@@ -84,6 +85,9 @@ struct EpisodeResult {
   int goals_given_up{0};
   std::vector<double> coverage_curve; ///< coverage % after each step (index 0: before the first)
   std::vector<RobotRecord> robot_records;
+  /// How the fleet moved; counted by the in-process episode (none from a
+  /// run recorded over DDS).
+  std::optional<Behaviour> behaviour;
 };
 
 /// Where the time of an episode went, in seconds.
@@ -159,6 +163,7 @@ class Episode final {
   std::unique_ptr<sim::FleetSim> sim_;
   std::optional<mapping::Mapper> mapper_;
   std::optional<referee::CoverageMeter> coverage_;  ///< of mapper_'s map, step by step
+  std::optional<BehaviourMeter> behaviour_;
   std::unique_ptr<planning::FleetPlanner> planner_;
   std::vector<planning::RobotStatus> fleet_;  ///< the fleet as the step in progress began
   std::vector<RobotRecord> robots_;    ///< in the fleet now, in the simulator's order

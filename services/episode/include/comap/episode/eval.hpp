@@ -75,12 +75,16 @@ EvalResult run_eval(const EvalSpec& spec,
 /// The seed of episode `e` on scene `scene` for a run seeded `seed`.
 std::uint64_t episode_seed(std::uint64_t seed, int scene, int e);
 
-/// Writes results.json, results.csv and table.md into `dir` (created) and
-/// returns the table's text. Throws comap::Exception if a file cannot be written.
+/// Writes results.json, results.csv and table.md into `dir` (created), and
+/// behaviour.md when the episodes counted their Behaviour, and returns the
+/// table's text. Throws comap::Exception if a file cannot be written.
 std::string write_results(const EvalSpec& spec, const EvalResult& result, const std::string& dir);
 
 /// The paper's Table 1 layout in Markdown.
 std::string results_table(const EvalSpec& spec, const EvalResult& result);
+/// How the fleets moved, per planner and column (Behaviour, pooled over the
+/// episodes): written as behaviour.md beside table.md by write_results.
+std::string behaviour_table(const EvalSpec& spec, const EvalResult& result);
 
 /// The final map with every robot's trajectory and goals in its own colour (Figure 3).
 void write_trajectory_figure(const OccupancyMap& map, const EpisodeResult& result, const std::string& path);

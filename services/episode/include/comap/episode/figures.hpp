@@ -5,9 +5,11 @@
 // `comap eval` draws them from its run; `comap plot` draws the same from the
 // results.json files it wrote.
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "comap/episode/behaviour.hpp"
 #include "comap/episode/eval.hpp"
 
 namespace comap::episode {
@@ -19,6 +21,7 @@ struct FigureEpisode {
   std::string planner;
   int steps{0};
   std::vector<double> coverage_curve;  ///< percent after each step, index 0 before the first
+  std::optional<Behaviour> behaviour;  ///< when the episode counted it
 };
 
 /// What the figures need of one evaluation.
@@ -43,7 +46,9 @@ EvalFigures eval_figures(const EvalSpec& spec, const EvalResult& result);
 EvalFigures read_eval_figures(const std::string& results_json);
 
 /// Writes SCENE__coverage.{png,svg} per scene and SUITE__steps.{png,svg} into
-/// `dir` (created) and returns the PNGs' paths. Throws for a planner without
+/// `dir` (created), and when every episode counted its Behaviour
+/// SUITE__idle, __overlap, __backtracking and __goal-switches (per episode,
+/// mean and spread per bin and planner), and returns the PNGs' paths. Throws for a planner without
 /// episodes or a scene without episodes, naming the source.
 std::vector<std::string> write_eval_figures(const EvalFigures& figures, const std::string& dir);
 
