@@ -61,12 +61,13 @@ struct Ending {
   std::string reason;
 };
 
-Ending in_process(const Config& config, std::shared_ptr<const planning::GlobalPlanner> planner, int max_steps) {
+Ending in_process(const std::string& scene, const Config& config, std::shared_ptr<const planning::GlobalPlanner> planner,
+                  int max_steps) {
   episode::EpisodeOptions o;
   o.config = config;
   o.planner = std::move(planner);
   o.max_steps = max_steps;
-  episode::Episode ep(episode::resolve_scene("gibson-middle:1", config).build(), o);
+  episode::Episode ep(episode::resolve_scene(scene, config).build(), o);
   const auto r = ep.run();
   return {r.steps, r.coverage_pct, r.terminated_by};
 }
@@ -119,8 +120,11 @@ class PolicyPush : public ::testing::Test {
 TEST_F(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProcessSwap) {
   dds::Reader<msg::EpisodeStatusPubSubType> episodes(*participant_, t::kEpisode, t::state_stream());
   dds::Reader<msg::ServiceHealthPubSubType> health(*participant_, t::kHealth, t::presence());
-  constexpr int kMaxSteps = 400;
-  cli::ChildProcess fleet = up("gibson-middle:1", kMaxSteps);
+  // A large building, so that the lockstep run lasts well past discovery:
+  // on a fast machine a middle one's 400 steps were over in half a second.
+  constexpr int kMaxSteps = 1000;
+  const std::string scene = "mp3d-large:1";
+  cli::ChildProcess fleet = up(scene, kMaxSteps);
   // The right architecture, but no model file; then a model.
   const msg::PolicyUpdate garbage = update(1, std::vector<std::uint8_t>(4096, 0x2a), "policy_test garbage");
   const msg::PolicyUpdate newer = update(2, read_bytes(dir_ / "other.pt"), "policy_test other.pt");
@@ -128,12 +132,16 @@ TEST_F(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProce
   std::optional<msg::EpisodeStatus> done;
   bool sent_garbage = false, sent_newer = false;
   int swap_cycle = -1, last_version = 0;
+  std::uint32_t garbage_step = 0;
   std::uint64_t refused = 0;
   const auto deadline = Clock::now() + 300s;
   while (!done && Clock::now() < deadline && fleet.running()) {
     while (auto s = statuses_->take()) {
-      if (!sent_garbage && s->step() >= 30) sent_garbage = policy_->write(garbage);
-      if (sent_garbage && !sent_newer && s->step() >= 60) sent_newer = policy_->write(newer);
+      if (!sent_garbage && s->step() >= 30) sent_garbage = policy_->write(garbage), garbage_step = s->step();
+      // Only once the garbage was refused: train/policy keeps one sample, so a
+      // newer one written before the planner took the garbage would replace it.
+      if (sent_garbage && !sent_newer && refused >= 1 && s->step() >= garbage_step + 30)
+        sent_newer = policy_->write(newer);
       EXPECT_GE(s->policy_version(), static_cast<std::uint32_t>(last_version)) << "step " << s->step();
       last_version = static_cast<int>(s->policy_version());
       if (s->policy_version() == 2) swap_cycle = static_cast<int>(s->policy_since_cycle());
@@ -152,7 +160,8 @@ TEST_F(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProce
   }
   fleet.stop(10000ms);
   ASSERT_TRUE(done) << "comap up's episode did not end:\n" << read_text(dir_ / "up.log") << planner_log();
-  ASSERT_TRUE(sent_newer) << "the episode ended before the policy was sent";
+  ASSERT_TRUE(sent_newer) << "the episode ended before the policy was sent (garbage sent: " << sent_garbage
+                          << ", refused: " << refused << ")\n" << planner_log();
   ASSERT_GT(swap_cycle, 0) << planner_log();
   EXPECT_GE(refused, 1u) << "the garbage policy was not refused:\n" << planner_log();
 
@@ -162,8 +171,8 @@ TEST_F(PolicyPush, APlannerTakesANewerPolicyBetweenStepsAndTheRunEqualsAnInProce
   pushed.model = dir_ / "other.pt";
   auto before = std::make_shared<const neural::NeuralPlanner>(shipped);
   auto after = std::make_shared<const neural::NeuralPlanner>(pushed);
-  const Ending swapped = in_process(config, std::make_shared<SwappingPlanner>(before, after, swap_cycle), kMaxSteps);
-  const Ending kept = in_process(config, before, kMaxSteps);
+  const Ending swapped = in_process(scene, config, std::make_shared<SwappingPlanner>(before, after, swap_cycle), kMaxSteps);
+  const Ending kept = in_process(scene, config, before, kMaxSteps);
   std::printf("over DDS: %u steps, %.6f %%, the pushed policy from cycle %d; in process swapping there: %d steps, "
               "%.6f %%; never swapping: %d steps, %.6f %%\n",
               done->step(), done->coverage_pct(), swap_cycle, swapped.steps, swapped.coverage_pct, kept.steps,
