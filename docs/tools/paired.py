@@ -9,15 +9,17 @@ episode e of a scene from the same spawns for every planner and every run
 with the same --seed, so two runs (two models, say) pair up too. It prints,
 per size bin, the mean of steps_A / steps_B - 1 with a 95 % confidence
 interval (normal approximation, 1.96 s.d. / sqrt(n)). Bins are the suite's
-(gibson-like: 35 and 70 m², mp3d-like: 100 and 300 m²)."""
+(gibson-like: 35 and 70 m², mp3d-like: 100 and 300 m²), then all episodes."""
 import json
 import statistics as st
 import sys
 
 
 def bins(suite):
+    """The suite's size bins, then all episodes together."""
     edges = (100, 300) if suite == "mp3d-like" else (35, 70)
-    return [(0, edges[0], "small"), (edges[0], edges[1], "middle"), (edges[1], float("inf"), "large")]
+    return [(0, edges[0], "small"), (edges[0], edges[1], "middle"), (edges[1], float("inf"), "large"),
+            (0, float("inf"), "all")]
 
 
 def load(path):
