@@ -101,6 +101,15 @@ std::filesystem::path default_model_file() {
                                             "): name one with --set planning.neural_model=FILE, or train one with comap train");
 }
 
+namespace {
+
+NeuralPlannerOptions with_model_file(NeuralPlannerOptions o) {
+  if (o.model.empty()) o.model = default_model_file();
+  return o;
+}
+
+}  // namespace
+
 NeuralPlannerOptions NeuralPlannerOptions::from(const Config& c) {
   NeuralPlannerOptions o;
   o.model = c.planning.neural_model;
@@ -109,9 +118,9 @@ NeuralPlannerOptions NeuralPlannerOptions::from(const Config& c) {
   return o;
 }
 
-NeuralPlanner::NeuralPlanner(NeuralPlannerOptions options) : options_(std::move(options)) {
-  if (options_.model.empty()) options_.model = default_model_file();
-  actor_ = read_actor(options_.model);  // the method or an ablation, as the file says
+NeuralPlanner::NeuralPlanner(NeuralPlannerOptions options)
+    : options_(with_model_file(std::move(options))),
+      actor_(read_actor(options_.model)) {  // the method or an ablation, as the file says
   actor_->eval();
 }
 
