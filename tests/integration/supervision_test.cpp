@@ -198,9 +198,15 @@ TEST(Supervision, EachServiceKilledUnderComapUpIsRestartedAndTheFleetCarriesOn) 
     seconds_to_first_step[name] = std::chrono::duration<double>(*first - killed).count();
     if (name == "sim") {
       EXPECT_GT(run.tick->episode(), episode_before);
-      EXPECT_NE(run.up_log().find("the restarted simulator starts episode " + std::to_string(run.tick->episode())),
-                std::string::npos)
-          << run.up_log();
+      // The episode it names is a new one, and the ticks have reached it (the
+      // fleet may be an episode further by now: here the restarted
+      // simulator's first ticks once reached this test 72 s after the kill).
+      std::smatch m;
+      const std::string log = run.up_log();
+      ASSERT_TRUE(std::regex_search(log, m, std::regex("the restarted simulator starts episode ([0-9]+)"))) << log;
+      const auto restarted = static_cast<std::uint32_t>(std::stoul(m[1].str()));
+      EXPECT_GT(restarted, episode_before) << log;
+      EXPECT_LE(restarted, run.tick->episode()) << log;
     }
     const std::uint32_t episode_now = run.tick->episode(), step_now = run.tick->step();
     ASSERT_TRUE(run.wait(
