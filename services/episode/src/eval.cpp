@@ -194,11 +194,7 @@ std::string behaviour_table(const EvalSpec& spec, const EvalResult& result) {
     if (!row.result.behaviour) continue;
     const auto p = std::find(spec.planners.begin(), spec.planners.end(), row.result.planner) - spec.planners.begin();
     const int b = column_of(spec, bins, row);
-    Behaviour& s = sum[p][b];
-    const Behaviour& e = *row.result.behaviour;
-    s.robot_steps += e.robot_steps, s.idle_robot_steps += e.idle_robot_steps, s.cell_entries += e.cell_entries;
-    s.overlap_entries += e.overlap_entries, s.backtrack_entries += e.backtrack_entries;
-    s.goal_switches += e.goal_switches, s.path_m += e.path_m;
+    sum[p][b] += *row.result.behaviour;
     ++n[p][b];
   }
   std::ostringstream t;

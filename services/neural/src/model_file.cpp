@@ -27,33 +27,44 @@ ModelFileHeader header_of(torch::serialize::InputArchive& archive, const std::st
   return {format.toStringRef(), version.toInt(), architecture.toStringRef()};
 }
 
-/// load_actor's checks and copy, for a model read from anywhere (`what` names it).
-void load_actor_from(Actor& actor, torch::serialize::InputArchive& archive, const std::string& what) {
-  const ModelFileHeader header = header_of(archive, what);
+/// The header, with this build's format version.
+ModelFileHeader checked_header(torch::serialize::InputArchive& archive, const std::string& what) {
+  ModelFileHeader header = header_of(archive, what);
   if (header.format_version != kModelFormatVersion)
     throw Exception(ErrorCode::kInvalidArgument, what + " has format version " + std::to_string(header.format_version) +
                                                      ", expected " + std::to_string(kModelFormatVersion));
+  return header;
+}
+
+/// A new actor of `config` with the archive's weights.
+Actor weights_of(const ActorConfig& config, torch::serialize::InputArchive& archive, const std::string& what) {
+  Actor fresh(config);
+  try {
+    fresh->load(archive);
+  } catch (const c10::Error& e) {
+    throw Exception(ErrorCode::kParseError, what + ": its weights do not fit architecture '" + config.architecture() +
+                                                "': " + first_line(e.what_without_backtrace()));
+  }
+  return fresh;
+}
+
+/// load_actor's checks and copy, for a model read from anywhere (`what` names it).
+void load_actor_from(Actor& actor, torch::serialize::InputArchive& archive, const std::string& what) {
+  const ModelFileHeader header = checked_header(archive, what);
   const std::string expected = actor->config().architecture();
   if (header.architecture != expected)
     throw Exception(ErrorCode::kInvalidArgument,
                     what + " holds architecture '" + header.architecture + "', expected '" + expected + "'");
   // Into a fresh actor first, so that a failure leaves `actor` as it was.
-  Actor fresh(actor->config());
-  try {
-    fresh->load(archive);
-  } catch (const c10::Error& e) {
-    throw Exception(ErrorCode::kParseError, what + ": its weights do not fit architecture '" + expected +
-                                                "': " + first_line(e.what_without_backtrace()));
-  }
+  const Actor fresh = weights_of(actor->config(), archive, what);
   torch::NoGradGuard no_grad;
   const auto source = fresh->named_parameters();
   for (auto& p : actor->named_parameters()) p.value().copy_(source[p.key()]);
 }
 
 Actor read_actor_from(torch::serialize::InputArchive& archive, const std::string& what) {
-  Actor actor(ActorConfig::from_architecture(header_of(archive, what).architecture, what));
-  load_actor_from(actor, archive, what);
-  return actor;
+  const ModelFileHeader header = checked_header(archive, what);
+  return weights_of(ActorConfig::from_architecture(header.architecture, what), archive, what);
 }
 
 }  // namespace

@@ -343,12 +343,14 @@ torch::Tensor ActorImpl::gnn_affinity(const GraphBatch& batch) {
       auto& layer = cross_layers_[l / 2];
       d_frontiers = layer(frontiers, robots, edge_t, robot_keys).update;
       d_robots = layer(robots, frontiers, edge, frontier_keys).update;
+      // History nodes updated in the last layer reach nothing (node correlation reads robots and frontiers).
+      const bool history_is_read = l + 1 < kLayers;
       if (with_robot_history) {
-        d_history_robots = history_robot_layers_[l](history_robots, robots, robot_keys);
+        if (history_is_read) d_history_robots = history_robot_layers_[l](history_robots, robots, robot_keys);
         d_robots = d_robots + has_robot_history * history_robot_layers_[l](robots, history_robots, history_robot_keys);
       }
       if (with_goal_history) {
-        d_history_goals = history_goal_layers_[l](history_goals, frontiers, frontier_keys);
+        if (history_is_read) d_history_goals = history_goal_layers_[l](history_goals, frontiers, frontier_keys);
         d_frontiers =
             d_frontiers + has_goal_history * history_goal_layers_[l](frontiers, history_goals, history_goal_keys);
       }

@@ -24,6 +24,14 @@ struct Behaviour {
   long goal_switches{0};      ///< a goal replaced or dropped before the robot reached it
   double path_m{0};           ///< distance driven, all robots
 
+  /// Pooled with another episode's counts.
+  Behaviour& operator+=(const Behaviour& o) {
+    robot_steps += o.robot_steps, idle_robot_steps += o.idle_robot_steps, cell_entries += o.cell_entries;
+    overlap_entries += o.overlap_entries, backtrack_entries += o.backtrack_entries, goal_switches += o.goal_switches;
+    path_m += o.path_m;
+    return *this;
+  }
+
   double idle_pct() const { return robot_steps ? 100.0 * idle_robot_steps / robot_steps : 0.0; }
   double overlap_pct() const { return cell_entries ? 100.0 * overlap_entries / cell_entries : 0.0; }
   double backtrack_pct() const { return cell_entries ? 100.0 * backtrack_entries / cell_entries : 0.0; }
