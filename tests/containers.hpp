@@ -12,6 +12,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <ifaddrs.h>
+#include <net/if.h>
 #include <netinet/in.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -56,11 +57,9 @@ class ContainerNetwork final {
       return nullptr;
     }
     auto net = std::unique_ptr<ContainerNetwork>(new ContainerNetwork);
-    // One container test at a time, from here to the network's removal: two
-    // side by side (ctest -j2) failed here now and then, the fleet in its
-    // containers running its episode and the test's participant on the host
-    // hearing none of it; and podman names a manifest's pods, ConfigMap
-    // volumes and claims after the manifest alone.
+    // One container test at a time, from here to the network's removal:
+    // podman names a manifest's pods, ConfigMap volumes and claims after the
+    // manifest alone.
     net->lock_ = ::open("/tmp/comap-test-podman.lock", O_CREAT | O_RDWR | O_CLOEXEC, 0644);
     if (net->lock_ >= 0) ::flock(net->lock_, LOCK_EX);
     if (!net->set_up(why_not)) return nullptr;
@@ -126,23 +125,29 @@ class ContainerNetwork final {
                     name_ + " 2>&1");
       if (said == name_) break;
     }
-    // The bridge and the host's address on it come with the first container
-    // (and stay after it): the test's participant must find them at its start.
-    const std::string first = said != name_ ? std::string()
-                                            : output(std::string(podman()) + " run --rm --network " + name_ +
-                                                     " --label comap.test=" + tag_ + " " + kImage + " true 2>&1");
+    // The bridge and the host's address on it come with the first container,
+    // and the bridge has a carrier only while a container is on it: some
+    // seconds after the last one leaves it is NO-CARRIER, and Fast DDS
+    // leaves out an interface that is not running, so a participant of the
+    // test's started then has no interface at all ("All whitelist interfaces
+    // were filtered out") and hears no container. The anchor stays on the
+    // bridge for the network's life (the destructor removes it with the rest).
+    const std::string anchor = said != name_ ? std::string()
+                                             : output(std::string(podman()) + " run -d --name " + name_ +
+                                                      "-anchor --network " + name_ + " --label comap.test=" + tag_ +
+                                                      " " + kImage + " sleep infinity 2>&1");
     if (lock >= 0) ::close(lock);
     if (said != name_) {
       why_not = "podman network create failed: " + said;
       return false;
     }
-    if (!first.empty()) {
-      why_not = "a first container on " + name_ + " failed: " + first;
+    if (anchor.size() != 64) {  // podman run -d prints the container's id alone
+      why_not = "the anchor container on " + name_ + " failed: " + anchor;
       return false;
     }
-    for (int tries = 0; !has_address(host_); ++tries) {
+    for (int tries = 0; !has_running_address(host_); ++tries) {
       if (tries == 100) {
-        why_not = "the host has no address " + host_ + " on " + name_ + "'s bridge after its first container";
+        why_not = "the host has no running interface with address " + host_ + " on " + name_ + "'s bridge";
         return false;
       }
       ::usleep(100'000);
@@ -177,12 +182,13 @@ class ContainerNetwork final {
     return true;
   }
 
-  static bool has_address(const std::string& address) {
+  /// As Fast DDS looks for its whitelisted interfaces: running, with the address.
+  static bool has_running_address(const std::string& address) {
     ifaddrs* list = nullptr;
     if (::getifaddrs(&list) != 0) return false;
     bool found = false;
     for (const ifaddrs* a = list; a && !found; a = a->ifa_next) {
-      if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET) continue;
+      if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET || !(a->ifa_flags & IFF_RUNNING)) continue;
       char text[INET_ADDRSTRLEN] = "";
       ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(a->ifa_addr)->sin_addr, text, sizeof text);
       found = address == text;

@@ -389,9 +389,7 @@ TEST(Containers, TheKubernetesManifestsPlayedByPodmanRunTheFleetsEpisode) {
 // service pod its client, so they meet through it alone (a client does not
 // announce itself by multicast). `comap status` in the simulator's pod, a
 // super client through the server, sees the four services and the episode
-// end as the in-process one does. (Watched from inside the pods: this
-// test's participant on the host, a client of the same server, heard none
-// of the pods in 2 of 4 runs while the pods ran the episode; not understood.)
+// end as the in-process one does, watched from inside the pods.
 TEST(Containers, TheKubernetesManifestsRunTheFleetThroughTheDiscoveryServersPod) {
   std::string why_not;
   const auto net = testing::ContainerNetwork::create(why_not);
