@@ -137,8 +137,8 @@ LockstepRun run_lockstep(const Config& config, const std::string& scene, int rob
     clock.emplace(p, t::kClock, t::steps());
     patch.emplace(p, t::kMapUpdates, t::map_updates());
     snapshot.emplace(p, t::kMapSnapshot, t::map_snapshot());
-    actions.emplace(p, t::kActions, t::steps());
-    goals.emplace(p, t::kGoals, t::state_stream());
+    actions.emplace(p, t::kActions, t::in(t::steps(), t::kEveryRobot));
+    goals.emplace(p, t::kGoals, t::in(t::state_stream(), t::kEveryRobot));
     planner.emplace(p, t::kPlannerStatus, t::steps());
   }
   // The probe stamps samples as they come, so it sleeps on the readers.

@@ -50,8 +50,10 @@ class RobotProcess {
     info_w_ = std::make_unique<dds::Writer<msg::RobotInfoPubSubType>>(participant_, t::kRobots, t::presence());
     reply_r_ = std::make_unique<dds::Reader<msg::FleetReplyPubSubType>>(participant_, t::kFleetReply, t::stream());
     clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::steps());
-    goals_r_ = std::make_unique<dds::Reader<msg::GoalAssignmentPubSubType>>(participant_, t::kGoals, t::state_stream());
-    actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, t::steps());
+    goals_r_ = std::make_unique<dds::Reader<msg::GoalAssignmentPubSubType>>(
+        participant_, t::kGoals, t::in(t::state_stream(), t::robot_partition(args.id)));
+    actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(
+        participant_, t::kActions, t::in(t::steps(), t::robot_partition(args.id)));
     waiter_.add(*reply_r_);
     waiter_.add(*clock_r_);
     waiter_.add(*goals_r_);

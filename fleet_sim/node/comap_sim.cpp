@@ -83,7 +83,8 @@ class SimService {
     reply_w_ = std::make_unique<dds::Writer<msg::FleetReplyPubSubType>>(participant_, t::kFleetReply, stream);
     spawn_r_ = std::make_unique<dds::Reader<msg::SpawnRequestPubSubType>>(participant_, t::kSpawn, stream);
     remove_r_ = std::make_unique<dds::Reader<msg::RemoveRequestPubSubType>>(participant_, t::kRemove, stream);
-    actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions, steps);
+    actions_r_ = std::make_unique<dds::Reader<msg::ActionCommandPubSubType>>(participant_, t::kActions,
+                                                                         t::in(steps, t::kEveryRobot));
     status_r_ = std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, steps);
   }
 
@@ -211,22 +212,23 @@ class SimService {
 
   bool wait_for_services() {
     // Lockstep needs a mapping service and a planner before the first step.
-    // They are known by what only they write (map/updates; control/actions
-    // and plan/status): other readers of sim/clock (a recorder, a viewer)
-    // must not pass for them. Whether their readers have matched the
+    // They are known by what only they write (map/updates; plan/status):
+    // other readers of sim/clock (a recorder, a viewer) must not pass for
+    // them. (Not control/actions: the planner makes a robot's writer of it
+    // with the robot's first action, in the robot's partition.) Whether their readers have matched the
     // simulator's writers yet does not matter: the lockstep topics are
     // transient local, so the first step reaches them when they do.
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.wait_services_s);
     bool logged = false;
     auto ready = [&] {
-      return map_->matched_writers() >= 1 && actions_r_->matched_writers() >= 1 && status_r_->matched_writers() >= 1;
+      return map_->matched_writers() >= 1 && status_r_->matched_writers() >= 1;
     };
     while (!ready()) {
       if (dds::stop_requested()) return false;
       if (Clock::now() > deadline) {
         spdlog::error("no mapping or planning service on domain {} after {:.0f} s (mapping services seen: {}, "
                       "planners: {})",
-                      args_.node.domain, args_.wait_services_s, map_->matched_writers(), actions_r_->matched_writers());
+                      args_.node.domain, args_.wait_services_s, map_->matched_writers(), status_r_->matched_writers());
         return false;
       }
       if (!logged) spdlog::info("waiting for the mapping and planning services on domain {}", args_.node.domain);

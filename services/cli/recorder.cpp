@@ -11,7 +11,8 @@ namespace t = dds::topics;
 
 Recorder::Recorder(dds::Participant& p, bool realtime)
     : pose_r_(std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(p, t::kPose, t::poses(realtime))),
-      goals_r_(std::make_unique<dds::Reader<msg::GoalAssignmentPubSubType>>(p, t::kGoals, t::state_stream())),
+      goals_r_(std::make_unique<dds::Reader<msg::GoalAssignmentPubSubType>>(
+          p, t::kGoals, t::in(t::state_stream(), t::kEveryRobot))),
       planner_r_(std::make_unique<dds::Reader<msg::PlannerStatusPubSubType>>(p, t::kPlannerStatus, t::steps())),
       episode_r_(std::make_unique<dds::Reader<msg::EpisodeStatusPubSubType>>(p, t::kEpisode, t::state_stream())),
       clock_r_(std::make_unique<dds::Reader<msg::SimTickPubSubType>>(p, t::kClock, t::steps())),

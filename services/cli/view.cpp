@@ -110,7 +110,7 @@ class FleetState {
       : participant_(p),
         episode_r_(p, t::kEpisode, t::state_stream()),
         pose_r_(p, t::kPose, t::poses(/*realtime=*/true)),  // best effort: matches either mode's writer
-        goals_r_(p, t::kGoals, t::state_stream()),
+        goals_r_(p, t::kGoals, t::in(t::state_stream(), t::kEveryRobot)),
         planner_r_(p, t::kPlannerStatus, t::steps()),
         health_r_(p, t::kHealth, t::presence()),
         roster_(p),

@@ -8,10 +8,12 @@
 #include <chrono>
 #include <random>
 #include <string>
+#include <thread>
 
 #include "comap/dds/domain_lease.hpp"
 #include "comap/dds/participant.hpp"
 #include "comap/dds/topics.hpp"
+#include "comap/msg/planPubSubTypes.h"
 #include "idl_smoke_samples.hpp"
 
 namespace comap {
@@ -99,6 +101,41 @@ TEST(Participant, AMissingProfileIsNamedNotIgnored) {
   } catch (const Exception& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("'/nonexistent/profile.xml'"));
   }
+}
+
+// The per-robot topics' partitions (topics.hpp): a robot's writer is heard
+// in its own partition and in every robot's pattern, not in another
+// robot's nor in the default partition; the sample picks its writer.
+TEST(Participant, ARobotsSamplesStayInItsPartition) {
+  namespace t = dds::topics;
+  const dds::DomainLease lease = lease_domain();
+  dds::Participant planner(lease.domain(), "planner");
+  dds::Participant others(lease.domain(), "readers");
+  using Actions = msg::ActionCommandPubSubType;
+  dds::Reader<Actions> own(others, t::kActions, t::in(t::steps(), t::robot_partition("a")));
+  dds::Reader<Actions> every(others, t::kActions, t::in(t::steps(), t::kEveryRobot));
+  dds::Reader<Actions> other(others, t::kActions, t::in(t::steps(), t::robot_partition("b")));
+  dds::Reader<Actions> plain(others, t::kActions, t::steps());
+  t::RobotWriters<Actions> writers(planner, t::kActions, t::steps());
+  msg::ActionCommand a;
+  a.robot_id("a");
+  a.step(7);
+  ASSERT_TRUE(writers.write(a));
+  const auto heard = own.take(5s);
+  ASSERT_TRUE(heard.has_value()) << "robot a's reader heard nothing in its partition";
+  EXPECT_EQ(heard->step(), 7u);
+  EXPECT_TRUE(every.take(5s).has_value()) << "the reader of every robot's heard nothing";
+  EXPECT_FALSE(other.take(500ms).has_value()) << "robot b's partition heard robot a's action";
+  EXPECT_FALSE(plain.take().has_value()) << "the default partition heard robot a's action";
+  EXPECT_EQ(other.matched_writers(), 0);
+  EXPECT_EQ(plain.matched_writers(), 0);
+
+  // A robot gone: its writer goes with keep_only, and a reader of its
+  // partition matches nothing any more.
+  writers.keep_only({"b"});
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (own.matched_writers() > 0 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(own.matched_writers(), 0);
 }
 
 TEST(Participant, RefusesDomainIdsPastTheRtpsPortRange) {

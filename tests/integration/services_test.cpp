@@ -728,7 +728,8 @@ TEST(Services, RobotsJoinAndLeaveMidRun) {
   const std::uint64_t seed = 4;
   ServiceRun run("fleet", config_with_seed(seed), true);
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
-  dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals, t::state_stream());
+  dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals,
+                                                  t::in(t::state_stream(), t::kEveryRobot));
   run.start_all("gibson-large:1", seed, "greedy", {"--max-steps", "400"});
   ASSERT_TRUE(run.wait([&] { return run.step() >= 20; }, 60s));
 
@@ -784,7 +785,8 @@ TEST(Services, ARobotWhoseProcessIsKilledIsLostAndItsGoalGoesToTheOthers) {
   const std::uint64_t seed = 5;
   ServiceRun run("robot-crash", config_with_seed(seed), true);
   SCOPED_TRACE("DDS domain " + std::to_string(run.domain()));
-  dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals, t::state_stream());
+  dds::Reader<msg::GoalAssignmentPubSubType> goals(run.participant(), t::kGoals,
+                                                  t::in(t::state_stream(), t::kEveryRobot));
   dds::Reader<msg::SimTickPubSubType> ticks(run.participant(), t::kClock, t::steps());
   dds::Reader<msg::PlannerStatusPubSubType> decisions(run.participant(), t::kPlannerStatus, t::steps());
   run.start_all("gibson-large:1", seed, "greedy", {"--robots", "2", "--max-steps", "600"});
@@ -933,7 +935,10 @@ TEST(Services, MalformedMessagesAreRejectedCountedAndTheServicesKeepServing) {
   // of its 3 in 2 of 3 runs).
   dds::Writer<msg::DepthFramePubSubType> depth(run.participant(), t::kDepth, t::sensors(false));
   dds::Writer<msg::RobotPosePubSubType> poses(run.participant(), t::kPose, t::poses(false));
-  dds::Writer<msg::ActionCommandPubSubType> actions(run.participant(), t::kActions, t::steps());
+  // (in robot_0's partition: the simulator reads every robot's, and a
+  // sample's robot is its robot_id, whatever partition it came in)
+  dds::Writer<msg::ActionCommandPubSubType> actions(run.participant(), t::kActions,
+                                                    t::in(t::steps(), t::robot_partition("robot_0")));
   run.start_all("gibson-middle:1", seed, "greedy", {"--max-steps", "400"});
   ASSERT_TRUE(depth.wait_for_readers(1, 30s));
   ASSERT_TRUE(poses.wait_for_readers(2, 30s));  // the planner and the recorder
@@ -994,7 +999,7 @@ class Stranger {
         pose(p_, t::kPose, t::poses(false)),
         clock(p_, t::kClock, t::steps()),
         episode(p_, t::kEpisode, t::state_stream()),
-        actions(p_, t::kActions, t::steps()),
+        actions(p_, t::kActions, t::in(t::steps(), t::robot_partition("robot_0"))),
         status(p_, t::kPlannerStatus, t::steps()),
         patches(p_, t::kMapUpdates, t::map_updates(1)),
         snapshots(p_, t::kMapSnapshot, t::map_snapshot(1)),
@@ -1446,8 +1451,12 @@ TEST(Security, ALockstepRunAcrossTwoHostsWithEveryServiceAuthenticatedRepeatsThe
 // the map and the simulator answers its spawn request. A participant with no
 // identity, and one whose identity a CA of another fleet signed, do the same
 // and get nothing: no map, no reply, no robot. A robot's identity may not
-// write poses or spawn requests, nor read the map: refused where it asks;
-// what robots are told (control/actions) it reads.
+// write poses or spawn requests, nor read the map: refused where it asks.
+// It reads its own goals and actions (plan/goals and control/actions in its
+// partition, robot/r1) and no other robot's: a reader in another robot's
+// partition, in every robot's or in the default one is refused, while the
+// operator reads every robot's. Robot r1's own process (comap-robot) runs
+// on that identity: it joins the fleet and follows its goals.
 TEST(Security, WithoutAnIdentityOfTheFleetNoMapIsReadNoRobotSpawnedAndARobotKeepsToItsGrants) {
   const FleetKeys keys("fleet", {"r1"});
   ASSERT_TRUE(keys.made()) << keys.why_not();
@@ -1461,6 +1470,8 @@ TEST(Security, WithoutAnIdentityOfTheFleetNoMapIsReadNoRobotSpawnedAndARobotKeep
     use_service_identities(run, keys);
     run.start_all("gibson-large:1", seed, "greedy", {"--max-steps", "5000"});
     ASSERT_TRUE(run.wait([&] { return run.step() >= 10; }, 60s)) << run.log("sim");
+    run.use_profile("r1", keys.profile("robot-r1"));  // a robot's own process, with its identity
+    run.start("r1", "comap-robot", {"--id", "r1"});
 
     // Strangers: the same requests and reads as the operator's below.
     auto watch = [&](dds::Participant& p, const std::string& robot) {
@@ -1508,6 +1519,7 @@ TEST(Security, WithoutAnIdentityOfTheFleetNoMapIsReadNoRobotSpawnedAndARobotKeep
     while (Clock::now() < until)
       if (auto r = robots.take(100ms)) seen.insert(r->robot_id());
     EXPECT_TRUE(seen.count("scout")) << "the operator's robot is not in the fleet";
+    EXPECT_TRUE(seen.count("r1")) << "robot r1's own process is not in the fleet:\n" << run.log("r1");
     EXPECT_FALSE(seen.count("intruder"));
     EXPECT_FALSE(seen.count("foreigner"));
 
@@ -1525,8 +1537,29 @@ TEST(Security, WithoutAnIdentityOfTheFleetNoMapIsReadNoRobotSpawnedAndARobotKeep
     refused([&] { dds::Writer<msg::DepthFramePubSubType> w(robot, t::kDepth, t::sensors(true)); }, t::kDepth);
     refused([&] { dds::Writer<msg::SpawnRequestPubSubType> w(robot, t::kSpawn, t::stream()); }, t::kSpawn);
     refused([&] { dds::Reader<msg::MapSnapshotPubSubType> r(robot, t::kMapSnapshot, t::map_snapshot()); }, t::kMapSnapshot);
-    dds::Reader<msg::ActionCommandPubSubType> actions(robot, t::kActions, t::steps());
-    EXPECT_TRUE(actions.take(10s).has_value()) << "robot-r1 read no actions";
+    for (const std::string& other_partition : {t::robot_partition("robot_0"), std::string(t::kEveryRobot), std::string()}) {
+      SCOPED_TRACE("partition '" + other_partition + "'");
+      refused([&] { dds::Reader<msg::ActionCommandPubSubType> r(robot, t::kActions, t::in(t::steps(), other_partition)); },
+              t::kActions);
+      refused([&] { dds::Reader<msg::GoalAssignmentPubSubType> r(robot, t::kGoals, t::in(t::state_stream(), other_partition)); },
+              t::kGoals);
+    }
+    // Its own, and only its own; the operator's reader of every robot's, beside
+    // it, hears the others'.
+    dds::Reader<msg::ActionCommandPubSubType> actions(robot, t::kActions, t::in(t::steps(), t::robot_partition("r1")));
+    dds::Reader<msg::GoalAssignmentPubSubType> goals(robot, t::kGoals, t::in(t::state_stream(), t::robot_partition("r1")));
+    dds::Reader<msg::ActionCommandPubSubType> every(run.participant(), t::kActions, t::in(t::steps(), t::kEveryRobot));
+    std::set<std::string> r1_told, operator_told;
+    int r1_goals = 0;
+    for (const auto until = Clock::now() + 5s; Clock::now() < until;) {
+      if (auto a = actions.take(50ms)) r1_told.insert(a->robot_id());
+      if (auto g = goals.take()) r1_told.insert(g->robot_id()), ++r1_goals;
+      while (auto a = every.take()) operator_told.insert(a->robot_id());
+    }
+    EXPECT_EQ(r1_told, std::set<std::string>{"r1"}) << "robot-r1 read other robots' goals or actions, or none";
+    EXPECT_GT(r1_goals, 0) << "robot-r1 read no goal of its own";
+    EXPECT_TRUE(operator_told.count("robot_0") && operator_told.count("r1")) << operator_told.size();
+    EXPECT_NE(run.log("r1").find("goal ("), std::string::npos) << "comap-robot r1 logged no goal:\n" << run.log("r1");
   }
   ::unsetenv("COMAP_DDS_PROFILE");
 }

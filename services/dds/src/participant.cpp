@@ -3,7 +3,9 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 
 #include <cstdlib>
 #include <filesystem>
@@ -119,9 +121,38 @@ Participant::Participant(std::uint32_t domain_id, const std::string& name, const
   if (!participant_)
     throw Exception(ErrorCode::kInternal, "cannot join DDS domain " + std::to_string(domain_id) + " with profile '" +
                                               path + "'");
-  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (!publisher_ || !subscriber_) throw Exception(ErrorCode::kInternal, "cannot create a DDS publisher or subscriber");
+  publisher();  // the default partition's, made now: a participant that cannot make them fails at its start
+  subscriber();
+}
+
+fdds::Publisher* Participant::publisher(const std::string& partition) {
+  std::lock_guard lock(partitions_mutex_);
+  fdds::Publisher*& p = publishers_[partition];
+  if (!p) {
+    fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+    if (!partition.empty()) qos.partition().push_back(partition.c_str());
+    p = participant_->create_publisher(qos);
+    if (!p) {
+      publishers_.erase(partition);
+      throw Exception(ErrorCode::kInternal, "cannot create a DDS publisher in partition '" + partition + "'");
+    }
+  }
+  return p;
+}
+
+fdds::Subscriber* Participant::subscriber(const std::string& partition) {
+  std::lock_guard lock(partitions_mutex_);
+  fdds::Subscriber*& s = subscribers_[partition];
+  if (!s) {
+    fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    if (!partition.empty()) qos.partition().push_back(partition.c_str());
+    s = participant_->create_subscriber(qos);
+    if (!s) {
+      subscribers_.erase(partition);
+      throw Exception(ErrorCode::kInternal, "cannot create a DDS subscriber in partition '" + partition + "'");
+    }
+  }
+  return s;
 }
 
 Participant::~Participant() {

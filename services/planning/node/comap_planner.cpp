@@ -1,8 +1,9 @@
 // comap-planner: the planning service. Keeps a copy of the fused map
 // (map/snapshot, then map/updates), and at every step of sim/clock runs the
 // fleet planner on it with the robots' poses (state/pose): global goals on
-// plan/goals at each planning cycle, an action per robot on control/actions,
-// and its status on plan/status (done once no frontier is reachable).
+// plan/goals at each planning cycle, an action per robot on control/actions
+// (both in the robot's partition, robot/ID), and its status on plan/status
+// (done once no frontier is reachable).
 //
 // The robots are those the tick lists, in its order. A robot that joins gets
 // a goal at once; one that leaves frees its goal for the others. Restarted
@@ -18,6 +19,7 @@
 
 #include <map>
 #include <optional>
+#include <set>
 
 #include "comap/core/version.hpp"
 #include "comap/dds/convert.hpp"
@@ -61,8 +63,8 @@ class PlannerService {
       policy_r_ = std::make_unique<dds::Reader<msg::PolicyUpdatePubSubType>>(participant_, t::kPolicy, t::policy());
     }
     planning::FleetPlanner check(options_);  // an unknown planner name fails here, at start
-    goals_w_ = std::make_unique<dds::Writer<msg::GoalAssignmentPubSubType>>(participant_, t::kGoals, t::state_stream());
-    actions_w_ = std::make_unique<dds::Writer<msg::ActionCommandPubSubType>>(participant_, t::kActions, t::steps());
+    goals_w_.emplace(participant_, t::kGoals, t::state_stream());
+    actions_w_.emplace(participant_, t::kActions, t::steps());
     status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::steps());
     clock_r_ = std::make_unique<dds::Reader<msg::SimTickPubSubType>>(participant_, t::kClock, t::steps());
     pose_r_ = std::make_unique<dds::Reader<msg::RobotPosePubSubType>>(participant_, t::kPose, t::poses(args.realtime));
@@ -246,6 +248,9 @@ class PlannerService {
       a.action(dds::to_msg(decision->actions[i]));
       actions_w_->write(a);
     }
+    const std::set<std::string> alive(tick.robots_alive().begin(), tick.robots_alive().end());
+    actions_w_->keep_only(alive);  // a robot that left: its partition's writers go
+    goals_w_->keep_only(alive);
     const auto& stats = fleet_->stats();
     msg::PlannerStatus s;
     s.episode(episode_);
@@ -305,8 +310,8 @@ class PlannerService {
   dds::Health health_;
   dds::Rejections rejected_;
   dds::Authority sim_{participant_, "simulator"};  // whose episode, clock and poses are heard
-  std::unique_ptr<dds::Writer<msg::GoalAssignmentPubSubType>> goals_w_;
-  std::unique_ptr<dds::Writer<msg::ActionCommandPubSubType>> actions_w_;
+  std::optional<dds::topics::RobotWriters<msg::GoalAssignmentPubSubType>> goals_w_;  // each robot's in its partition
+  std::optional<dds::topics::RobotWriters<msg::ActionCommandPubSubType>> actions_w_;
   std::unique_ptr<dds::Writer<msg::PlannerStatusPubSubType>> status_w_;
   std::unique_ptr<dds::Reader<msg::SimTickPubSubType>> clock_r_;
   std::unique_ptr<dds::Reader<msg::RobotPosePubSubType>> pose_r_;

@@ -61,6 +61,11 @@ struct EndpointQos {
   /// at all (readers, any value >= 0): a reader follows only the strongest
   /// live writer of each instance. -1: shared.
   int ownership_strength{-1};
+  /// The DDS partition of the endpoint's publisher or subscriber (empty: the
+  /// default one). A reader's may be a pattern ("robot/*"). Per-robot topics
+  /// keep each robot's samples in a partition of its own (topics.hpp), which
+  /// DDS Security can grant to that robot alone.
+  std::string partition{};
 };
 
 /// A fastddsgen type whose key computation cannot throw. The generated
@@ -98,8 +103,10 @@ class Participant final {
   bool has_left(const Prefix& prefix) const;
 
   eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
-  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
-  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  /// The participant's publisher and subscriber in `partition` (empty: the
+  /// default partition), made on first use.
+  eprosima::fastdds::dds::Publisher* publisher(const std::string& partition = "");
+  eprosima::fastdds::dds::Subscriber* subscriber(const std::string& partition = "");
   std::uint32_t domain_id() const { return domain_id_; }
 
   /// The topic `name` of type PubSub, registering the type on first use.
@@ -121,8 +128,9 @@ class Participant final {
   std::uint32_t domain_id_;
   std::unique_ptr<Departures> departures_;  // before participant_: it outlives the participant's threads
   eprosima::fastdds::dds::DomainParticipant* participant_{nullptr};
-  eprosima::fastdds::dds::Publisher* publisher_{nullptr};
-  eprosima::fastdds::dds::Subscriber* subscriber_{nullptr};
+  std::mutex partitions_mutex_;  // guards the two maps: endpoints may be made on any thread
+  std::map<std::string, eprosima::fastdds::dds::Publisher*> publishers_;    // by partition
+  std::map<std::string, eprosima::fastdds::dds::Subscriber*> subscribers_;  // by partition
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };
 
@@ -133,13 +141,12 @@ class Writer final {
   using Message = typename PubSub::type;
 
   Writer(Participant& participant, const std::string& topic_name, const EndpointQos& qos = {})
-      : participant_(participant) {
-    writer_ = participant.publisher()->create_datawriter(participant.topic<PubSub>(topic_name),
-                                                         Participant::writer_qos(qos));
+      : publisher_(participant.publisher(qos.partition)) {
+    writer_ = publisher_->create_datawriter(participant.topic<PubSub>(topic_name), Participant::writer_qos(qos));
     if (!writer_) throw Exception(ErrorCode::kInternal, "cannot create a writer on topic '" + topic_name +
                                             "' (with DDS Security on: do this participant's permissions grant it?)");
   }
-  ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
+  ~Writer() { publisher_->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
@@ -186,7 +193,7 @@ class Writer final {
     return eprosima::fastrtps::Duration_t(static_cast<double>(d.count()) / 1000.0);
   }
 
-  Participant& participant_;
+  eprosima::fastdds::dds::Publisher* publisher_;
   eprosima::fastdds::dds::DataWriter* writer_{nullptr};
   KeySafe<PubSub> key_;  // computes the key of a sample before it is written
 };
@@ -202,13 +209,13 @@ class Reader final {
   Reader(Participant& participant, const std::string& topic_name, const EndpointQos& qos = {},
          eprosima::fastdds::dds::DataReaderListener* listener = nullptr,
          eprosima::fastdds::dds::StatusMask listener_mask = eprosima::fastdds::dds::StatusMask::none())
-      : participant_(participant) {
-    reader_ = participant.subscriber()->create_datareader(participant.topic<PubSub>(topic_name),
-                                                          Participant::reader_qos(qos), listener, listener_mask);
+      : subscriber_(participant.subscriber(qos.partition)) {
+    reader_ = subscriber_->create_datareader(participant.topic<PubSub>(topic_name), Participant::reader_qos(qos),
+                                             listener, listener_mask);
     if (!reader_) throw Exception(ErrorCode::kInternal, "cannot create a reader on topic '" + topic_name +
                                             "' (with DDS Security on: do this participant's permissions grant it?)");
   }
-  ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
+  ~Reader() { subscriber_->delete_datareader(reader_); }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 
@@ -266,7 +273,7 @@ class Reader final {
   }
 
  private:
-  Participant& participant_;
+  eprosima::fastdds::dds::Subscriber* subscriber_;
   eprosima::fastdds::dds::DataReader* reader_{nullptr};
 };
 

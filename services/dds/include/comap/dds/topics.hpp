@@ -3,6 +3,11 @@
 // live in idl/comap/msg/. Writers and readers of a topic take their QoS from
 // here, so that they always match.
 
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+
 #include "comap/dds/participant.hpp"
 
 namespace comap::dds::topics {
@@ -27,6 +32,45 @@ inline constexpr const char* kExperience = "train/experience";
 inline constexpr const char* kWorkers = "train/workers";
 inline constexpr const char* kTrainingStatus = "train/status";
 inline constexpr const char* kHealth = "services/health";
+
+/// plan/goals and control/actions are per robot: each robot's samples go
+/// in a partition of its own, "robot/ID", where a writer of that partition
+/// puts them, so that DDS Security can grant a robot its own goals and
+/// actions and no other robot's (deploy/security/make-fleet-security). A
+/// reader of every robot's (the simulator, the recorder) takes kEveryRobot.
+inline constexpr const char* kEveryRobot = "robot/*";
+inline std::string robot_partition(const std::string& robot_id) { return "robot/" + robot_id; }
+/// `qos` in `partition`.
+inline EndpointQos in(EndpointQos qos, std::string partition) {
+  qos.partition = std::move(partition);
+  return qos;
+}
+
+/// The writer of a per-robot topic: one DDS writer a robot, in its
+/// partition, made with the robot's first sample (sample.robot_id() picks
+/// it, so a sample cannot land in another robot's partition).
+template <class PubSub>
+class RobotWriters final {
+ public:
+  using Message = typename PubSub::type;
+  RobotWriters(Participant& participant, std::string topic, EndpointQos qos)
+      : participant_(participant), topic_(std::move(topic)), qos_(std::move(qos)) {}
+  bool write(const Message& m) {
+    auto& w = writers_[m.robot_id()];
+    if (!w) w = std::make_unique<Writer<PubSub>>(participant_, topic_, in(qos_, robot_partition(m.robot_id())));
+    return w->write(m);
+  }
+  /// Drops the writers of robots not in `robots` (robots that left).
+  void keep_only(const std::set<std::string>& robots) {
+    std::erase_if(writers_, [&](const auto& w) { return !robots.count(w.first); });
+  }
+
+ private:
+  Participant& participant_;
+  std::string topic_;
+  EndpointQos qos_;
+  std::map<std::string, std::unique_ptr<Writer<PubSub>>> writers_;
+};
 
 /// fleet/robots and services/health: one instance per robot or service,
 /// alive while its writer asserts liveliness (a crash is seen within 2 s).
