@@ -1,7 +1,7 @@
 // The trainer on a small generated scene: a run stopped and resumed from its
 // checkpoint continues bit for bit, its files are there and readable, a bad
 // checkpoint is named, the critic's input fits any map, and a short training
-// makes a policy better than the untrained one.
+// (PPO, and imitation) makes a policy better than the untrained one.
 #include "comap/training/trainer.hpp"
 
 #include <gtest/gtest.h>
@@ -139,18 +139,51 @@ TEST_F(TrainerTest, ANewRunStartsFromAModelOrFromAnotherRunsCheckpoint) {
   }
 }
 
-/// One deterministic episode of the planner "neural" with `actor` on a scene
-/// the training never saw.
-episode::EpisodeResult evaluate(neural::Actor actor, const Config& config, bool sample) {
+/// One episode of the planner "neural" with `actor` (deterministic or
+/// sampled), by default on a scene the training never saw.
+episode::EpisodeResult evaluate(neural::Actor actor, const Config& config, bool sample,
+                                const std::string& scene = "gibson-middle:2", std::uint64_t seed = 7) {
   episode::EpisodeOptions eo;
   eo.config = config;
-  eo.config.seed = 7;
-  auto options = neural::NeuralPlannerOptions::from(config);
+  eo.config.seed = seed;
+  auto options = neural::NeuralPlannerOptions::from(eo.config);
   options.sample = sample;
   eo.planner = std::make_shared<neural::NeuralPlanner>(actor, options);
   eo.max_steps = 500;
-  episode::Episode e(sim::resolve_scene("gibson-middle:2", config).build(), eo);
+  episode::Episode e(sim::resolve_scene(scene, config).build(), eo);
   return e.run();
+}
+
+// PPO alone, no teacher: twenty updates of two 200-step episodes on the
+// smallest scene (under a minute here). The policy it samples then explores
+// that scene sooner than the untrained one samples it, whose choices are
+// near uniform (9.6 nats of entropy at the first update, 7.0 at the last):
+// a random policy. On this machine (28 s), 3 robots, seeds 1-3: 365, 290,
+// 454 steps untrained against 297, 296, 247 trained, 99.5-99.9 % coverage
+// each, the same in every run. (The deterministic assignment gains nothing
+// yet at this budget: `comap eval` of the same run's model gave 154, 222,
+// 212 steps untrained against 138, 245, 207.)
+TEST_F(TrainerTest, AShortPpoTrainingOnATinySceneBeatsARandomPolicyThere) {
+  auto o = options("ppo");
+  o.config.training.max_steps = 200;
+  o.config.training.updates = 20;
+  o.config.training.epochs = 4;
+  auto t = Trainer::start(o);
+  neural::Actor untrained{neural::ActorConfig{}};
+  neural::save_actor(t->actor(), dir_ / "untrained.pt");
+  neural::load_actor(untrained, dir_ / "untrained.pt");
+  t->run();
+  int before = 0, after = 0;
+  for (const std::uint64_t seed : {1, 2, 3}) {
+    const auto b = evaluate(untrained, o.config, /*sample=*/true, "gibson-small:1", seed);
+    const auto a = evaluate(t->actor(), o.config, /*sample=*/true, "gibson-small:1", seed);
+    std::printf("seed %d: untrained %.1f %% in %d steps, trained %.1f %% in %d steps\n", static_cast<int>(seed),
+                b.coverage_pct, b.steps, a.coverage_pct, a.steps);
+    EXPECT_GE(a.coverage_pct, b.coverage_pct - 0.5) << "seed " << seed;
+    before += b.steps, after += a.steps;
+  }
+  EXPECT_LT(after, before) << "the trained policy took " << after << " steps over the three episodes, the untrained "
+                           << before;
 }
 
 // Eight updates of imitating CoScan on two small scenes (about half a minute
