@@ -112,16 +112,15 @@ const char* to_string(Affinity affinity) {
     case Affinity::kLearned: return "learned";
     case Affinity::kGeodesic: return "geodesic";
     case Affinity::kNodeCorrelation: return "node-correlation";
-    case Affinity::kGeodesicResidual: return "geodesic-residual";
   }
   return "?";
 }
 
 Affinity affinity_from(const std::string& name, const std::string& what) {
-  for (Affinity a : {Affinity::kLearned, Affinity::kGeodesic, Affinity::kNodeCorrelation, Affinity::kGeodesicResidual})
+  for (Affinity a : {Affinity::kLearned, Affinity::kGeodesic, Affinity::kNodeCorrelation})
     if (name == to_string(a)) return a;
-  throw Exception(ErrorCode::kInvalidArgument, what + ": unknown affinity '" + name +
-                                                   "', expected learned, geodesic, node-correlation or geodesic-residual");
+  throw Exception(ErrorCode::kInvalidArgument,
+                  what + ": unknown affinity '" + name + "', expected learned, geodesic or node-correlation");
 }
 
 std::string ActorConfig::architecture() const {
@@ -283,8 +282,6 @@ ActorImpl::ActorImpl(ActorConfig config) : config_(config) {
     score_hidden_ = register_module("score_hidden", torch::nn::Linear(2 * kDim, kDim));
     score_out_ = register_module("score_out", torch::nn::Linear(kDim, 1));
   }
-  if (config_.affinity == Affinity::kGeodesicResidual)
-    residual_gate_ = register_parameter("residual_gate", torch::zeros({}));
   register_bin_score();
 }
 
@@ -321,7 +318,7 @@ torch::Tensor ActorImpl::gnn_affinity(const GraphBatch& batch) {
 
   // With the learned affinity the last cross layer's logits are the output:
   // its updates reach nothing. With node correlation every layer counts.
-  const bool learned = config_.affinity == Affinity::kLearned || config_.affinity == Affinity::kGeodesicResidual;
+  const bool learned = config_.affinity == Affinity::kLearned;
   for (int l = 0; l < kLayers; ++l) {
     // Every update of a layer comes from the descriptors entering it.
     torch::Tensor d_frontiers, d_robots, d_history_robots, d_history_goals;
@@ -388,10 +385,7 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
   expect_shape(batch.history_goal_mask, "history_goal_mask", {B, batch.history_goals.size(1)});
   const auto dtype = batch.robots.scalar_type();
   // The authors' ablation 2: 2 / (d + 1e-3) on the same capped 5 m units.
-  const auto geodesic = [&] { return 2 / (batch.distance + 1e-3); };
-  const auto affinity = config_.affinity == Affinity::kGeodesic           ? geodesic()
-                        : config_.affinity == Affinity::kGeodesicResidual ? geodesic() + residual_gate_ * gnn_affinity(batch)
-                                                                          : gnn_affinity(batch);
+  const auto affinity = config_.affinity == Affinity::kGeodesic ? 2 / (batch.distance + 1e-3) : gnn_affinity(batch);
 
   // Log-softmax over the robot axis (padded robots excluded), then Sinkhorn.
   const auto log_assign = affinity.masked_fill(~batch.robot_mask.unsqueeze(2), kMaskedScore).log_softmax(1);
