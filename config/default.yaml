@@ -78,7 +78,7 @@ training:                   # PPO, the authors' numbers
   environments: 4           # episodes side by side per update
   max_steps: 1500           # a training episode's horizon (0: the paper's); cut episodes bootstrap from the critic
   critic: light             # light (152k parameters) or authors (3.0M, the privileged CNN)
-  actor_affinity: learned   # the method; the ablations of Table 4: geodesic, node-correlation
+  actor_affinity: learned   # the method; the ablations of Table 4: geodesic, node-correlation; comap's geodesic-residual
   actor_history: true       # false: the ablation without history node sets
   updates: 1000             # a run (or a resumed one) stops after this many updates
   checkpoint_every: 5       # updates between checkpoints

@@ -22,6 +22,17 @@ constexpr int kLayers = 6;       // self, cross, self, cross, self, cross (N_l =
 constexpr double kWindowPenalty = 40;       // s_min - 40 outside the robot's window
 constexpr double kUnreachablePenalty = 20;  // s_min - 20 unreachable
 constexpr double kLogitScale = 15;
+// The geodesic residual's prior, 0.2 / (d + 0.5): a softened 2 / (d + 0.001).
+// The ablation's own scale leaves a sampled policy nothing to explore: its
+// first training updates drew with 0.1-0.4 nats of entropy (3 robots) and
+// ran every episode to the training horizon at 18-76 % coverage, as did
+// smaller scales with the small offset (the robot's own cell at d = 0 then
+// outweighs everything) and scales of 0.2-1 with an offset of 0.2; this
+// one drew with 3.9-4.7 nats and explored 99 %, and its deterministic plans
+// before training took 413.3 steps on the Gibson-like suite (the geodesic
+// ablation trained: 420.0, CoScan 395.4).
+constexpr double kResidualPriorScale = 0.2;
+constexpr double kResidualPriorOffset = 0.5;
 constexpr double kValueOffset = 1.5;
 
 std::string shape_of(const torch::Tensor& t) {
@@ -112,15 +123,16 @@ const char* to_string(Affinity affinity) {
     case Affinity::kLearned: return "learned";
     case Affinity::kGeodesic: return "geodesic";
     case Affinity::kNodeCorrelation: return "node-correlation";
+    case Affinity::kGeodesicResidual: return "geodesic-residual";
   }
   return "?";
 }
 
 Affinity affinity_from(const std::string& name, const std::string& what) {
-  for (Affinity a : {Affinity::kLearned, Affinity::kGeodesic, Affinity::kNodeCorrelation})
+  for (Affinity a : {Affinity::kLearned, Affinity::kGeodesic, Affinity::kNodeCorrelation, Affinity::kGeodesicResidual})
     if (name == to_string(a)) return a;
-  throw Exception(ErrorCode::kInvalidArgument,
-                  what + ": unknown affinity '" + name + "', expected learned, geodesic or node-correlation");
+  throw Exception(ErrorCode::kInvalidArgument, what + ": unknown affinity '" + name +
+                                                   "', expected learned, geodesic, node-correlation or geodesic-residual");
 }
 
 std::string ActorConfig::architecture() const {
@@ -282,6 +294,8 @@ ActorImpl::ActorImpl(ActorConfig config) : config_(config) {
     score_hidden_ = register_module("score_hidden", torch::nn::Linear(2 * kDim, kDim));
     score_out_ = register_module("score_out", torch::nn::Linear(kDim, 1));
   }
+  if (config_.affinity == Affinity::kGeodesicResidual)
+    residual_gate_ = register_parameter("residual_gate", torch::zeros({}));
   register_bin_score();
 }
 
@@ -318,7 +332,7 @@ torch::Tensor ActorImpl::gnn_affinity(const GraphBatch& batch) {
 
   // With the learned affinity the last cross layer's logits are the output:
   // its updates reach nothing. With node correlation every layer counts.
-  const bool learned = config_.affinity == Affinity::kLearned;
+  const bool learned = config_.affinity == Affinity::kLearned || config_.affinity == Affinity::kGeodesicResidual;
   for (int l = 0; l < kLayers; ++l) {
     // Every update of a layer comes from the descriptors entering it.
     torch::Tensor d_frontiers, d_robots, d_history_robots, d_history_goals;
@@ -385,7 +399,12 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
   expect_shape(batch.history_goal_mask, "history_goal_mask", {B, batch.history_goals.size(1)});
   const auto dtype = batch.robots.scalar_type();
   // The authors' ablation 2: 2 / (d + 1e-3) on the same capped 5 m units.
-  const auto affinity = config_.affinity == Affinity::kGeodesic ? 2 / (batch.distance + 1e-3) : gnn_affinity(batch);
+  const auto geodesic = [&] { return 2 / (batch.distance + 1e-3); };
+  const auto affinity = config_.affinity == Affinity::kGeodesic ? geodesic()
+                        : config_.affinity == Affinity::kGeodesicResidual
+                            ? kResidualPriorScale / (batch.distance + kResidualPriorOffset) +
+                                  residual_gate_ * gnn_affinity(batch)
+                            : gnn_affinity(batch);
 
   // Log-softmax over the robot axis (padded robots excluded), then Sinkhorn.
   const auto log_assign = affinity.masked_fill(~batch.robot_mask.unsqueeze(2), kMaskedScore).log_softmax(1);

@@ -129,7 +129,8 @@ TEST_F(ModelFileTest, AnotherArchitectureIsRefusedNamingBoth) {
 
 TEST_F(ModelFileTest, ReadActorBuildsTheArchitectureTheFileNamesWithItsWeights) {
   for (ActorConfig config : {ActorConfig{}, ActorConfig{.use_history = false},
-                             ActorConfig{.affinity = Affinity::kGeodesic}, ActorConfig{.affinity = Affinity::kNodeCorrelation}}) {
+                             ActorConfig{.affinity = Affinity::kGeodesic}, ActorConfig{.affinity = Affinity::kNodeCorrelation},
+                             ActorConfig{.affinity = Affinity::kGeodesicResidual}}) {
     const fs::path file = dir_ / "model.pt";
     torch::manual_seed(3);
     Actor saved(config);

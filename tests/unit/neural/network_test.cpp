@@ -50,6 +50,7 @@ TEST_F(NeuralTest, ParameterCountFollowsTheArchitecture) {
   EXPECT_EQ(expected, 238052);  // the authors' 240165 less their unused ablation score_layer (2113)
   EXPECT_EQ(parameter_count(*Actor(ActorConfig{.use_history = false})), expected - 12 * self_layer);
   EXPECT_EQ(parameter_count(*Actor(ActorConfig{.affinity = Affinity::kNodeCorrelation})), expected + lin(64, 32) + lin(32, 1));
+  EXPECT_EQ(parameter_count(*Actor(ActorConfig{.affinity = Affinity::kGeodesicResidual})), expected + 1);  // the gate
 }
 
 TEST_F(NeuralTest, ReorderingRobotsOrFrontiersPermutesTheOutput) {
@@ -194,9 +195,36 @@ TEST_F(NeuralTest, TheGeodesicAblationIsTwoOverTheDistanceThroughSinkhornWithOnl
   EXPECT_TRUE(torch::equal(run(actor, {moved}).logits, out.logits));
 }
 
+// The geodesic residual starts as its prior exactly, 0.2 / (d + 0.5) (its
+// gate is 0), and its gradient reaches the gate and, once the gate is open,
+// every live weight of the method's network.
+TEST_F(NeuralTest, TheGeodesicResidualStartsAsItsGeodesicPriorAndLearnsACorrectionToIt) {
+  Actor residual = double_actor(5, ActorConfig{.affinity = Affinity::kGeodesicResidual});
+  const Graph g = random_graph({.robots = 3, .frontiers = 12, .history_robots = 2, .history_goals = 2}, 4);
+  const auto before = run(residual, {g});
+  for (int r = 0; r < g.robot_count(); ++r)
+    for (int f = 0; f < g.frontier_count(); ++f) {
+      const double d = std::min(g.distance[static_cast<std::size_t>(r * g.frontier_count() + f)], kDistanceCap);
+      EXPECT_NEAR(before.affinity[0][r][f].item<double>(), 0.2 / (d + 0.5), 1e-12);
+    }
+  {
+    torch::NoGradGuard no_grad;
+    residual->named_parameters()["residual_gate"].fill_(0.3);
+  }
+  EXPECT_FALSE(torch::allclose(run(residual, {g}).logits, before.logits));
+  auto dead = [](const std::string& name) {
+    for (const char* prefix : {"layer5.update.", "history_robot4.", "history_robot5.", "history_goal4.", "history_goal5."})
+      if (name.rfind(prefix, 0) == 0) return true;
+    return false;
+  };
+  EXPECT_GT(expect_gradients_match_finite_differences(residual, dead), 100);
+  EXPECT_NE(residual->named_parameters()["residual_gate"].grad().item<double>(), 0.0);
+}
+
 TEST_F(NeuralTest, EveryArchitectureNameIsReadBackAsItsConfigAndAnUnknownOneIsNamed) {
   for (bool history : {true, false})
-    for (Affinity affinity : {Affinity::kLearned, Affinity::kGeodesic, Affinity::kNodeCorrelation})
+    for (Affinity affinity :
+         {Affinity::kLearned, Affinity::kGeodesic, Affinity::kNodeCorrelation, Affinity::kGeodesicResidual})
       for (int iterations : {1, 5, 12}) {
         const ActorConfig c{.use_history = history, .sinkhorn_iterations = iterations, .affinity = affinity};
         const ActorConfig back = ActorConfig::from_architecture(c.architecture(), "model");

@@ -260,7 +260,8 @@ struct TrainingConfig {
   std::string critic{"light"};    ///< light (152k parameters) or authors (3.0M)
   /// The actor: the method (learned, with history) or an ablation of the
   /// paper's Table 4: the affinity from the geodesic distance alone or from
-  /// node correlation, or no history node sets.
+  /// node correlation, or no history node sets; or comap's
+  /// geodesic-residual (the geodesic affinity plus a gated learned one).
   std::string actor_affinity{"learned"};
   bool actor_history{true};
   int updates{1000};              ///< updates a run goes to (a resumed run too)
@@ -291,7 +292,7 @@ struct TrainingConfig {
     v.field("environments", environments, in_range(1, 256));
     v.field("max_steps", max_steps, at_least(0));
     v.field("critic", critic, one_of({"light", "authors"}));
-    v.field("actor_affinity", actor_affinity, one_of({"learned", "geodesic", "node-correlation"}));
+    v.field("actor_affinity", actor_affinity, one_of({"learned", "geodesic", "node-correlation", "geodesic-residual"}));
     v.field("actor_history", actor_history);
     v.field("updates", updates, at_least(0));
     v.field("checkpoint_every", checkpoint_every, at_least(1));

@@ -66,6 +66,11 @@ enum class Affinity {
   kLearned,          ///< the last cross layer's logits over robot, frontier and the encoded distance (the method)
   kGeodesic,         ///< 2 / (geodesic distance in 5 m units + 0.001): no network before Sinkhorn, only its dustbin score is learned
   kNodeCorrelation,  ///< MLP_64-32-1 over each robot's and frontier's final descriptors, all six layers run
+  /// comap's own, not the paper's: a softened geodesic affinity,
+  /// 0.2 / (d + 0.5), plus a learned gate (0 at the start) times the
+  /// method's: an untrained actor plans by geodesic distance, and PPO learns
+  /// a correction to it.
+  kGeodesicResidual,
 };
 const char* to_string(Affinity affinity);
 /// "learned", "geodesic" or "node-correlation"; throws comap::Exception
@@ -181,6 +186,7 @@ class ActorImpl : public torch::nn::Module {
   std::vector<CrossPropagation> cross_layers_;  // layers 1, 3, 5
   std::vector<SelfPropagation> history_robot_layers_, history_goal_layers_;  // one per layer
   torch::nn::Linear score_hidden_{nullptr}, score_out_{nullptr};  // node correlation only
+  torch::Tensor residual_gate_;                                    // geodesic residual only
   torch::Tensor bin_score_;
 };
 TORCH_MODULE(Actor);
