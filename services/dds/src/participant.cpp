@@ -125,34 +125,35 @@ Participant::Participant(std::uint32_t domain_id, const std::string& name, const
   subscriber();
 }
 
+namespace {
+
+/// The entity of `made` in `partition`, made by `create(qos)` on first use:
+/// a publisher or a subscriber of the participant.
+template <class Entity, class Qos, class Create>
+Entity* in_partition(std::map<std::string, Entity*>& made, const std::string& partition, Qos qos, Create create,
+                     const char* what) {
+  if (Entity* e = made[partition]) return e;
+  if (!partition.empty()) qos.partition().push_back(partition.c_str());
+  Entity* e = create(qos);
+  if (!e) {
+    made.erase(partition);
+    throw Exception(ErrorCode::kInternal, std::string("cannot create a DDS ") + what + " in partition '" + partition + "'");
+  }
+  return made[partition] = e;
+}
+
+}  // namespace
+
 fdds::Publisher* Participant::publisher(const std::string& partition) {
   std::lock_guard lock(partitions_mutex_);
-  fdds::Publisher*& p = publishers_[partition];
-  if (!p) {
-    fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
-    if (!partition.empty()) qos.partition().push_back(partition.c_str());
-    p = participant_->create_publisher(qos);
-    if (!p) {
-      publishers_.erase(partition);
-      throw Exception(ErrorCode::kInternal, "cannot create a DDS publisher in partition '" + partition + "'");
-    }
-  }
-  return p;
+  return in_partition(publishers_, partition, fdds::PUBLISHER_QOS_DEFAULT,
+                      [&](const fdds::PublisherQos& q) { return participant_->create_publisher(q); }, "publisher");
 }
 
 fdds::Subscriber* Participant::subscriber(const std::string& partition) {
   std::lock_guard lock(partitions_mutex_);
-  fdds::Subscriber*& s = subscribers_[partition];
-  if (!s) {
-    fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
-    if (!partition.empty()) qos.partition().push_back(partition.c_str());
-    s = participant_->create_subscriber(qos);
-    if (!s) {
-      subscribers_.erase(partition);
-      throw Exception(ErrorCode::kInternal, "cannot create a DDS subscriber in partition '" + partition + "'");
-    }
-  }
-  return s;
+  return in_partition(subscribers_, partition, fdds::SUBSCRIBER_QOS_DEFAULT,
+                      [&](const fdds::SubscriberQos& q) { return participant_->create_subscriber(q); }, "subscriber");
 }
 
 Participant::~Participant() {
