@@ -214,10 +214,11 @@ class SimService {
     // Lockstep needs a mapping service and a planner before the first step.
     // They are known by what only they write (map/updates; plan/status):
     // other readers of sim/clock (a recorder, a viewer) must not pass for
-    // them. (Not control/actions: the planner makes a robot's writer of it
-    // with the robot's first action, in the robot's partition.) Whether their readers have matched the
-    // simulator's writers yet does not matter: the lockstep topics are
-    // transient local, so the first step reaches them when they do.
+    // them. (Not control/actions: the planner makes a robot's writer of it,
+    // in the robot's partition, with the robot's first action.) Whether
+    // their readers have matched the simulator's writers yet does not
+    // matter: the lockstep topics are transient local, so the first step
+    // reaches them when they do.
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.wait_services_s);
     bool logged = false;
     auto ready = [&] {
