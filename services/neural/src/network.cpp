@@ -398,13 +398,19 @@ ActorOutput ActorImpl::forward(const GraphBatch& batch) {
   expect_shape(batch.history_robot_mask, "history_robot_mask", {B, batch.history_robots.size(1)});
   expect_shape(batch.history_goal_mask, "history_goal_mask", {B, batch.history_goals.size(1)});
   const auto dtype = batch.robots.scalar_type();
-  // The authors' ablation 2: 2 / (d + 1e-3) on the same capped 5 m units.
-  const auto geodesic = [&] { return 2 / (batch.distance + 1e-3); };
-  const auto affinity = config_.affinity == Affinity::kGeodesic ? geodesic()
-                        : config_.affinity == Affinity::kGeodesicResidual
-                            ? kResidualPriorScale / (batch.distance + kResidualPriorOffset) +
-                                  residual_gate_ * gnn_affinity(batch)
-                            : gnn_affinity(batch);
+  torch::Tensor affinity;
+  switch (config_.affinity) {
+    case Affinity::kGeodesic:  // the authors' ablation 2: 2 / (d + 1e-3) on the same capped 5 m units
+      affinity = 2 / (batch.distance + 1e-3);
+      break;
+    case Affinity::kGeodesicResidual:
+      affinity = kResidualPriorScale / (batch.distance + kResidualPriorOffset) + residual_gate_ * gnn_affinity(batch);
+      break;
+    case Affinity::kLearned:
+    case Affinity::kNodeCorrelation:
+      affinity = gnn_affinity(batch);
+      break;
+  }
 
   // Log-softmax over the robot axis (padded robots excluded), then Sinkhorn.
   const auto log_assign = affinity.masked_fill(~batch.robot_mask.unsqueeze(2), kMaskedScore).log_softmax(1);
