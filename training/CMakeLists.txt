@@ -4,7 +4,7 @@
 
 find_package(ZLIB REQUIRED)
 comap_add_library(training
-  SOURCES src/ppo.cpp src/trainer.cpp src/rollout.cpp src/experience.cpp src/round.cpp
+  SOURCES src/ppo.cpp src/trainer.cpp src/ans_trainer.cpp src/rollout.cpp src/experience.cpp src/round.cpp
   PUBLIC_DEPS comap::core comap::episode comap::neural ${TORCH_LIBRARIES}
   PRIVATE_DEPS comap::plot comap::sim ZLIB::ZLIB)
 

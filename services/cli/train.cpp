@@ -33,11 +33,13 @@ int run_train(const TrainRequest& request) {
   o.on_update = [total](const training::UpdateRecord& r) {
     std::fprintf(stderr, "%s\n", training::progress_line(r, total).c_str());
   };
-  const std::string how = o.config.training.teacher.empty() ? "PPO" : "imitating " + o.config.training.teacher;
-  std::fprintf(stderr, "comap train: %s %s, %s, %d environments, %s critic, up to update %d (scenes: %s)\n",
-               resuming ? "resuming" : "new run in", o.run_dir.c_str(), how.c_str(), o.config.training.environments,
-               o.config.training.critic.c_str(), total, o.config.training.scenes.c_str());
-  auto trainer = resuming ? training::Trainer::resume(o) : training::Trainer::start(o);
+  const auto& t = o.config.training;
+  const std::string how = (t.policy == "neural" ? "" : t.policy + " by ") + (t.teacher.empty() ? "PPO" : "imitating " + t.teacher);
+  const std::string critic = t.policy == "neural" ? t.critic + " critic" : "its value head as critic";
+  std::fprintf(stderr, "comap train: %s %s, %s, %d environments, %s, up to update %d (scenes: %s)\n",
+               resuming ? "resuming" : "new run in", o.run_dir.c_str(), how.c_str(), t.environments, critic.c_str(),
+               total, t.scenes.c_str());
+  auto trainer = resuming ? training::resume_training(o) : training::start_training(o);
   if (resuming) std::fprintf(stderr, "comap train: from update %d\n", trainer->updates_done());
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);

@@ -36,6 +36,40 @@ torch::Tensor normalise_advantages(const torch::Tensor& advantages, const torch:
   return (advantages - mean) / (var.sqrt() + 1e-5) * mask;
 }
 
+RoundTargets round_targets(const std::vector<EpisodeReturns>& episodes, const std::vector<float>& estimates,
+                           const TrainingConfig& t) {
+  std::vector<float> advantages, returns, old_values, old_log_probs;
+  std::size_t next = 0;
+  for (const EpisodeReturns& e : episodes) {
+    const std::size_t n = e.log_probs.size();
+    if (next + n + (e.bootstrapped ? 1 : 0) > estimates.size())
+      throw Exception(ErrorCode::kInvalidArgument, "round_targets: " + std::to_string(estimates.size()) +
+                                                       " estimates for more decisions and bootstraps");
+    const std::vector<float> values(estimates.begin() + static_cast<std::ptrdiff_t>(next),
+                                    estimates.begin() + static_cast<std::ptrdiff_t>(next + n));
+    next += n;
+    const float bootstrap = e.bootstrapped ? estimates[next++] : 0.0F;
+    if (n == 0) continue;
+    e.rewards->resize(n, 0.0F);
+    const Advantages a = gae(*e.rewards, values, bootstrap, e.terminated, t.gamma, t.gae_lambda);
+    advantages.insert(advantages.end(), a.advantages.begin(), a.advantages.end());
+    returns.insert(returns.end(), a.returns.begin(), a.returns.end());
+    old_values.insert(old_values.end(), values.begin(), values.end());
+    old_log_probs.insert(old_log_probs.end(), e.log_probs.begin(), e.log_probs.end());
+  }
+  RoundTargets out;
+  if (returns.empty()) return out;
+  const auto n = static_cast<int64_t>(returns.size());
+  out.advantages = normalise_advantages(torch::tensor(advantages), torch::ones({n}, torch::kBool));
+  out.returns = torch::tensor(returns);
+  out.old_values = torch::tensor(old_values);
+  out.old_log_probs = torch::tensor(old_log_probs);
+  const double var_ret = out.returns.var(false).item<double>();
+  out.explained_variance =
+      var_ret > 0 ? 1.0 - (out.returns - out.old_values).var(false).item<double>() / var_ret : 0.0;
+  return out;
+}
+
 namespace {
 torch::Tensor value_loss(const Minibatch& b, double clip) {
   const torch::Tensor value_clipped = b.old_value + (b.value - b.old_value).clamp(-clip, clip);

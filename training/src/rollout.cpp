@@ -50,16 +50,46 @@ torch::Tensor critic_channels(const planning::Observation& ob) {
   return out;
 }
 
-RolloutWorker::RolloutWorker(Config config) : config_(std::move(config)) {
-  if (!config_.training.teacher.empty()) teacher_ = planning::make_global_planner(config_.training.teacher, config_);
-}
-RolloutWorker::~RolloutWorker() = default;
-
-const Scene& RolloutWorker::scene(const std::string& spec) {
+const Scene& RoundEpisodes::scene(const std::string& spec) {
   auto it = scenes_.find(spec);
   if (it == scenes_.end()) it = scenes_.emplace(spec, sim::resolve_scene(spec, config_).build()).first;
   return it->second;
 }
+
+episode::Environments& RoundEpisodes::reset(
+    const std::vector<EpisodeTask>& tasks, const std::function<std::shared_ptr<const planning::GlobalPlanner>()>& policy) {
+  const std::size_t K = tasks.size();
+  if (!environments_ || environments_->size() != K) {
+    episode::EpisodeOptions eo;
+    eo.config = config_;
+    eo.planner = policy();
+    eo.max_steps = config_.training.max_steps;
+    std::vector<std::uint64_t> seeds;
+    for (const auto& t : tasks) seeds.push_back(t.seed);
+    environments_ = std::make_unique<episode::Environments>(scene(tasks.front().scene), eo, seeds);
+  }
+  episode::Environments& envs = *environments_;
+  for (std::size_t k = 0; k < K; ++k) {
+    const Scene& s = scene(tasks[k].scene);
+    if (envs[k].scene().name == s.name) envs[k].reset(tasks[k].seed);
+    else envs[k].reset(s, tasks[k].seed);
+  }
+  return envs;
+}
+
+planning::PlanningInput final_input(const episode::Episode& episode, const Config& c) {
+  std::vector<planning::RobotInput> robots;
+  for (const RobotId& id : episode.sim().robot_ids()) robots.push_back({id, episode.sim().robot(id)->pose});
+  planning::PrepareOptions prep;
+  prep.robot_radius_m = c.robot.radius_m;
+  prep.mapping = c.mapping;
+  return planning::prepare_planning_input(episode.map(), std::move(robots), prep);
+}
+
+RolloutWorker::RolloutWorker(Config config) : config_(std::move(config)), episodes_(config_) {
+  if (!config_.training.teacher.empty()) teacher_ = planning::make_global_planner(config_.training.teacher, config_);
+}
+RolloutWorker::~RolloutWorker() = default;
 
 Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTask>& tasks,
                                const std::function<bool()>& cancelled) {
@@ -67,25 +97,15 @@ Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTas
   const std::size_t K = tasks.size();
   Rollout rollout;
   if (K == 0) return rollout;
-  if (!environments_ || environments_->size() != K) {
-    episode::EpisodeOptions eo;
-    eo.config = c;
-    // Never asked to plan (the worker answers every decision itself), the
-    // policy tells the episodes how far its observation reads the distance
-    // fields, so that they are marched no farther.
-    eo.planner = std::make_shared<neural::NeuralPlanner>(actor, neural::NeuralPlannerOptions::from(c));
-    eo.max_steps = c.training.max_steps;
-    std::vector<std::uint64_t> seeds;
-    for (const auto& t : tasks) seeds.push_back(t.seed);
-    environments_ = std::make_unique<episode::Environments>(scene(tasks.front().scene), eo, seeds);
-  }
-  episode::Environments& envs = *environments_;
+  // Never asked to plan (the worker answers every decision itself), the
+  // policy tells the episodes how far its observation reads the distance
+  // fields, so that they are marched no farther.
+  episode::Environments& envs = episodes_.reset(tasks, [&] {
+    return std::make_shared<neural::NeuralPlanner>(actor, neural::NeuralPlannerOptions::from(c));
+  });
   std::vector<at::Generator> generators;
   std::vector<Rng> teacher_draws;  // which decisions the teacher acts on
   for (std::size_t k = 0; k < K; ++k) {
-    const Scene& s = scene(tasks[k].scene);
-    if (envs[k].scene().name == s.name) envs[k].reset(tasks[k].seed);
-    else envs[k].reset(s, tasks[k].seed);
     generators.push_back(neural::make_generator(tasks[k].action_seed));
     teacher_draws.emplace_back(Rng(tasks[k].action_seed).fork(1));
   }
@@ -112,12 +132,7 @@ Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTas
         trace.coverage_pct = result.coverage_pct;
         if (!d.terminated && !trace.samples.empty()) {
           // Cut by the horizon: the return goes on, estimated by the critic from where the episode stopped.
-          std::vector<planning::RobotInput> robots;
-          for (const RobotId& id : envs[k].sim().robot_ids()) robots.push_back({id, envs[k].sim().robot(id)->pose});
-          planning::PrepareOptions prep;
-          prep.robot_radius_m = c.robot.radius_m;
-          prep.mapping = c.mapping;
-          const auto input = planning::prepare_planning_input(envs[k].map(), std::move(robots), prep);
+          const auto input = final_input(envs[k], c);
           const auto ob = planning::make_observation(input, {envs[k].trajectory(), &envs[k].scene().explorable},
                                                      obs_options);
           trace.bootstrap_channels = critic_channels(ob).to(torch::kUInt8);

@@ -17,6 +17,7 @@
 #include "comap/neural/threads.hpp"
 #include "comap/plot/learning.hpp"
 #include "comap/sim/scene_source.hpp"
+#include "comap/training/ans_trainer.hpp"
 #include "comap/training/ppo.hpp"
 
 namespace comap::training {
@@ -149,8 +150,158 @@ std::vector<std::string> training_scenes(const TrainingConfig& config) {
 
 // ---------------------------------------------------------------------------
 
-Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
+// ---------------------------------------------------------------- TrainingRun
+
+TrainingRun::TrainingRun(TrainerOptions options) : options_(std::move(options)) {}
+TrainingRun::~TrainingRun() = default;
+
+void TrainingRun::claim_run_dir(const std::filesystem::path& dir) {
+  if (std::filesystem::exists(dir / "checkpoint.pt"))
+    throw Exception(ErrorCode::kAlreadyExists, "training run '" + dir.string() +
+                                                   "' has a checkpoint already: resume it (comap train --resume " +
+                                                   dir.string() + ") or name another directory");
+  std::filesystem::create_directories(dir);
+}
+
+void TrainingRun::write_new_run_files() const {
+  const auto& dir = options_.run_dir;
+  write_text(dir / "config.yaml", to_yaml(options_.config));
+  write_text(dir / "log.csv", std::string(kCsvHeader) + "\n");
+  write_text(dir / "log.jsonl", "");
+}
+
+void TrainingRun::reopen_run_files() const {
+  const auto& dir = options_.run_dir;
+  cut_log(dir / "log.csv", updates_, true);
+  cut_log(dir / "log.jsonl", updates_, false);
+  write_text(dir / "config.yaml", to_yaml(options_.config));
+}
+
+void TrainingRun::finish_record(UpdateRecord& record) {
+  updates_ = record.update;
+  total_env_steps_ += record.env_steps;
+  wall_s_ += record.rollout_s + record.update_s;
+  record.total_env_steps = total_env_steps_;
+  record.wall_s = wall_s_;
+  log_.push_back(record);
+  std::ofstream csv(options_.run_dir / "log.csv", std::ios::app), json(options_.run_dir / "log.jsonl", std::ios::app);
+  csv << csv_row(record) << '\n';
+  json << json_row(record) << '\n';
+  if (!csv || !json)
+    throw Exception(ErrorCode::kIoError, "cannot append to the logs in '" + options_.run_dir.string() + "'");
+  if (options_.on_update) options_.on_update(record);
+}
+
+void TrainingRun::write_learning_curves() const {
+  if (updates_ == 0) return;
+  const auto& dir = options_.run_dir;
+  try {
+    const auto log = plot::read_learning_log((dir / "log.csv").string());
+    plot::write_learning_curves(log, "training " + dir.filename().string(), (dir / "learning_curves").string());
+  } catch (const Exception&) {
+    // A figure is a view of the log, never a reason to lose a checkpoint (no gnuplot, say).
+  }
+}
+
+void TrainingRun::run(const std::function<bool()>& stop) {
+  const TrainingConfig& t = options_.config.training;
+  if (updates_ >= t.updates) save_checkpoint();  // nothing to do: the weights as they are (0 updates: the initial ones)
+  while (updates_ < t.updates) {
+    update();
+    const bool stopping = stop && stop();
+    if (updates_ % t.checkpoint_every == 0 || updates_ == t.updates || stopping) save_checkpoint();
+    if (stopping) break;
+  }
+}
+
+void TrainingRun::write_checkpoint_header(torch::serialize::OutputArchive& archive, const char* format,
+                                          std::int64_t version, const std::string& architecture) const {
+  archive.write("comap_format", c10::IValue(std::string(format)));
+  archive.write("comap_format_version", c10::IValue(version));
+  archive.write("comap_architecture", c10::IValue(architecture));
+  archive.write("updates", c10::IValue(static_cast<std::int64_t>(updates_)));
+  archive.write("total_env_steps", c10::IValue(total_env_steps_));
+  archive.write("wall_s", c10::IValue(wall_s_));
+}
+
+void TrainingRun::check_checkpoint_format(torch::serialize::InputArchive& archive, const char* format,
+                                          std::int64_t version, const std::string& what) {
+  c10::IValue f, v;
+  if (!archive.try_read("comap_format", f) || !f.isString() || f.toStringRef() != format ||
+      !archive.try_read("comap_format_version", v) || !v.isInt())
+    throw Exception(ErrorCode::kParseError, what + " has no comap checkpoint header; expected format '" +
+                                                std::string(format) + "'");
+  if (v.toInt() != version)
+    throw Exception(ErrorCode::kInvalidArgument, what + " has format version " + std::to_string(v.toInt()) +
+                                                     ", expected " + std::to_string(version));
+}
+
+bool TrainingRun::is_checkpoint(const std::filesystem::path& file, const char* format) {
+  try {
+    torch::serialize::InputArchive archive = neural::load_archive(file, "checkpoint '" + file.string() + "'", "", "checkpoint");
+    c10::IValue f;
+    return archive.try_read("comap_format", f) && f.isString() && f.toStringRef() == format;
+  } catch (const Exception&) {
+    return false;  // the model file's reader names the file and what is wrong with it
+  }
+}
+
+void TrainingRun::read_counters(torch::serialize::InputArchive& archive, const std::string& what) {
+  c10::IValue updates, steps, wall;
+  if (!archive.try_read("updates", updates) || !archive.try_read("total_env_steps", steps) ||
+      !archive.try_read("wall_s", wall))
+    throw Exception(ErrorCode::kParseError, what + " lacks its counters");
+  updates_ = static_cast<int>(updates.toInt());
+  total_env_steps_ = steps.toInt();
+  wall_s_ = wall.toDouble();
+}
+
+void add_episode(UpdateRecord& record, int steps, double reward, double coverage_pct, bool terminated) {
+  ++record.episodes;
+  record.env_steps += steps;
+  record.episode_return += reward;
+  record.coverage_pct += coverage_pct;
+  record.steps += steps;
+  record.truncated += !terminated;
+}
+
+void average_episodes(UpdateRecord& record) {
+  if (record.episodes == 0) return;
+  record.episode_return /= record.episodes, record.coverage_pct /= record.episodes, record.steps /= record.episodes;
+}
+
+void add_loss(UpdateRecord& record, const PpoLoss& loss) {
+  record.policy_loss += loss.policy.item<double>();
+  record.value_loss += loss.value.item<double>();
+  record.entropy += loss.entropy.item<double>();
+  record.approx_kl += loss.approx_kl;
+  record.clip_fraction += loss.clip_fraction;
+}
+
+void average_losses(UpdateRecord& record, int minibatches) {
+  if (minibatches == 0) return;
+  record.policy_loss /= minibatches, record.value_loss /= minibatches, record.entropy /= minibatches;
+  record.approx_kl /= minibatches, record.clip_fraction /= minibatches;
+}
+
+std::unique_ptr<TrainingRun> start_training(TrainerOptions options) {
+  if (options.config.training.policy == "ans-cen") return AnsTrainer::start(std::move(options));
+  return Trainer::start(std::move(options));
+}
+
+std::unique_ptr<TrainingRun> resume_training(TrainerOptions options) {
+  if (options.config.training.policy == "ans-cen") return AnsTrainer::resume(std::move(options));
+  return Trainer::resume(std::move(options));
+}
+
+// ---------------------------------------------------------------- Trainer
+
+Trainer::Trainer(TrainerOptions options) : TrainingRun(std::move(options)) {
   const Config& c = options_.config;
+  if (c.training.policy != "neural")
+    throw Exception(ErrorCode::kInvalidArgument, "training.policy '" + c.training.policy +
+                                                     "': this learner trains the neural actor only; the ANS baseline "
+                                                     "trains in process (comap train without --workers)");
   // The episodes step on the environment pool while libtorch waits, and
   // libtorch runs while the pool waits: each may take every core in turn.
   neural::use_threads(c.training.torch_threads > 0 ? c.training.torch_threads
@@ -164,7 +315,7 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
       .affinity = neural::affinity_from(c.training.actor_affinity, "training.actor_affinity")});
   critic_ = neural::Critic(critic_kind(c.training.critic));
   if (!options_.warm_start.empty()) {
-    if (is_checkpoint(options_.warm_start)) load_checkpoint(options_.warm_start, /*weights_only=*/true);
+    if (is_checkpoint(options_.warm_start, kCheckpointFormat)) load_checkpoint(options_.warm_start, /*weights_only=*/true);
     else neural::load_actor(actor_, options_.warm_start);
   }
   const auto& t = c.training;
@@ -177,16 +328,9 @@ Trainer::Trainer(TrainerOptions options) : options_(std::move(options)) {
 Trainer::~Trainer() = default;
 
 std::unique_ptr<Trainer> Trainer::start(TrainerOptions options) {
-  const auto dir = options.run_dir;
-  if (std::filesystem::exists(dir / "checkpoint.pt"))
-    throw Exception(ErrorCode::kAlreadyExists, "training run '" + dir.string() +
-                                                   "' has a checkpoint already: resume it (comap train --resume " +
-                                                   dir.string() + ") or name another directory");
-  std::filesystem::create_directories(dir);
+  claim_run_dir(options.run_dir);
   std::unique_ptr<Trainer> t(new Trainer(std::move(options)));
-  write_text(dir / "config.yaml", to_yaml(t->options_.config));
-  write_text(dir / "log.csv", std::string(kCsvHeader) + "\n");
-  write_text(dir / "log.jsonl", "");
+  t->write_new_run_files();
   return t;
 }
 
@@ -194,9 +338,7 @@ std::unique_ptr<Trainer> Trainer::resume(TrainerOptions options) {
   options.warm_start.clear();
   std::unique_ptr<Trainer> t(new Trainer(std::move(options)));
   t->load_checkpoint(t->options_.run_dir / "checkpoint.pt");
-  cut_log(t->options_.run_dir / "log.csv", t->updates_, true);
-  cut_log(t->options_.run_dir / "log.jsonl", t->updates_, false);
-  write_text(t->options_.run_dir / "config.yaml", to_yaml(t->options_.config));  // its updates may have changed
+  t->reopen_run_files();
   return t;
 }
 
@@ -224,38 +366,18 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
     for (const auto& s : trace.samples) inputs.push_back(&s.channels);
     if (trace.bootstrap_channels.defined()) inputs.push_back(&trace.bootstrap_channels);
   }
-  const std::vector<float> estimates = values_of(inputs);
-  std::size_t next_estimate = 0;
-
+  std::vector<EpisodeReturns> episodes;
   std::vector<const Sample*> samples;
-  std::vector<float> advantages, returns, old_values, old_log_probs;
   for (auto& trace : rollout.traces) {
-    std::vector<float> values(estimates.begin() + static_cast<std::ptrdiff_t>(next_estimate),
-                              estimates.begin() + static_cast<std::ptrdiff_t>(next_estimate + trace.samples.size()));
-    next_estimate += trace.samples.size();
-    const float bootstrap = trace.bootstrap_channels.defined() ? estimates[next_estimate++] : 0.0F;
-    if (trace.samples.empty()) continue;
-    trace.rewards.resize(trace.samples.size(), 0.0f);  // a sample whose period never closed earns nothing
-    const Advantages a = gae(trace.rewards, values, bootstrap, trace.terminated, t.gamma, t.gae_lambda);
-    for (std::size_t k = 0; k < trace.samples.size(); ++k) {
-      samples.push_back(&trace.samples[k]);
-      advantages.push_back(a.advantages[k]);
-      returns.push_back(a.returns[k]);
-      old_values.push_back(values[k]);
-      old_log_probs.push_back(trace.samples[k].log_prob);
-    }
+    EpisodeReturns e{&trace.rewards, {}, trace.bootstrap_channels.defined(), trace.terminated};
+    for (const auto& s : trace.samples) e.log_probs.push_back(s.log_prob), samples.push_back(&s);
+    episodes.push_back(std::move(e));
   }
-  const auto n = static_cast<int64_t>(samples.size());
+  const RoundTargets targets = round_targets(episodes, values_of(inputs), t);
+  const int64_t n = targets.size();
   record.decisions = static_cast<int>(n);
   if (n == 0) return;
-  const torch::Tensor adv_all =
-      normalise_advantages(torch::tensor(advantages), torch::ones({n}, torch::kBool));
-  const torch::Tensor ret_all = torch::tensor(returns), old_v_all = torch::tensor(old_values),
-                      old_lp_all = torch::tensor(old_log_probs);
-  {
-    const double var_ret = ret_all.var(false).item<double>();
-    record.explained_variance = var_ret > 0 ? 1.0 - (ret_all - old_v_all).var(false).item<double>() / var_ret : 0.0;
-  }
+  record.explained_variance = targets.explained_variance;
 
   const bool imitation = !t.teacher.empty();
   Rng rng(stream_seed(options_.config.seed, u, Stream::kMinibatches));
@@ -287,11 +409,11 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
       Minibatch m;
       m.log_prob = neural::log_prob(logits, actions, batch.robot_mask & learnt);
       m.entropy = neural::entropy(logits, batch.robot_mask);
-      m.old_log_prob = old_lp_all.index_select(0, index);
+      m.old_log_prob = targets.old_log_probs.index_select(0, index);
       m.value = critic_->forward(torch::stack(channels).to(torch::kFloat32));
-      m.old_value = old_v_all.index_select(0, index);
-      m.returns = ret_all.index_select(0, index);
-      m.advantages = adv_all.index_select(0, index);
+      m.old_value = targets.old_values.index_select(0, index);
+      m.returns = targets.returns.index_select(0, index);
+      m.advantages = targets.advantages.index_select(0, index);
       const PpoLoss loss = imitation ? imitation_loss(m, t) : ppo_loss(m, t);
       actor_optimizer_->zero_grad();
       critic_optimizer_->zero_grad();
@@ -300,16 +422,11 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
       torch::nn::utils::clip_grad_norm_(critic_->parameters(), t.max_grad_norm);
       actor_optimizer_->step();
       critic_optimizer_->step();
-      record.policy_loss += loss.policy.item<double>();
-      record.value_loss += loss.value.item<double>();
-      record.entropy += loss.entropy.item<double>();
-      record.approx_kl += loss.approx_kl;
-      record.clip_fraction += loss.clip_fraction;
+      add_loss(record, loss);
       ++steps;
     }
   }
-  record.policy_loss /= steps, record.value_loss /= steps, record.entropy /= steps;
-  record.approx_kl /= steps, record.clip_fraction /= steps;
+  average_losses(record, steps);
 }
 
 UpdateRecord Trainer::update() {
@@ -332,58 +449,21 @@ UpdateRecord Trainer::finish_update(Rollout& rollout, double rollout_s) {
   record.rollout_s = rollout_s;
   record.observe_s = rollout.observe_s;
   record.forward_s = rollout.forward_s;
-  for (const auto& trace : rollout.traces) {
-    ++record.episodes;
-    record.env_steps += trace.steps;
-    record.episode_return += trace.reward;
-    record.coverage_pct += trace.coverage_pct;
-    record.steps += trace.steps;
-    record.truncated += !trace.terminated;
-  }
-  if (record.episodes > 0)
-    record.episode_return /= record.episodes, record.coverage_pct /= record.episodes, record.steps /= record.episodes;
+  for (const auto& trace : rollout.traces)
+    add_episode(record, trace.steps, trace.reward, trace.coverage_pct, trace.terminated);
+  average_episodes(record);
   const auto t1 = Clock::now();
   learn(rollout, u, record);
   record.update_s = seconds_since(t1);
-  updates_ = u;
-  total_env_steps_ += record.env_steps;
-  wall_s_ += rollout_s + record.update_s;
-  record.total_env_steps = total_env_steps_;
-  record.wall_s = wall_s_;
-  log_.push_back(record);
-  append_log(record);
-  if (options_.on_update) options_.on_update(record);
+  finish_record(record);
   return record;
-}
-
-void Trainer::append_log(const UpdateRecord& r) const {
-  std::ofstream csv(options_.run_dir / "log.csv", std::ios::app), json(options_.run_dir / "log.jsonl", std::ios::app);
-  csv << csv_row(r) << '\n';
-  json << json_row(r) << '\n';
-  if (!csv || !json) throw Exception(ErrorCode::kIoError, "cannot append to the logs in '" + options_.run_dir.string() + "'");
-}
-
-void Trainer::run(const std::function<bool()>& stop) {
-  const TrainingConfig& t = options_.config.training;
-  if (updates_ >= t.updates) save_checkpoint();  // nothing to do: the weights as they are (0 updates: the initial ones)
-  while (updates_ < t.updates) {
-    update();
-    const bool stopping = stop && stop();
-    if (updates_ % t.checkpoint_every == 0 || updates_ == t.updates || stopping) save_checkpoint();
-    if (stopping) break;
-  }
 }
 
 void Trainer::save_checkpoint() const {
   const auto& dir = options_.run_dir;
   torch::serialize::OutputArchive archive, actor, critic, actor_opt, critic_opt;
-  archive.write("comap_format", c10::IValue(std::string(kCheckpointFormat)));
-  archive.write("comap_format_version", c10::IValue(kCheckpointVersion));
-  archive.write("comap_architecture", c10::IValue(actor_->config().architecture()));
+  write_checkpoint_header(archive, kCheckpointFormat, kCheckpointVersion, actor_->config().architecture());
   archive.write("comap_critic", c10::IValue(std::string(neural::to_string(critic_->kind()))));
-  archive.write("updates", c10::IValue(static_cast<std::int64_t>(updates_)));
-  archive.write("total_env_steps", c10::IValue(total_env_steps_));
-  archive.write("wall_s", c10::IValue(wall_s_));
   actor_->save(actor);
   critic_->save(critic);
   actor_optimizer_->save(actor_opt);
@@ -395,47 +475,21 @@ void Trainer::save_checkpoint() const {
   const auto file = dir / "checkpoint.pt";
   neural::save_archive(archive, file, checkpoint_name(file));
   neural::save_actor(actor_, dir / "model.pt");
-  if (updates_ > 0) {
-    try {
-      const auto log = plot::read_learning_log((dir / "log.csv").string());
-      plot::write_learning_curves(log, "training " + dir.filename().string(), (dir / "learning_curves").string());
-    } catch (const Exception&) {
-      // A figure is a view of the log, never a reason to lose a checkpoint (no gnuplot, say).
-    }
-  }
-}
-
-bool Trainer::is_checkpoint(const std::filesystem::path& file) {
-  try {
-    torch::serialize::InputArchive archive = neural::load_archive(file, checkpoint_name(file), "", "checkpoint");
-    c10::IValue format;
-    return archive.try_read("comap_format", format) && format.isString() && format.toStringRef() == kCheckpointFormat;
-  } catch (const Exception&) {
-    return false;  // load_actor names the file and what is wrong with it
-  }
+  write_learning_curves();
 }
 
 void Trainer::load_checkpoint(const std::filesystem::path& file, bool weights_only) {
+  const std::string what = checkpoint_name(file);
   torch::serialize::InputArchive archive =
-      neural::load_archive(file, checkpoint_name(file), "a training run directory written by comap train", "checkpoint");
-  c10::IValue format, version, architecture, critic_name, updates, steps, wall;
-  if (!archive.try_read("comap_format", format) || !format.isString() || format.toStringRef() != kCheckpointFormat ||
-      !archive.try_read("comap_format_version", version) || !version.isInt())
-    throw Exception(ErrorCode::kParseError, checkpoint_name(file) + " has no comap checkpoint header; expected format '" +
-                                                std::string(kCheckpointFormat) + "'");
-  if (version.toInt() != kCheckpointVersion)
-    throw Exception(ErrorCode::kInvalidArgument, checkpoint_name(file) + " has format version " +
-                                                     std::to_string(version.toInt()) + ", expected " +
-                                                     std::to_string(kCheckpointVersion));
+      neural::load_archive(file, what, "a training run directory written by comap train", "checkpoint");
+  check_checkpoint_format(archive, kCheckpointFormat, kCheckpointVersion, what);
+  c10::IValue architecture, critic_name;
   if (!archive.try_read("comap_architecture", architecture) ||
       architecture.toStringRef() != actor_->config().architecture() || !archive.try_read("comap_critic", critic_name) ||
       critic_name.toStringRef() != neural::to_string(critic_->kind()))
-    throw Exception(ErrorCode::kInvalidArgument, checkpoint_name(file) + " holds another actor or critic than '" +
+    throw Exception(ErrorCode::kInvalidArgument, what + " holds another actor or critic than '" +
                                                      actor_->config().architecture() + "' with the " +
                                                      neural::to_string(critic_->kind()) + " critic (training.critic)");
-  if (!archive.try_read("updates", updates) || !archive.try_read("total_env_steps", steps) ||
-      !archive.try_read("wall_s", wall))
-    throw Exception(ErrorCode::kParseError, checkpoint_name(file) + " lacks its counters");
   torch::serialize::InputArchive actor, critic, actor_opt, critic_opt;
   try {
     archive.read("actor", actor);
@@ -448,12 +502,10 @@ void Trainer::load_checkpoint(const std::filesystem::path& file, bool weights_on
     actor_optimizer_->load(actor_opt);
     critic_optimizer_->load(critic_opt);
   } catch (const c10::Error& e) {
-    throw Exception(ErrorCode::kParseError, checkpoint_name(file) + ": its weights or optimiser state do not fit: " +
+    throw Exception(ErrorCode::kParseError, what + ": its weights or optimiser state do not fit: " +
                                                 neural::first_line(e.what_without_backtrace()));
   }
-  updates_ = static_cast<int>(updates.toInt());
-  total_env_steps_ = steps.toInt();
-  wall_s_ = wall.toDouble();
+  read_counters(archive, what);
 }
 
 }  // namespace comap::training

@@ -9,6 +9,7 @@
 
 #include "comap/core/paths.hpp"
 #include "comap/core/result.hpp"
+#include "comap/neural/ans.hpp"
 #include "comap/neural/model_file.hpp"
 #include "comap/neural/policy.hpp"
 #include "comap/neural/threads.hpp"
@@ -227,6 +228,10 @@ void register_neural_planner() {
       // libtorch and OpenBLAS alike (threads.hpp).
       use_threads(1);
       return std::make_unique<NeuralPlanner>(NeuralPlannerOptions::from(c));
+    });
+    planning::register_global_planner("ans-cen", planning::PlannerTraits{false, true, false}, [](const Config& c) {
+      use_threads(1);
+      return std::make_unique<AnsPlanner>(c);
     });
   });
 }

@@ -30,6 +30,30 @@ struct Advantages {
 Advantages gae(const std::vector<float>& rewards, const std::vector<float>& values, float bootstrap, bool terminated,
                double gamma, double lambda);
 
+/// One collected episode as PPO's targets need it.
+struct EpisodeReturns {
+  std::vector<float>* rewards{nullptr};  ///< one per decision once targets are made (a missing last one: 0)
+  std::vector<float> log_probs;          ///< of the actions at collection, one per decision
+  bool bootstrapped{false};              ///< cut after a decision: an estimate follows its decisions'
+  bool terminated{false};
+};
+
+/// The targets of a round's decisions, in episode then decision order.
+struct RoundTargets {
+  torch::Tensor advantages;  ///< GAE, normalised over the round
+  torch::Tensor returns, old_values, old_log_probs;
+  /// Of the returns by the critic's estimates at collection.
+  double explained_variance{0};
+  std::int64_t size() const { return returns.defined() ? returns.size(0) : 0; }
+};
+
+/// GAE for every episode from `estimates`: per episode its decisions'
+/// values, then its bootstrap value if it has one. Pads a short rewards list
+/// with 0 (a decision whose period never closed earns nothing). Throws
+/// comap::Exception when the estimates do not add up.
+RoundTargets round_targets(const std::vector<EpisodeReturns>& episodes, const std::vector<float>& estimates,
+                           const TrainingConfig& config);
+
 /// Normalised to zero mean and unit deviation over the samples where `valid`
 /// is true; the others come out 0.
 torch::Tensor normalise_advantages(const torch::Tensor& advantages, const torch::Tensor& valid);

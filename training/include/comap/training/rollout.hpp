@@ -86,6 +86,30 @@ struct Rollout {
 /// than 120 x 120 is padded with zeros, a larger one max-pooled to fit.
 torch::Tensor critic_channels(const planning::Observation& observation);
 
+/// The episodes of a run's rounds, kept from one round to the next: each
+/// scene built once, the environments made at the first round and reset to
+/// every round's tasks.
+class RoundEpisodes final {
+ public:
+  explicit RoundEpisodes(Config config) : config_(std::move(config)) {}
+  /// The environments for `tasks` (one each, in order), each reset to its
+  /// task's scene and seed. `policy` is never asked to plan: made with the
+  /// environments, it tells them how far to march the distance fields.
+  /// Throws comap::Exception for a scene it cannot build.
+  episode::Environments& reset(const std::vector<EpisodeTask>& tasks,
+                               const std::function<std::shared_ptr<const planning::GlobalPlanner>()>& policy);
+  const Scene& scene(const std::string& spec);
+
+ private:
+  Config config_;
+  std::map<std::string, Scene> scenes_;
+  std::unique_ptr<episode::Environments> environments_;
+};
+
+/// The planning input where an episode stopped, for the critic's bootstrap
+/// of a cut episode: the map and the robots now, without their history.
+planning::PlanningInput final_input(const episode::Episode& episode, const Config& config);
+
 /// Runs tasks' episodes side by side (episode::Environments) with a given
 /// actor. Keeps its environments and built scenes from one round to the next.
 /// With training.teacher, the teacher plans every decision too: a share
@@ -109,12 +133,9 @@ class RolloutWorker final {
   const Config& config() const { return config_; }
 
  private:
-  const Scene& scene(const std::string& spec);
-
   Config config_;
   std::unique_ptr<planning::GlobalPlanner> teacher_;  // training.teacher's; null without
-  std::map<std::string, Scene> scenes_;
-  std::unique_ptr<episode::Environments> environments_;
+  RoundEpisodes episodes_;
 };
 
 }  // namespace comap::training

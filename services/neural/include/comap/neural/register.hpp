@@ -13,8 +13,9 @@
 
 namespace comap::neural {
 
-/// Registers "neural" with the global planner registry (needs weights; built
-/// from planning.neural_model); a second call does nothing.
+/// Registers the learned planners with the global planner registry (both need
+/// weights): "neural" (built from planning.neural_model) and the ANS
+/// baseline "ans-cen" (planning.ans_model, ans.hpp); a second call does nothing.
 void register_neural_planner();
 
 /// A learned planner whose policy can be replaced while it plans: the
