@@ -35,7 +35,7 @@ function(comap_cli_error name pattern)
   add_test(NAME cli.${name} COMMAND ${comap_cli} ${ARGN})
   set_tests_properties(cli.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${pattern}" LABELS e2e)
 endfunction()
-comap_cli_error(unknown_planner "unknown global planner 'oracle' \\(valid: nearest, greedy, vorseg, mtsp, coscan, neural\\)"
+comap_cli_error(unknown_planner "unknown global planner 'oracle' \\(valid: nearest, greedy, vorseg, mtsp, coscan, neural, ans-cen\\)"
   eval --scene gibson-small:1 --planner greedy,oracle)
 comap_cli_error(neural_missing_model "model file '/nonexistent/x.pt' does not exist; expected an actor model written by comap"
   eval --scene gibson-small:1 --planner neural --set planning.neural_model=/nonexistent/x.pt --out ${CMAKE_CURRENT_BINARY_DIR}/neural_missing)
@@ -43,6 +43,8 @@ comap_cli_error(neural_missing_model "model file '/nonexistent/x.pt' does not ex
 comap_cli_error(neural_missing_model_fails_first "1 job\\(s\\)\ncomap: model file '/nonexistent/x.pt' does not exist"
   eval --scene gibson-small:1 --planner coscan,neural --set planning.neural_model=/nonexistent/x.pt
   --out ${CMAKE_CURRENT_BINARY_DIR}/neural_missing_first)
+comap_cli_error(ans_missing_model "ANS model file '/nonexistent/a.pt' does not exist; expected an ANS model written by comap train"
+  eval --scene gibson-small:1 --planner ans-cen --set planning.ans_model=/nonexistent/a.pt --out ${CMAKE_CURRENT_BINARY_DIR}/ans_missing)
 comap_cli_error(train_resume_without_run "config '/nonexistent/run/config.yaml': cannot open the file"
   train --resume /nonexistent/run)
 comap_cli_error(train_out_and_resume "--out excludes --resume" train --out a --resume b)
