@@ -24,8 +24,6 @@ constexpr int kFlatFeatures = 32 * 15 * 15;
 constexpr int kHeadingDim = 8;
 constexpr double kLogStdOffset = 1.0;  // std = exp(log_std - 1), as the ANS code's Gaussian
 
-enum Channel : int { kObstacle, kExplored, kOthers, kTrajectory };
-
 /// The full-resolution layers every robot's input is cut from.
 struct Layers {
   cv::Mat obstacle, explored, trajectory;  // CV_8UC1, the map's size
