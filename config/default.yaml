@@ -48,7 +48,8 @@ planning:
   frontier_max_distance_m: 10     # code: the neural planner masks farther frontiers; no classic planner does
   neural_model: ""          # the neural planner's model file; "": the shipped models/neuralcomapping.pt
   neural_sample: false      # sample the policy (the authors' evaluation) instead of the linear assignment
-  ans_model: ""             # the ANS planners' model file; "": the shipped models/ans-cen.pt
+  ans_model: ""             # ans-cen's model file; "": the shipped models/ans-cen.pt
+  ans_decen_model: ""       # ans-decen's model file; "": the shipped models/ans-decen.pt
 episode:
   robots: 3
   spawn_radius_m: 3         # lambda_r
@@ -78,7 +79,7 @@ training:                   # PPO, the authors' numbers
   scenes: "gibson-small:1001,gibson-small:1002,gibson-small:1003,gibson-middle:1001,gibson-middle:1002,gibson-middle:1003,gibson-large:1001,gibson-large:1002,gibson-large:1003"
   environments: 4           # episodes side by side per update
   max_steps: 1500           # a training episode's horizon (0: the paper's); cut episodes bootstrap from the critic
-  policy: neural            # what is trained: neural (the method) or ans-cen (the ANS baseline's CNN)
+  policy: neural            # what is trained: neural (the method), ans-cen or ans-decen (the ANS baselines' CNN)
   critic: light             # light (152k parameters) or authors (3.0M, the privileged CNN)
   actor_affinity: learned   # the method; the ablations of Table 4: geodesic, node-correlation; comap's geodesic-residual
   actor_history: true       # false: the ablation without history node sets

@@ -233,6 +233,16 @@ comap::dds::DomainLease private_domain() {
   return std::move(*lease);
 }
 
+/// The services plan on the one map the mapping service fuses from every
+/// robot's frames: a decentralised planner (each robot on the map it builds
+/// alone) runs in process only. Builds the planner, so a missing model fails here too.
+void check_service_planner(const std::string& planner, const Config& config) {
+  if (planning::make_global_planner(planner, config)->decentralised())
+    throw Exception(ErrorCode::kInvalidArgument,
+                    "--planner " + planner + ": it plans each robot alone on the map it builds itself, and the " +
+                        "services fuse every robot's frames into one map: run it in process (comap eval, comap demo --inproc)");
+}
+
 int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_spec, const std::string& planner,
              const std::string& out, int max_steps, bool inproc, DdsOptions dds_options, bool domain_given) {
   episode::EvalSpec spec;
@@ -240,6 +250,7 @@ int run_demo(const Common& common, std::uint64_t seed, const std::string& scene_
   spec.config.seed = seed;
   init_logging("comap", common.log_level);
   check_planners({planner});
+  if (!inproc) check_service_planner(planner, spec.config);
   spec.planners = {planner};
   spec.max_steps = max_steps;
   spec.scenes = {episode::resolve_scene(scene_spec, spec.config)};
@@ -352,6 +363,7 @@ int run_up(const Common& common, cli::ServiceSpec r, const cli::RestartPolicy& p
   config.seed = r.seed;
   config.episode.robots = r.robots;
   check_planners({r.planner});
+  check_service_planner(r.planner, config);
   (void)episode::resolve_scene(r.scene, config);  // a bad scene fails here, not in a child
   fs::create_directories(out);
   r.config_file = (fs::path(out) / "config.yaml").string();

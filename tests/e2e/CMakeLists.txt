@@ -35,7 +35,7 @@ function(comap_cli_error name pattern)
   add_test(NAME cli.${name} COMMAND ${comap_cli} ${ARGN})
   set_tests_properties(cli.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${pattern}" LABELS e2e)
 endfunction()
-comap_cli_error(unknown_planner "unknown global planner 'oracle' \\(valid: nearest, greedy, vorseg, mtsp, coscan, neural, ans-cen\\)"
+comap_cli_error(unknown_planner "unknown global planner 'oracle' \\(valid: nearest, greedy, vorseg, mtsp, coscan, neural, ans-cen, ans-decen\\)"
   eval --scene gibson-small:1 --planner greedy,oracle)
 comap_cli_error(neural_missing_model "model file '/nonexistent/x.pt' does not exist; expected an actor model written by comap"
   eval --scene gibson-small:1 --planner neural --set planning.neural_model=/nonexistent/x.pt --out ${CMAKE_CURRENT_BINARY_DIR}/neural_missing)
@@ -45,6 +45,13 @@ comap_cli_error(neural_missing_model_fails_first "1 job\\(s\\)\ncomap: model fil
   --out ${CMAKE_CURRENT_BINARY_DIR}/neural_missing_first)
 comap_cli_error(ans_missing_model "ANS model file '/nonexistent/a.pt' does not exist; expected an ANS model written by comap train"
   eval --scene gibson-small:1 --planner ans-cen --set planning.ans_model=/nonexistent/a.pt --out ${CMAKE_CURRENT_BINARY_DIR}/ans_missing)
+comap_cli_error(ans_decen_missing_model "ANS model file '/nonexistent/d.pt' does not exist; expected an ANS model written by comap train"
+  eval --scene gibson-small:1 --planner ans-decen --set planning.ans_decen_model=/nonexistent/d.pt
+  --out ${CMAKE_CURRENT_BINARY_DIR}/ans_decen_missing)
+# Each robot on its own map: the services, which fuse every robot's frames, refuse it before starting.
+comap_cli_error(ans_decen_over_services "--planner ans-decen: it plans each robot alone on the map it builds itself.*run it in process"
+  demo --planner ans-decen --set planning.ans_decen_model=${PROJECT_SOURCE_DIR}/models/ans-cen.pt
+  --out ${CMAKE_CURRENT_BINARY_DIR}/ans_decen_services)
 comap_cli_error(train_resume_without_run "config '/nonexistent/run/config.yaml': cannot open the file"
   train --resume /nonexistent/run)
 comap_cli_error(train_out_and_resume "--out excludes --resume" train --out a --resume b)

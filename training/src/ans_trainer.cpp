@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <thread>
 
 #include "comap/core/result.hpp"
@@ -51,6 +52,39 @@ RobotBatch batch_of(const std::vector<const AnsSample*>& samples, bool with_acti
   return b;
 }
 
+/// The observations of the robots a decision plans for, one part per input
+/// (the fleet's, or each due robot's on its own map), stacked.
+struct DecisionObservation {
+  std::vector<neural::AnsObservation> parts;
+  torch::Tensor maps, headings;
+};
+
+DecisionObservation observe(const std::vector<const planning::PlanningInput*>& inputs, double dilation) {
+  DecisionObservation ob;
+  std::vector<torch::Tensor> maps, headings;
+  for (const auto* in : inputs) {
+    ob.parts.push_back(neural::ans_observation(*in, dilation));
+    maps.push_back(ob.parts.back().maps);
+    headings.push_back(ob.parts.back().headings);
+  }
+  ob.maps = torch::cat(maps);
+  ob.headings = torch::cat(headings);
+  return ob;
+}
+
+/// The goals of actions [R, 2] (R the robots of every part, in order).
+planning::Assignment assignment_of(const std::vector<const planning::PlanningInput*>& inputs,
+                                   const DecisionObservation& ob, const torch::Tensor& actions) {
+  std::vector<planning::Assignment> plans;
+  int64_t at = 0;
+  for (std::size_t j = 0; j < inputs.size(); ++j) {
+    const int64_t R = ob.parts[j].maps.size(0);
+    plans.push_back(neural::ans_assignment(*inputs[j], ob.parts[j], actions.slice(0, at, at + R)));
+    at += R;
+  }
+  return episode::joined(plans);
+}
+
 /// Per sample, the sum of a per-robot quantity over its robots.
 torch::Tensor per_sample(const torch::Tensor& per_robot, const RobotBatch& b) {
   return torch::zeros({b.robots.size(0)}, per_robot.options()).index_add(0, b.owner, per_robot);
@@ -60,8 +94,10 @@ torch::Tensor per_sample(const torch::Tensor& per_robot, const RobotBatch& b) {
 
 AnsTrainer::AnsTrainer(TrainerOptions options) : TrainingRun(std::move(options)), episodes_(options_.config) {
   const Config& c = options_.config;
-  if (c.training.policy != "ans-cen")
-    throw Exception(ErrorCode::kInvalidArgument, "AnsTrainer trains training.policy ans-cen, not '" + c.training.policy + "'");
+  if (c.training.policy != "ans-cen" && c.training.policy != "ans-decen")
+    throw Exception(ErrorCode::kInvalidArgument,
+                    "AnsTrainer trains training.policy ans-cen or ans-decen, not '" + c.training.policy + "'");
+  setting_ = c.training.policy == "ans-decen" ? neural::AnsSetting::kDecentralised : neural::AnsSetting::kCentralised;
   if (!c.training.teacher.empty())
     throw Exception(ErrorCode::kInvalidArgument, "training.teacher '" + c.training.teacher +
                                                      "': the ANS baseline is trained by PPO only; leave training.teacher empty");
@@ -106,19 +142,19 @@ std::vector<AnsTrace> AnsTrainer::collect(int u, double& forward_s, double& obse
   std::vector<AnsTrace> traces(K);
   if (K == 0) return traces;
   episode::Environments& envs =
-      episodes_.reset(tasks, [&] { return std::make_shared<neural::AnsPlanner>(network_, c); });
+      episodes_.reset(tasks, [&] { return std::make_shared<neural::AnsPlanner>(network_, c, setting_); });
   std::vector<at::Generator> generators;
   for (const auto& task : tasks) generators.push_back(neural::make_generator(task.action_seed));
   const double dilation = planning::ObservationOptions::from(c).obstacle_dilation_m;
-  // Each episode's robot positions at its decisions so far: a cut episode's
-  // last input has its history as the planner's inputs had theirs.
-  std::vector<std::vector<std::vector<Point2>>> history(K);
+  // Each episode's robot positions at their decisions so far: a cut
+  // episode's last input has its history as the planner's inputs had theirs.
+  std::vector<std::map<RobotId, std::vector<Point2>>> history(K);
   std::vector<bool> finished(K, false);
   torch::NoGradGuard no_grad;
   while (std::find(finished.begin(), finished.end(), false) != finished.end()) {
     const auto decisions = envs.step_until_decisions();
     std::vector<std::size_t> acting;
-    std::vector<neural::AnsObservation> observations;
+    std::vector<DecisionObservation> observations;
     const auto t_observe = Clock::now();
     for (std::size_t k = 0; k < K; ++k) {
       if (finished[k]) continue;
@@ -133,19 +169,27 @@ std::vector<AnsTrace> AnsTrainer::collect(int u, double& forward_s, double& obse
         trace.reward = result.reward;
         trace.coverage_pct = result.coverage_pct;
         if (!d.terminated && !trace.samples.empty()) {
-          planning::PlanningInput last = final_input(envs[k], c);
-          last.past_positions = history[k];
-          last.past_positions.resize(last.robots.size());
-          const auto ob = neural::ans_observation(last, dilation);
+          std::vector<planning::PlanningInput> last =
+              setting_ == neural::AnsSetting::kDecentralised ? final_robot_inputs(envs[k], c)
+                                                             : std::vector<planning::PlanningInput>{final_input(envs[k], c)};
+          std::vector<const planning::PlanningInput*> inputs;
+          for (auto& in : last) {
+            for (std::size_t r = 0; r < in.robots.size(); ++r) in.past_positions[r] = history[k][in.robots[r].id];
+            inputs.push_back(&in);
+          }
+          const DecisionObservation ob = observe(inputs, dilation);
           trace.bootstrap.maps = ob.maps;
           trace.bootstrap.headings = ob.headings;
         }
         continue;
       }
-      observations.push_back(neural::ans_observation(*d.input, dilation));
-      history[k] = d.input->past_positions;
-      history[k].resize(d.input->robots.size());
-      for (std::size_t r = 0; r < d.input->robots.size(); ++r) history[k][r].push_back(d.input->robots[r].pose.translation());
+      observations.push_back(observe(d.inputs(), dilation));
+      for (const auto* in : d.inputs())
+        for (std::size_t r = 0; r < in->robots.size(); ++r) {
+          std::vector<Point2>& seen = history[k][in->robots[r].id];
+          seen = in->past_positions[r];
+          seen.push_back(in->robots[r].pose.translation());
+        }
       acting.push_back(k);
     }
     observe_s += seconds_since(t_observe);
@@ -167,7 +211,7 @@ std::vector<AnsTrace> AnsTrainer::collect(int u, double& forward_s, double& obse
       s.headings = observations[j].headings;
       s.actions = neural::gaussian_sample(mine, generators[k]);
       s.log_prob = neural::gaussian_log_prob(mine, s.actions).sum().item<float>();
-      assignments.push_back(neural::ans_assignment(*decisions[k]->input, observations[j], s.actions));
+      assignments.push_back(assignment_of(decisions[k]->inputs(), observations[j], s.actions));
       traces[k].samples.push_back(std::move(s));
     }
     forward_s += seconds_since(t_forward);
@@ -278,7 +322,7 @@ void AnsTrainer::save_checkpoint() const {
 void AnsTrainer::load_checkpoint(const std::filesystem::path& file, bool weights_only) {
   const std::string what = checkpoint_name(file);
   torch::serialize::InputArchive archive = neural::load_archive(
-      file, what, "a training run directory written by comap train (training.policy ans-cen)", "checkpoint");
+      file, what, "a training run directory written by comap train (training.policy ans-cen or ans-decen)", "checkpoint");
   check_checkpoint_format(archive, kCheckpointFormat, kCheckpointVersion, what);
   c10::IValue architecture;
   if (!archive.try_read("comap_architecture", architecture) || !architecture.isString() ||

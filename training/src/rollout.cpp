@@ -86,6 +86,17 @@ planning::PlanningInput final_input(const episode::Episode& episode, const Confi
   return planning::prepare_planning_input(episode.map(), std::move(robots), prep);
 }
 
+std::vector<planning::PlanningInput> final_robot_inputs(const episode::Episode& episode, const Config& c) {
+  planning::PrepareOptions prep;
+  prep.robot_radius_m = c.robot.radius_m;
+  prep.mapping = c.mapping;
+  std::vector<planning::PlanningInput> inputs;
+  for (const RobotId& id : episode.sim().robot_ids())
+    if (const OccupancyMap* own = episode.own_map(id))
+      inputs.push_back(planning::prepare_planning_input(*own, {{id, episode.sim().robot(id)->pose}}, prep));
+  return inputs;
+}
+
 RolloutWorker::RolloutWorker(Config config) : config_(std::move(config)), episodes_(config_) {
   if (!config_.training.teacher.empty()) teacher_ = planning::make_global_planner(config_.training.teacher, config_);
 }

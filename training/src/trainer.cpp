@@ -285,12 +285,12 @@ void average_losses(UpdateRecord& record, int minibatches) {
 }
 
 std::unique_ptr<TrainingRun> start_training(TrainerOptions options) {
-  if (options.config.training.policy == "ans-cen") return AnsTrainer::start(std::move(options));
+  if (options.config.training.policy != "neural") return AnsTrainer::start(std::move(options));
   return Trainer::start(std::move(options));
 }
 
 std::unique_ptr<TrainingRun> resume_training(TrainerOptions options) {
-  if (options.config.training.policy == "ans-cen") return AnsTrainer::resume(std::move(options));
+  if (options.config.training.policy != "neural") return AnsTrainer::resume(std::move(options));
   return Trainer::resume(std::move(options));
 }
 

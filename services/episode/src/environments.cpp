@@ -84,17 +84,23 @@ std::vector<const Decision*> Environments::step_until_decisions() {
 
 Result<void> Environments::plan_with(const planning::GlobalPlanner& planner) {
   std::vector<const planning::PlanningInput*> inputs;
-  std::vector<std::size_t> waiting;
-  for (std::size_t i = 0; i < decisions_.size(); ++i)
-    if (decisions_[i] && decisions_[i]->input) inputs.push_back(&*decisions_[i]->input), waiting.push_back(i);
+  std::vector<std::size_t> waiting, first;  // the episodes waiting, where each one's inputs begin
+  for (std::size_t i = 0; i < decisions_.size(); ++i) {
+    if (!decisions_[i] || !decisions_[i]->waiting()) continue;
+    waiting.push_back(i);
+    first.push_back(inputs.size());
+    for (const auto* in : decisions_[i]->inputs()) inputs.push_back(in);
+  }
   if (inputs.empty()) return {};
+  first.push_back(inputs.size());
   const std::vector<planning::Assignment> plans = planner.plan_all(inputs);
   if (plans.size() != inputs.size())
     return make_error(ErrorCode::kInternal, "planner '" + planner.name() + "' gave " + std::to_string(plans.size()) +
                                                 " plans for " + std::to_string(inputs.size()) + " inputs");
   for (std::size_t k = 0; k < waiting.size(); ++k) {
-    decisions_[waiting[k]] = nullptr;  // apply() frees the input it points into
-    if (auto ok = episodes_[waiting[k]]->apply(plans[k]); !ok) return ok.error();
+    decisions_[waiting[k]] = nullptr;  // apply() frees the inputs it points into
+    const std::vector<planning::Assignment> mine(plans.begin() + first[k], plans.begin() + first[k + 1]);
+    if (auto ok = episodes_[waiting[k]]->apply(joined(mine)); !ok) return ok.error();
   }
   return {};
 }
@@ -102,7 +108,7 @@ Result<void> Environments::plan_with(const planning::GlobalPlanner& planner) {
 std::vector<EpisodeResult> Environments::run(const planning::GlobalPlanner& planner) {
   for (;;) {
     const auto decisions = step_until_decisions();
-    if (std::all_of(decisions.begin(), decisions.end(), [](const Decision* d) { return !d->input; })) break;
+    if (std::all_of(decisions.begin(), decisions.end(), [](const Decision* d) { return !d->waiting(); })) break;
     plan_with(planner).value();
   }
   std::vector<EpisodeResult> results;

@@ -150,6 +150,13 @@ Result<void> Mapper::check_frame(const DepthFrame& f) {
 }
 
 Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
+  std::vector<Point2> others;
+  for (const auto& [id, pose] : robots_)
+    if (id != f.robot) others.push_back(pose.translation());
+  return integrate(f, others);
+}
+
+Result<IntegrateReport> Mapper::integrate(const DepthFrame& f, const std::vector<Point2>& others) {
   if (auto ok = check_frame(f); !ok) return ok.error();
   if (auto moved = update_pose(f.robot, f.pose); !moved) return moved.error();
 
@@ -232,9 +239,6 @@ Result<IntegrateReport> Mapper::integrate(const DepthFrame& f) {
   }
 
   // Obstacles and floor at the observed points; never another robot's body.
-  std::vector<Point2> others;
-  for (const auto& [id, pose] : robots_)
-    if (id != f.robot) others.push_back(pose.translation());
   const double body_reach2 = std::pow(robot_.radius_m + kBodyMargin, 2), body_top = robot_.height_m + kBodyMargin;
   // Each column's ground direction, for stepping obstacle points into their surface.
   std::vector<Point2> column_dir(k.width);

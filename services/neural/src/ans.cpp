@@ -249,7 +249,7 @@ void save_ans_network(const AnsNetwork& network, const std::filesystem::path& fi
 
 AnsNetwork read_ans_network(const std::filesystem::path& file) {
   const std::string what = quoted(file);
-  auto archive = load_archive(file, what, "an ANS model written by comap train (training.policy ans-cen)", "model archive");
+  auto archive = load_archive(file, what, "an ANS model written by comap train (training.policy ans-cen or ans-decen)", "model archive");
   c10::IValue format, version, architecture;
   if (!archive.try_read("comap_format", format) || !format.isString() || format.toStringRef() != kAnsFormat ||
       !archive.try_read("comap_format_version", version) || !version.isInt() ||
@@ -272,40 +272,53 @@ AnsNetwork read_ans_network(const std::filesystem::path& file) {
   return network;
 }
 
-std::filesystem::path default_ans_model_file() {
-  const std::string relative = "models/ans-cen.pt";
-  const std::filesystem::path in_sources = COMAP_SOURCE_MODELS_DIR "/ans-cen.pt";
+const char* ans_planner_name(AnsSetting setting) {
+  return setting == AnsSetting::kDecentralised ? "ans-decen" : "ans-cen";
+}
+
+std::filesystem::path default_ans_model_file(AnsSetting setting) {
+  const std::string name = ans_planner_name(setting);
+  const std::string relative = "models/" + name + ".pt";
+  const std::filesystem::path in_sources = std::filesystem::path(COMAP_SOURCE_MODELS_DIR) / (name + ".pt");
   if (auto found = find_shared_file(relative, in_sources); !found.empty()) return found;
   std::string looked;
   for (const auto& p : shared_file_places(relative, in_sources)) looked += (looked.empty() ? "" : ", ") + p.string();
-  throw Exception(ErrorCode::kNotFound, "ans-cen planner: no model file (looked at " + looked +
-                                            "): name one with --set planning.ans_model=FILE, or train one with comap "
-                                            "train --set training.policy=ans-cen");
+  const std::string key = setting == AnsSetting::kDecentralised ? "planning.ans_decen_model" : "planning.ans_model";
+  throw Exception(ErrorCode::kNotFound, name + " planner: no model file (looked at " + looked +
+                                            "): name one with --set " + key + "=FILE, or train one with comap " +
+                                            "train --set training.policy=" + name);
 }
 
 // ---------------------------------------------------------------- planner
 
 namespace {
 
-std::filesystem::path model_of(const Config& c) {
-  return c.planning.ans_model.empty() ? default_ans_model_file() : std::filesystem::path(c.planning.ans_model);
+std::filesystem::path model_of(const Config& c, AnsSetting setting) {
+  const std::string& named = setting == AnsSetting::kDecentralised ? c.planning.ans_decen_model : c.planning.ans_model;
+  return named.empty() ? default_ans_model_file(setting) : std::filesystem::path(named);
 }
 
-/// A plan's draws come from its episode's seed and cycle alone (GlobalPlanner's contract).
-at::Generator generator_for(const planning::PlanningInput& in) {
-  const std::uint64_t mixed = in.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(in.cycle) * 0xBF58476D1CE4E5B9ULL;
+/// A plan's draws come from its episode's seed and cycle alone (GlobalPlanner's
+/// contract); a decentralised robot's from its name too, since every robot
+/// plans alone, with the same seed and perhaps the same cycle as another.
+at::Generator generator_for(const planning::PlanningInput& in, bool decentralised) {
+  std::uint64_t mixed = in.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(in.cycle) * 0xBF58476D1CE4E5B9ULL;
+  if (decentralised)
+    for (const char ch : in.robots.front().id.str()) mixed = (mixed ^ static_cast<unsigned char>(ch)) * 0x100000001B3ULL;
   return make_generator(mixed ^ 0x616E732D63656EULL);  // "ans-cen"
 }
 
 }  // namespace
 
-AnsPlanner::AnsPlanner(const Config& config) : AnsPlanner(read_ans_network(model_of(config)), config) {}
+AnsPlanner::AnsPlanner(const Config& config, AnsSetting setting)
+    : AnsPlanner(read_ans_network(model_of(config, setting)), config, setting) {}
 
-AnsPlanner::AnsPlanner(AnsNetwork network, const Config& config)
+AnsPlanner::AnsPlanner(AnsNetwork network, const Config& config, AnsSetting setting)
     : network_(std::move(network)),
+      setting_(setting),
       sample_(config.planning.neural_sample),
       obstacle_dilation_m_(planning::ObservationOptions::from(config).obstacle_dilation_m) {
-  if (!network_) throw Exception(ErrorCode::kInvalidArgument, "ans-cen planner: no network");
+  if (!network_) throw Exception(ErrorCode::kInvalidArgument, name() + " planner: no network");
 }
 
 planning::Assignment AnsPlanner::plan(const planning::PlanningInput& input) const { return plan_all({&input}).front(); }
@@ -332,7 +345,7 @@ std::vector<planning::Assignment> AnsPlanner::plan_all(const std::vector<const p
     at += R;
     torch::Tensor actions = mine.mean;
     if (sample_) {
-      at::Generator gen = generator_for(*inputs[planned[k]]);
+      at::Generator gen = generator_for(*inputs[planned[k]], decentralised());
       actions = gaussian_sample(mine, gen);
     }
     out[planned[k]] = ans_assignment(*inputs[planned[k]], observations[k], actions);

@@ -229,10 +229,12 @@ void register_neural_planner() {
       use_threads(1);
       return std::make_unique<NeuralPlanner>(NeuralPlannerOptions::from(c));
     });
-    planning::register_global_planner("ans-cen", planning::PlannerTraits{false, true, false}, [](const Config& c) {
-      use_threads(1);
-      return std::make_unique<AnsPlanner>(c);
-    });
+    for (const AnsSetting setting : {AnsSetting::kCentralised, AnsSetting::kDecentralised})
+      planning::register_global_planner(ans_planner_name(setting), planning::PlannerTraits{false, true, false},
+                                        [setting](const Config& c) {
+                                          use_threads(1);
+                                          return std::make_unique<AnsPlanner>(c, setting);
+                                        });
   });
 }
 

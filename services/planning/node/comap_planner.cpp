@@ -63,6 +63,11 @@ class PlannerService {
       policy_r_ = std::make_unique<dds::Reader<msg::PolicyUpdatePubSubType>>(participant_, t::kPolicy, t::policy());
     }
     planning::FleetPlanner check(options_);  // an unknown planner name fails here, at start
+    if (check.global_planner().decentralised())
+      throw Exception(ErrorCode::kInvalidArgument,
+                      "comap-planner: '" + args.planner + "' plans each robot alone on the map it builds itself, " +
+                          "and the mapping service fuses every robot's frames into one map: run it in process " +
+                          "(comap eval, comap demo --inproc)");
     goals_w_.emplace(participant_, t::kGoals, t::state_stream());
     actions_w_.emplace(participant_, t::kActions, t::steps());
     status_w_ = std::make_unique<dds::Writer<msg::PlannerStatusPubSubType>>(participant_, t::kPlannerStatus, t::steps());

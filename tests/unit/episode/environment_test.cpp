@@ -46,7 +46,7 @@ std::vector<Decision> play(Episode& ep, const planning::GlobalPlanner& planner) 
   std::vector<Decision> seen;
   for (;;) {
     const Decision& d = ep.step_until_decision();
-    seen.push_back({std::nullopt, d.steps, d.explored_m2_gained, d.reward, d.terminated, d.truncated});
+    seen.push_back({std::nullopt, d.steps, d.explored_m2_gained, d.reward, d.terminated, d.truncated, {}});
     if (!d.input) break;
     ep.apply(planner.plan(*d.input)).value();
   }

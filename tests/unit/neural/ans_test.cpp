@@ -1,6 +1,6 @@
 // The ANS baseline's pieces: its input cut from a partly explored map (the
 // window, the whole map, the robots, the heading), its Gaussian, where a goal
-// lands, the model file and the planner "ans-cen".
+// lands, the model file and the planners "ans-cen" and "ans-decen".
 #include "comap/neural/ans.hpp"
 
 #include <gtest/gtest.h>
@@ -198,7 +198,7 @@ TEST_F(AnsTest, ThePlannerIsDeterministicByDefaultAndSamplesBySeedAndCycle) {
   register_neural_planner();
   EXPECT_TRUE(planning::global_planner_traits("ans-cen").needs_weights);
   const auto mean = planning::make_global_planner("ans-cen", config());
-  const AnsPlanner sampling(config(true));
+  const AnsPlanner sampling(config(true), AnsSetting::kCentralised);
   planning::PlanningInput a = input(4), b = input(6);
   const auto plan = mean->plan(a);
   ASSERT_EQ(plan.goals.size(), 3u);
@@ -231,7 +231,7 @@ TEST_F(AnsTest, ThePlannerIsDeterministicByDefaultAndSamplesBySeedAndCycle) {
 
 TEST_F(AnsTest, AnEpisodeRunsWithIt) {
   episode::EpisodeOptions o;
-  o.planner = std::make_shared<AnsPlanner>(config());
+  o.planner = std::make_shared<AnsPlanner>(config(), AnsSetting::kCentralised);
   o.max_steps = 120;
   o.config.sim.threads = 1;
   episode::Episode e(sim::generate_scene("gibson-small", 1), o);
@@ -239,6 +239,53 @@ TEST_F(AnsTest, AnEpisodeRunsWithIt) {
   EXPECT_EQ(result.planner, "ans-cen");
   EXPECT_GT(result.global_plans, 0);
   EXPECT_GT(result.coverage_pct, result.coverage_curve.front());
+}
+
+TEST_F(AnsTest, DecentralisedEachRobotPlansAloneSeesNoOtherAndDrawsByItsName) {
+  register_neural_planner();
+  Config c = config(true);
+  c.planning.ans_decen_model = model_.string();
+  const std::shared_ptr<const planning::GlobalPlanner> decen = planning::make_global_planner("ans-decen", c);
+  const auto cen = planning::make_global_planner("ans-cen", c);
+  EXPECT_EQ(decen->name(), "ans-decen");
+  EXPECT_TRUE(decen->decentralised());
+  EXPECT_FALSE(cen->decentralised());
+
+  // Every robot plans with the episode's seed and its own cycle: its name
+  // keeps two robots from drawing the same noise.
+  const planning::PlanningInput alone = input(4, 1);
+  planning::PlanningInput renamed = alone;
+  renamed.robots[0].id = RobotId("robot_9");
+  EXPECT_NE(decen->plan(renamed).goals, decen->plan(alone).goals);
+  EXPECT_EQ(cen->plan(renamed).goals, cen->plan(alone).goals) << "centralised, one draw for the fleet";
+
+  episode::EpisodeOptions o;
+  o.planner = decen;
+  o.max_steps = 120;
+  o.config.sim.threads = 1;
+  episode::Episode e(sim::generate_scene("gibson-small", 1), o);
+  const episode::Decision& first = e.step_until_decision();
+  ASSERT_EQ(first.robot_inputs.size(), 3u);
+  for (const auto& in : first.robot_inputs) {
+    ASSERT_EQ(in.robots.size(), 1u);
+    const AnsObservation ob = ans_observation(in, 0.2);
+    EXPECT_EQ(ob.maps[0][2].sum().item<int64_t>(), 0) << "no other robot in its window";
+    EXPECT_EQ(ob.maps[0][7].sum().item<int64_t>(), 0) << "nor on its whole map";
+    EXPECT_GT(ob.maps[0][4].sum().item<int64_t>(), 0) << "itself there";
+  }
+  const auto result = e.run();
+  EXPECT_EQ(result.planner, "ans-decen");
+  EXPECT_GT(result.global_plans, 3);
+  for (const auto& rec : result.robot_records) EXPECT_FALSE(rec.goals.empty()) << rec.id;
+
+  c.planning.ans_decen_model = (dir_ / "nowhere.pt").string();
+  try {
+    (void)planning::make_global_planner("ans-decen", c);
+    FAIL() << "no exception for a missing model file";
+  } catch (const Exception& ex) {
+    EXPECT_EQ(ex.code(), ErrorCode::kNotFound);
+    EXPECT_NE(std::string(ex.what()).find("nowhere.pt"), std::string::npos) << ex.what();
+  }
 }
 
 }  // namespace

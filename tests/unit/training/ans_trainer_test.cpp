@@ -42,6 +42,8 @@ class AnsTrainerTest : public ::testing::Test {
     return o;
   }
 
+  void expect_resumed_bit_for_bit(const std::string& policy);
+
   fs::path dir_;
 };
 
@@ -51,7 +53,12 @@ void expect_same_parameters(torch::nn::Module& a, torch::nn::Module& b) {
   for (const auto& p : pa) EXPECT_TRUE(torch::equal(p.value(), pb[p.key()])) << p.key();
 }
 
-TEST_F(AnsTrainerTest, AResumedRunContinuesBitForBit) {
+void AnsTrainerTest::expect_resumed_bit_for_bit(const std::string& policy) {
+  const auto options = [&](const std::string& run) {
+    TrainerOptions o = this->options(run);
+    o.config.training.policy = policy;
+    return o;
+  };
   auto straight = AnsTrainer::start(options("straight"));
   straight->update();
   const UpdateRecord second = straight->update();
@@ -77,6 +84,12 @@ TEST_F(AnsTrainerTest, AResumedRunContinuesBitForBit) {
   neural::AnsNetwork fresh;
   EXPECT_FALSE(torch::equal(fresh->named_parameters()["mean.weight"], straight->network()->named_parameters()["mean.weight"]));
 }
+
+TEST_F(AnsTrainerTest, AResumedRunContinuesBitForBit) { expect_resumed_bit_for_bit("ans-cen"); }
+
+// Each robot on its own map, the horizon cutting the episodes (their value
+// bootstrapped from every robot's own last input).
+TEST_F(AnsTrainerTest, ADecentralisedRunTrainsAndResumesBitForBit) { expect_resumed_bit_for_bit("ans-decen"); }
 
 TEST_F(AnsTrainerTest, ARunWritesItsFilesAndItsModelPlans) {
   auto t = start_training(options("run"));

@@ -186,9 +186,11 @@ struct PlanningConfig {
   /// The neural planner samples each robot's frontier from its policy (the
   /// authors evaluate so) instead of the linear assignment on its output.
   bool neural_sample{false};
-  /// The ANS planners' model file (ans-cen); empty: the shipped one
-  /// (models/ans-cen.pt). They sample their goal with neural_sample too.
+  /// The ANS planners' model files, ans-cen's and ans-decen's; empty: the
+  /// shipped one (models/ans-cen.pt, models/ans-decen.pt). They sample their
+  /// goal with neural_sample too.
   std::string ans_model;
+  std::string ans_decen_model;
 
   template <class V>
   void visit(V& v) {
@@ -204,6 +206,7 @@ struct PlanningConfig {
     v.field("neural_model", neural_model);
     v.field("neural_sample", neural_sample);
     v.field("ans_model", ans_model);
+    v.field("ans_decen_model", ans_decen_model);
   }
 };
 
@@ -263,8 +266,9 @@ struct TrainingConfig {
   int max_steps{1500};            ///< a training episode's horizon (0: the paper's); cut ones bootstrap
   std::string critic{"light"};    ///< light (152k parameters) or authors (3.0M)
   /// What is trained: the NeuralCoMapping actor ("neural": actor_*, critic
-  /// apply) or the ANS baseline's goal-regressing CNN ("ans-cen", its own
-  /// value head for the critic; trained in process only, not by comap-trainer).
+  /// apply) or the ANS baseline's goal-regressing CNN, centralised
+  /// ("ans-cen") or decentralised ("ans-decen"), its own value head for the
+  /// critic (trained in process only, not by comap-trainer).
   std::string policy{"neural"};
   /// The actor: the method (learned, with history) or an ablation of the
   /// paper's Table 4: the affinity from the geodesic distance alone or from
@@ -300,7 +304,7 @@ struct TrainingConfig {
     v.field("environments", environments, in_range(1, 256));
     v.field("max_steps", max_steps, at_least(0));
     v.field("critic", critic, one_of({"light", "authors"}));
-    v.field("policy", policy, one_of({"neural", "ans-cen"}));
+    v.field("policy", policy, one_of({"neural", "ans-cen", "ans-decen"}));
     v.field("actor_affinity", actor_affinity, one_of({"learned", "geodesic", "node-correlation", "geodesic-residual"}));
     v.field("actor_history", actor_history);
     v.field("updates", updates, at_least(0));

@@ -1,6 +1,6 @@
 #pragma once
-// PPO training of the ANS baseline's network (training.policy ans-cen;
-// neural/ans.hpp) with the method's PPO, environments and budget: the same
+// PPO training of the ANS baselines' network (training.policy ans-cen or
+// ans-decen; neural/ans.hpp) with the method's PPO, environments and budget: the same
 // rounds of episodes (round_tasks), GAE, clipped losses, epochs and
 // minibatches, the same run directory (config.yaml, the logs, model.pt and
 // checkpoint.pt) and resume bit for bit.
@@ -9,8 +9,9 @@
 // actor-critic); its two Adam optimisers split the parameters as the
 // authors' code does (AnsNetworkImpl::actor_parameters), the actor's at
 // training.actor_lr and the critic's at training.critic_lr, each clipped on
-// its own. The fleet's value is the mean of its robots' estimates. It trains
-// in process only (comap train without --workers).
+// its own. The fleet's value is the mean of its robots' estimates (for
+// ans-decen, of the robots whose plans were due, each from its own map). It
+// trains in process only (comap train without --workers).
 
 #include <torch/torch.h>
 
@@ -65,6 +66,7 @@ class AnsTrainer final : public TrainingRun {
   std::vector<float> values_of(const std::vector<const AnsSample*>& samples);
   void load_checkpoint(const std::filesystem::path& file, bool weights_only = false);
 
+  neural::AnsSetting setting_{neural::AnsSetting::kCentralised};
   neural::AnsNetwork network_{nullptr};
   std::unique_ptr<torch::optim::Adam> actor_optimizer_, critic_optimizer_;
   RoundEpisodes episodes_;

@@ -109,6 +109,9 @@ class RoundEpisodes final {
 /// The planning input where an episode stopped, for the critic's bootstrap
 /// of a cut episode: the map and the robots now, without their history.
 planning::PlanningInput final_input(const episode::Episode& episode, const Config& config);
+/// The same for an episode with a decentralised planner: each robot's, on
+/// the map it built alone.
+std::vector<planning::PlanningInput> final_robot_inputs(const episode::Episode& episode, const Config& config);
 
 /// Runs tasks' episodes side by side (episode::Environments) with a given
 /// actor. Keeps its environments and built scenes from one round to the next.

@@ -176,7 +176,7 @@ class Trainer final : public TrainingRun {
 
 /// A new run, or the one in options.run_dir resumed, of the policy its
 /// config's training.policy names: Trainer for neural, AnsTrainer
-/// (ans_trainer.hpp) for ans-cen.
+/// (ans_trainer.hpp) for ans-cen and ans-decen.
 std::unique_ptr<TrainingRun> start_training(TrainerOptions options);
 std::unique_ptr<TrainingRun> resume_training(TrainerOptions options);
 

@@ -40,9 +40,9 @@ class Environments final {
   /// episode, in episode order. An episode that is over gives its closing
   /// decision, then empty ones.
   std::vector<const Decision*> step_until_decisions();
-  /// The goals for every decision that has an input, one per decision
-  /// (in order of the episodes that have one), from one call of
-  /// planner.plan_all: one batched forward for a learned planner.
+  /// The goals for every decision waiting for a plan, from one call of
+  /// planner.plan_all over all their inputs (a decentralised decision has
+  /// one per robot whose plan is due): one batched forward for a learned planner.
   Result<void> plan_with(const planning::GlobalPlanner& planner);
   /// Every episode to its end with this planner; their results in order.
   std::vector<EpisodeResult> run(const planning::GlobalPlanner& planner);

@@ -13,10 +13,18 @@
 // the period that ended; apply() takes the assignment back; reset() starts
 // the next episode on the same scene without building the simulator again.
 // run() and step() do the same with the planner the options name or hold.
+//
+// With a decentralised planner (GlobalPlanner::decentralised, ANS-DeCen)
+// every robot also builds a map of its own from its own frames and plans and
+// moves on it alone: a decision then hands out one input per robot whose
+// plan is due. The fused map still measures coverage and the reward. A robot
+// whose own map has no reachable frontier stops (it is asked again at each
+// step); the episode ends when no robot has one (or at the horizon).
 
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -55,8 +63,20 @@ struct Decision {
   double reward{0};                   ///< under config.episode's reward; 0 at the first decision
   bool terminated{false};             ///< no frontier is reachable: exploration is complete
   bool truncated{false};              ///< the horizon ended it
+  /// Decentralised, instead of `input`: the input of each robot whose plan
+  /// is due, on its own map with itself alone in it; apply() takes a goal
+  /// for each, in this order.
+  std::vector<planning::PlanningInput> robot_inputs;
   bool done() const { return terminated || truncated; }
+  /// A plan is due: apply() waits for it.
+  bool waiting() const { return input || !robot_inputs.empty(); }
+  /// What the plan is for: the fleet's input, or every robot's.
+  std::vector<const planning::PlanningInput*> inputs() const;
 };
+
+/// A decision's plans, one per input (Decision::inputs(), in order), as the
+/// one assignment apply() takes: their goals one after another.
+planning::Assignment joined(const std::vector<planning::Assignment>& plans);
 
 struct RobotRecord {
   RobotId id;
@@ -135,6 +155,9 @@ class Episode final {
 
   EpisodeResult result() const;
   const OccupancyMap& map() const { return mapper_->map(); }
+  /// With a decentralised planner, the map this robot built alone; null
+  /// otherwise, or for a robot not in the episode.
+  const OccupancyMap* own_map(const RobotId& id) const;
   /// 1 on the map's grid where a robot's centre has been this episode (the
   /// learned planner's trajectory channel).
   const GridMap<std::uint8_t>& trajectory() const { return trajectory_; }
@@ -157,6 +180,19 @@ class Episode final {
   /// The reward of the period that ends now; starts the next period.
   void close_period();
   void end(const referee::Outcome& outcome);
+  /// begin_step() for a decentralised planner: each robot on its own map.
+  void begin_own_steps();
+  Result<void> apply_own_plans(const planning::Assignment& assignment);
+  /// The planner that gives this robot its goals (null for none).
+  const planning::FleetPlanner* planner_of(const RobotId& id) const;
+  planning::FleetPlannerStats planner_stats() const;
+
+  /// What a robot knows alone, with a decentralised planner.
+  struct OwnMap {
+    mapping::Mapper mapper;                         ///< from its own frames only
+    std::unique_ptr<planning::FleetPlanner> planner;  ///< a fleet of one on that map
+    bool finished{false};                           ///< no frontier reachable on it now: the robot stops
+  };
 
   EpisodeOptions options_;
   std::shared_ptr<const planning::GlobalPlanner> policy_;  ///< what step() and run() plan with
@@ -164,7 +200,11 @@ class Episode final {
   std::optional<mapping::Mapper> mapper_;
   std::optional<referee::CoverageMeter> coverage_;  ///< of mapper_'s map, step by step
   std::optional<BehaviourMeter> behaviour_;
-  std::unique_ptr<planning::FleetPlanner> planner_;
+  const bool decentralised_;
+  std::unique_ptr<planning::FleetPlanner> planner_;  ///< the fleet's; null when decentralised
+  std::map<RobotId, OwnMap> own_;                    ///< decentralised: each robot's
+  std::vector<std::pair<RobotId, std::unique_ptr<planning::FleetPlanner>>> departed_planners_;  ///< decentralised: of robots that left
+  std::vector<RobotId> due_;                         ///< decentralised: whose inputs the pending decision holds
   std::vector<planning::RobotStatus> fleet_;  ///< the fleet as the step in progress began
   std::vector<RobotRecord> robots_;    ///< in the fleet now, in the simulator's order
   std::vector<RobotRecord> departed_;

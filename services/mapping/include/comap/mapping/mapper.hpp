@@ -94,6 +94,11 @@ class Mapper final {
   /// bad intrinsics, NaN pose) is refused whole, counted and logged, and the
   /// map is left as it was; bad pixels are skipped and counted.
   Result<IntegrateReport> integrate(const DepthFrame& frame);
+  /// The same, the points on a robot's body left out for robots standing at
+  /// these positions instead of the others this mapper knows: a robot that
+  /// maps alone tells the robots it sees from walls, and knows no more of
+  /// them (the decentralised episode).
+  Result<IntegrateReport> integrate(const DepthFrame& frame, const std::vector<Point2>& other_robots);
 
   /// Moves every robot to its frame's pose first, then integrates each frame,
   /// so no frame sees another robot where it was a step ago. Returns how many

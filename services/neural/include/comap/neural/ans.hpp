@@ -12,6 +12,12 @@
 // the fleet's. Its value head, on the same features, is PPO's critic: the
 // fleet's value is the mean of the robots'.
 //
+// ANS-DeCen ("ans-decen"), the paper's decentralised setting: the same
+// network, each robot alone on the map it built from its own frames, without
+// communication. The episode keeps a map per robot and plans each on its own
+// (GlobalPlanner::decentralised): its input shows no other robot, and its
+// trajectory is its own.
+//
 // A robot's input, 9 channels of 120 x 120 (0 or 1):
 //   0-3  its 240 x 240-cell window (24 m at 10 cm, centred on it) max-pooled
 //        by 2: obstacles (dilated 20 cm), explored, the other robots, the
@@ -121,21 +127,27 @@ void save_ans_network(const AnsNetwork& network, const std::filesystem::path& fi
 /// kInvalidArgument (another format version or architecture).
 AnsNetwork read_ans_network(const std::filesystem::path& file);
 
-/// models/ans-cen.pt beside the programs or in the source tree; throws
-/// comap::Exception (kNotFound) naming the places looked at.
-std::filesystem::path default_ans_model_file();
+enum class AnsSetting { kCentralised, kDecentralised };
 
-/// The global planner "ans-cen": the mean goal of every robot by default,
-/// drawn from the Gaussian with planning.neural_sample.
+/// "ans-cen" or "ans-decen".
+const char* ans_planner_name(AnsSetting setting);
+
+/// models/ans-cen.pt (or models/ans-decen.pt) beside the programs or in the
+/// source tree; throws comap::Exception (kNotFound) naming the places looked at.
+std::filesystem::path default_ans_model_file(AnsSetting setting = AnsSetting::kCentralised);
+
+/// The global planners "ans-cen" and "ans-decen": the mean goal of every
+/// robot by default, drawn from the Gaussian with planning.neural_sample.
 class AnsPlanner final : public planning::GlobalPlanner {
  public:
-  /// From planning.ans_model (empty: default_ans_model_file()); throws as
-  /// read_ans_network.
-  explicit AnsPlanner(const Config& config);
+  /// From planning.ans_model or planning.ans_decen_model (empty:
+  /// default_ans_model_file()); throws as read_ans_network.
+  AnsPlanner(const Config& config, AnsSetting setting);
   /// Plans with a given network (the one being trained); it is only read.
-  AnsPlanner(AnsNetwork network, const Config& config);
+  AnsPlanner(AnsNetwork network, const Config& config, AnsSetting setting = AnsSetting::kCentralised);
 
-  std::string name() const override { return "ans-cen"; }
+  std::string name() const override { return ans_planner_name(setting_); }
+  bool decentralised() const override { return setting_ == AnsSetting::kDecentralised; }
   planning::Assignment plan(const planning::PlanningInput& input) const override;
   std::vector<planning::Assignment> plan_all(const std::vector<const planning::PlanningInput*>& inputs) const override;
   /// It reads no distance field: the fields need only say whether a frontier
@@ -144,6 +156,7 @@ class AnsPlanner final : public planning::GlobalPlanner {
 
  private:
   AnsNetwork network_;
+  AnsSetting setting_;
   bool sample_{false};
   double obstacle_dilation_m_{0.2};
 };

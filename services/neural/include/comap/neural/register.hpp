@@ -15,7 +15,8 @@ namespace comap::neural {
 
 /// Registers the learned planners with the global planner registry (both need
 /// weights): "neural" (built from planning.neural_model) and the ANS
-/// baseline "ans-cen" (planning.ans_model, ans.hpp); a second call does nothing.
+/// baselines "ans-cen" and "ans-decen" (planning.ans_model and
+/// planning.ans_decen_model, ans.hpp); a second call does nothing.
 void register_neural_planner();
 
 /// A learned planner whose policy can be replaced while it plans: the

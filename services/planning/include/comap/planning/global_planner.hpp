@@ -110,6 +110,11 @@ class GlobalPlanner {
   /// from the robots' fields (PrepareOptions::field_horizon_m): infinite for
   /// one that compares every robot with every frontier node.
   virtual float field_horizon_m() const { return std::numeric_limits<float>::infinity(); }
+  /// True for a planner of the decentralised kind (ANS-DeCen): each robot
+  /// plans alone on the map it built from its own frames, knowing nothing of
+  /// the others. An episode then keeps a map and a fleet planner per robot
+  /// and hands it one input per robot, that robot alone in it.
+  virtual bool decentralised() const { return false; }
 };
 
 /// Builds a planner from the run's config (its planning section, its seed).
