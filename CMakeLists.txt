@@ -44,7 +44,7 @@ endif()
 # and what they read at run time under DIR/share/comap, where they look first
 # (core/paths.hpp): the DDS profiles, the shipped model and the default config.
 install(FILES deploy/profiles/loopback.xml deploy/profiles/shm.xml deploy/profiles/lan.xml DESTINATION share/comap/profiles)
-install(FILES models/neuralcomapping.pt models/README.md models/ans-cen.pt models/ans-cen.md DESTINATION share/comap/models)
+install(FILES models/neuralcomapping.pt models/README.md models/ans-cen.pt models/ans-cen.md models/ans-decen.pt models/ans-decen.md DESTINATION share/comap/models)
 install(FILES config/default.yaml DESTINATION share/comap/config)
 # The DDS Security kit: makes a fleet's CA, identities and secure profiles
 # from the installed profiles beside it (docs/deploy.md, "DDS Security").

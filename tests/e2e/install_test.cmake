@@ -11,7 +11,7 @@ if(NOT rc EQUAL 0)
 endif()
 foreach(f bin/comap bin/comap-sim bin/comap-mapping bin/comap-planner bin/comap-robot bin/comap-scene
           share/comap/profiles/loopback.xml share/comap/profiles/shm.xml share/comap/models/neuralcomapping.pt
-          share/comap/models/ans-cen.pt
+          share/comap/models/ans-cen.pt share/comap/models/ans-decen.pt
           share/comap/models/README.md share/comap/config/default.yaml)
   if(NOT EXISTS "${prefix}/${f}")
     message(FATAL_ERROR "cmake --install left out ${f}")
