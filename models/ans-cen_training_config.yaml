@@ -43,6 +43,7 @@ planning:
   neural_model: ""
   neural_sample: false
   ans_model: ""
+  ans_decen_model: ""
 episode:
   robots: 3
   spawn_radius_m: 3
@@ -72,7 +73,7 @@ training:
   actor_affinity: learned
   actor_history: true
   updates: 97
-  checkpoint_every: 5
+  checkpoint_every: 1
   torch_threads: 0
   teacher: ""
   teacher_share: 1
