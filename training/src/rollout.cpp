@@ -35,6 +35,10 @@ std::vector<EpisodeTask> round_tasks(const Config& config, int update) {
   return tasks;
 }
 
+torch::Tensor policy_logits(const torch::Tensor& logits, const neural::GraphBatch& batch, const Config& config) {
+  return config.planning.neural_sample_robot_cells ? logits : neural::without_robot_cells(logits, batch);
+}
+
 torch::Tensor critic_channels(const planning::Observation& ob) {
   const int w = ob.pooled.width, h = ob.pooled.height;
   const GridMap<float>* grids[neural::kCriticChannels] = {&ob.obstacle, &ob.frontier, &ob.robots,
@@ -161,7 +165,7 @@ Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTas
       // episodes' would make its logits depend on theirs in the last bits.
       const auto t_forward = Clock::now();
       const neural::GraphBatch batch = neural::make_batch({s.graph});
-      const torch::Tensor logits = actor->forward(batch).logits;
+      const torch::Tensor logits = policy_logits(actor->forward(batch).logits, batch, c);
       torch::Tensor actions = neural::sample(logits, batch.robot_mask, generators[k]);
       rollout.forward_s += seconds_since(t_forward);
       const auto aa = actions.accessor<int64_t, 2>();

@@ -309,6 +309,11 @@ Trainer::Trainer(TrainerOptions options) : TrainingRun(std::move(options)) {
   // A scene name that cannot be resolved fails here, before any round.
   for (const auto& spec : training_scenes(c.training)) (void)sim::resolve_scene(spec, c);
   if (!c.training.teacher.empty()) (void)planning::make_global_planner(c.training.teacher, c);  // an unknown one fails here
+  // A teacher's goal may be a robot cell, which that action space leaves out.
+  if (!c.training.teacher.empty() && !c.planning.neural_sample_robot_cells)
+    throw Exception(ErrorCode::kInvalidArgument, "training.teacher '" + c.training.teacher +
+                                                     "' with planning.neural_sample_robot_cells false: imitation "
+                                                     "learns the teacher's goals, robot cells among them; set it true");
   torch::manual_seed(c.seed);
   actor_ = neural::Actor(neural::ActorConfig{
       .use_history = c.training.actor_history,
@@ -405,7 +410,7 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
       }
       const torch::Tensor index = torch::tensor(mb);
       const neural::GraphBatch batch = neural::make_batch(graphs);
-      const torch::Tensor logits = actor_->forward(batch).logits;
+      const torch::Tensor logits = policy_logits(actor_->forward(batch).logits, batch, options_.config);
       Minibatch m;
       m.log_prob = neural::log_prob(logits, actions, batch.robot_mask & learnt);
       m.entropy = neural::entropy(logits, batch.robot_mask);

@@ -115,6 +115,7 @@ NeuralPlannerOptions NeuralPlannerOptions::from(const Config& c) {
   NeuralPlannerOptions o;
   o.model = c.planning.neural_model;
   o.sample = c.planning.neural_sample;
+  o.sample_robot_cells = c.planning.neural_sample_robot_cells;
   o.observation = planning::ObservationOptions::from(c);
   return o;
 }
@@ -176,13 +177,14 @@ std::vector<planning::Assignment> NeuralPlanner::plan_all(const std::vector<cons
   const torch::Tensor logits = actor()->forward(batch).logits;
   std::vector<std::vector<int>> choices;
   if (options_.sample) {
+    const torch::Tensor drawn_from = options_.sample_robot_cells ? logits : without_robot_cells(logits, batch);
     for (std::size_t k = 0; k < planned.size(); ++k) {
       at::Generator gen = generator_for(*inputs[planned[k]]);
       // Only this graph's rows and columns: the draws must not depend on the
       // padding the other graphs of the batch bring (torch draws one number per column).
       const auto b = static_cast<int64_t>(k);
       const int64_t R = graphs[k].robot_count(), F = graphs[k].frontier_count();
-      const auto drawn = sample(logits.slice(0, b, b + 1).slice(1, 0, R).slice(2, 0, F),
+      const auto drawn = sample(drawn_from.slice(0, b, b + 1).slice(1, 0, R).slice(2, 0, F),
                                 batch.robot_mask.slice(0, b, b + 1).slice(1, 0, R), gen);
       const auto a = drawn.accessor<int64_t, 2>();
       choices.emplace_back();

@@ -48,6 +48,19 @@ torch::Tensor sample(const torch::Tensor& logits, const torch::Tensor& robot_mas
   return drawn.masked_fill(~robot_mask, 0);
 }
 
+torch::Tensor without_robot_cells(const torch::Tensor& logits, const GraphBatch& batch) {
+  expect_logits(logits, batch.robot_mask, "without_robot_cells");
+  // Robots and frontier nodes of one cell have the same normalised row and
+  // column: node_input() computes both from the same integers.
+  const auto robot_at = batch.robots.slice(2, 0, 2).unsqueeze(2);    // [B, R, 1, 2]
+  const auto node_at = batch.frontiers.slice(2, 0, 2).unsqueeze(1);  // [B, 1, F, 2]
+  const auto on_robot = (robot_at == node_at).all(-1) & batch.robot_mask.unsqueeze(2);
+  const auto pairs = batch.pair_mask();
+  auto blocked = on_robot.any(1, true).expand_as(pairs) & pairs;
+  blocked = blocked & (pairs & ~blocked).any(-1, true);  // a row of robot cells only stays as it is
+  return logits.masked_fill(blocked, kMaskedScore);
+}
+
 std::vector<std::vector<int>> choose_deterministic(const torch::Tensor& logits, const GraphBatch& batch) {
   expect_logits(logits, batch.robot_mask, "choose_deterministic");
   const auto scores = logits.detach().to(torch::kCPU, torch::kFloat64).contiguous();

@@ -373,6 +373,39 @@ TEST_F(NeuralTest, SamplingIsSeededNeverPicksPaddingAndLogProbMatches) {
     }
 }
 
+TEST_F(NeuralTest, WithoutRobotCellsNoDrawIsARobotCellUnlessARobotHasNothingElse) {
+  // Two graphs in one batch: in the first, robot cells (both robots' own, and
+  // each other's) are the best of both rows; in the second, every frontier
+  // node is a robot cell.
+  Graph g;
+  g.robots = {{10, 10}, {20, 20}};
+  g.frontiers = {{10, 10}, {20, 20}, {30, 30}, {40, 40}};
+  g.distance.assign(8, 0.5F);
+  Graph only_robots;
+  only_robots.robots = {{5, 5}, {6, 6}};
+  only_robots.frontiers = {{5, 5}, {6, 6}};
+  only_robots.distance.assign(4, 0.5F);
+  const GraphBatch batch = make_batch({g, only_robots});
+  const auto logits = torch::tensor({10.0F, 10.0F, 0.0F, 0.0F, 10.0F, 10.0F, 0.0F, 0.0F,  //
+                                     1.0F, 2.0F, 0.0F, 0.0F, 2.0F, 1.0F, 0.0F, 0.0F})
+                          .view({2, 2, 4})
+                          .masked_fill(~batch.pair_mask(), kMaskedScore);
+  const auto masked = without_robot_cells(logits, batch);
+  for (int r = 0; r < 2; ++r) {
+    for (int f = 0; f < 2; ++f) EXPECT_EQ(masked[0][r][f].item<double>(), kMaskedScore) << "robot " << r << " node " << f;
+    for (int f = 2; f < 4; ++f) EXPECT_EQ(masked[0][r][f].item<float>(), 0.0F);
+  }
+  EXPECT_TRUE(torch::equal(masked[1], logits[1]));  // nothing else to go to: the row stays
+  auto gen = make_generator(7);
+  for (int k = 0; k < 100; ++k) {
+    const auto s = sample(masked, batch.robot_mask, gen);
+    for (int r = 0; r < 2; ++r) EXPECT_GE(s[0][r].item<int64_t>(), 2) << "draw " << k << " robot " << r;
+  }
+  const auto drawn = sample(masked, batch.robot_mask, gen);
+  EXPECT_TRUE(torch::isfinite(log_prob(masked, drawn, batch.robot_mask)).all().item<bool>());
+  EXPECT_NEAR(entropy(masked, batch.robot_mask)[0].item<double>(), 2 * std::log(2.0), 1e-5);  // two equal nodes a robot
+}
+
 TEST_F(NeuralTest, BadGraphsAreNamedInTheError) {
   Graph g = random_graph({.robots = 2, .frontiers = 5}, 1);
   Graph bad = g;

@@ -14,6 +14,7 @@
 #include "comap/core/result.hpp"
 #include "comap/episode/episode.hpp"
 #include "comap/sim/scene_source.hpp"
+#include "comap/neural/policy.hpp"
 #include "comap/training/experience.hpp"
 #include "comap/training/trainer.hpp"
 
@@ -178,6 +179,61 @@ TEST(Imitation, AnUnknownTeacherIsNamed) {
   } catch (const Exception& e) {
     EXPECT_NE(std::string(e.what()).find("cosacn"), std::string::npos) << e.what();
   }
+}
+
+/// Whether node f of g lies on a robot's cell, and whether g has a node that does not.
+bool on_a_robot(const neural::Graph& g, int f) {
+  for (const auto& r : g.robots)
+    if (r.row == g.frontiers[f].row && r.col == g.frontiers[f].col) return true;
+  return false;
+}
+bool has_other_nodes(const neural::Graph& g) {
+  for (int f = 0; f < g.frontier_count(); ++f)
+    if (!on_a_robot(g, f)) return true;
+  return false;
+}
+
+TEST(ActionSpace, WithoutRobotCellsNoSampleIsOneAndItsLogProbIsTheOneTheUpdateScores) {
+  // The geodesic ablation's affinity is highest at a robot's own cell
+  // (distance 0), so with robot cells in the action space most draws stay.
+  auto draws_on_robot_cells = [](bool robot_cells) {
+    Config c = tiny();
+    c.training.max_steps = 120;
+    c.planning.neural_sample_robot_cells = robot_cells;
+    RolloutWorker worker(c);
+    torch::manual_seed(1);
+    neural::Actor actor{neural::ActorConfig{.affinity = neural::Affinity::kGeodesic}};
+    const Trace t = worker.collect(actor, {round_tasks(c, 1).front()}).traces.front();
+    EXPECT_GE(t.samples.size(), 2U);
+    int on_robot_cells = 0;
+    for (const Sample& s : t.samples) {
+      for (const int f : s.actions) on_robot_cells += on_a_robot(s.graph, f) && has_other_nodes(s.graph);
+      const neural::GraphBatch batch = neural::make_batch({s.graph});
+      torch::NoGradGuard no_grad;
+      const std::vector<int64_t> actions(s.actions.begin(), s.actions.end());
+      const auto scored = neural::log_prob(policy_logits(actor->forward(batch).logits, batch, c),
+                                           torch::tensor(actions).view({1, -1}), batch.robot_mask);
+      EXPECT_NEAR(scored[0].item<double>(), s.log_prob, 1e-4);
+    }
+    return on_robot_cells;
+  };
+  EXPECT_GT(draws_on_robot_cells(true), 0);
+  EXPECT_EQ(draws_on_robot_cells(false), 0);
+}
+
+TEST(ActionSpace, ATeacherWithoutRobotCellsIsRefusedNamingBothKeys) {
+  Config c = tiny();
+  c.training.teacher = "coscan";
+  c.planning.neural_sample_robot_cells = false;
+  const fs::path dir = fs::temp_directory_path() / ("comap-action-space-" + std::to_string(::getpid()));
+  try {
+    (void)start_training(TrainerOptions{.config = c, .run_dir = dir});
+    FAIL() << "no error";
+  } catch (const Exception& e) {
+    EXPECT_NE(std::string(e.what()).find("neural_sample_robot_cells"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("training.teacher"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }
 
 // ---------------------------------------------------------------------------

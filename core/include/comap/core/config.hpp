@@ -186,6 +186,12 @@ struct PlanningConfig {
   /// The neural planner samples each robot's frontier from its policy (the
   /// authors evaluate so) instead of the linear assignment on its output.
   bool neural_sample{false};
+  /// Whether a sampled goal may be a robot cell (a robot's own pooled cell,
+  /// or a teammate's): the authors' action space, in training rollouts and
+  /// with neural_sample alike. false: frontier nodes only, as the
+  /// deterministic mode always chooses, so that training samples the MDP the
+  /// deterministic policy is evaluated in.
+  bool neural_sample_robot_cells{true};
   /// The ANS planners' model files, ans-cen's and ans-decen's; empty: the
   /// shipped one (models/ans-cen.pt, models/ans-decen.pt). They sample their
   /// goal with neural_sample too.
@@ -205,6 +211,7 @@ struct PlanningConfig {
     v.field("frontier_max_distance_m", frontier_max_distance_m, greater_than(0.0));
     v.field("neural_model", neural_model);
     v.field("neural_sample", neural_sample);
+    v.field("neural_sample_robot_cells", neural_sample_robot_cells);
     v.field("ans_model", ans_model);
     v.field("ans_decen_model", ans_decen_model);
   }

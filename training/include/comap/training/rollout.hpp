@@ -81,6 +81,12 @@ struct Rollout {
   double forward_s{0};        ///< the actor's forward passes and the sampling
 };
 
+/// The logits the training policy samples from and is scored on: the
+/// actor's, without robot cells when planning.neural_sample_robot_cells is
+/// false (neural::without_robot_cells). Rollouts and PPO updates both use
+/// this, so a sample's log-probability is the one the update recomputes.
+torch::Tensor policy_logits(const torch::Tensor& logits, const neural::GraphBatch& batch, const Config& config);
+
 /// The critic's input of an observation, [6, 120, 120] float: obstacle,
 /// frontier, robots, trajectory, explored, explorable. A pooled map smaller
 /// than 120 x 120 is padded with zeros, a larger one max-pooled to fit.

@@ -50,10 +50,11 @@ std::vector<int> choice_of(const planning::Observation& observation, const plann
 std::filesystem::path default_model_file();
 
 struct NeuralPlannerOptions {
-  std::filesystem::path model;  ///< empty: default_model_file()
-  bool sample{false};           ///< draw from the policy instead of the linear assignment
+  std::filesystem::path model;    ///< empty: default_model_file()
+  bool sample{false};             ///< draw from the policy instead of the linear assignment
+  bool sample_robot_cells{true};  ///< a drawn goal may be a robot cell (without_robot_cells())
   planning::ObservationOptions observation;
-  /// planning.neural_model, planning.neural_sample, the observation's options.
+  /// planning.neural_model, neural_sample, neural_sample_robot_cells, the observation's options.
   static NeuralPlannerOptions from(const Config& config);
 };
 

@@ -28,6 +28,13 @@ torch::Tensor entropy(const torch::Tensor& logits, const torch::Tensor& robot_ma
 /// of the others; 0 on padded robots. Never draws a padded frontier.
 torch::Tensor sample(const torch::Tensor& logits, const torch::Tensor& robot_mask, at::Generator& generator);
 
+/// The logits with every robot cell (a frontier node on a robot's pooled
+/// cell, its own or a teammate's) masked to kMaskedScore in the rows of the
+/// robots that have another frontier node: the sampled action space of
+/// planning.neural_sample_robot_cells false, the goals the deterministic
+/// mode chooses among.
+torch::Tensor without_robot_cells(const torch::Tensor& logits, const GraphBatch& batch);
+
 /// Per graph, each robot's frontier index: a minimum-cost assignment
 /// (comap::planning::min_cost_assignment, LEMON) maximising the summed logits
 /// over the pairs that are reachable and inside the robot's window, so robots
