@@ -13,8 +13,8 @@
 
 #include "comap/core/result.hpp"
 #include "comap/episode/episode.hpp"
-#include "comap/sim/scene_source.hpp"
 #include "comap/neural/policy.hpp"
+#include "comap/sim/scene_source.hpp"
 #include "comap/training/experience.hpp"
 #include "comap/training/trainer.hpp"
 
