@@ -256,6 +256,41 @@ void TrainingRun::read_counters(torch::serialize::InputArchive& archive, const s
   wall_s_ = wall.toDouble();
 }
 
+namespace {
+
+/// Graphs the actor scores at once in a PPO update. A padded batch costs
+/// every graph the largest one's frontier attention (F² a layer), and over
+/// an episode in a large scene F runs from a handful to hundreds: the
+/// update sorts its minibatch by F and runs it through the actor in chunks.
+constexpr std::size_t kActorChunk = 16;
+
+/// The actor's log-probability of what each sample learns from (PPO the
+/// actions taken, imitation the teacher's, robots without one, -1, left
+/// out) and its entropy, [chunk.size()] each.
+struct ActorTerms {
+  torch::Tensor log_prob, entropy;
+};
+ActorTerms actor_terms(neural::Actor& actor, const std::vector<const Sample*>& chunk, bool imitation,
+                       const Config& config) {
+  std::vector<neural::Graph> graphs;
+  int max_robots = 0;
+  for (const Sample* s : chunk) graphs.push_back(s->graph), max_robots = std::max(max_robots, s->graph.robot_count());
+  const auto B = static_cast<int64_t>(chunk.size());
+  torch::Tensor actions = torch::zeros({B, max_robots}, torch::kInt64);
+  torch::Tensor learnt = torch::zeros({B, max_robots}, torch::kBool);
+  for (int64_t b = 0; b < B; ++b) {
+    const Sample& sample = *chunk[static_cast<std::size_t>(b)];
+    const auto& acts = imitation ? sample.teacher_actions : sample.actions;
+    for (std::size_t r = 0; r < acts.size(); ++r)
+      if (acts[r] >= 0) actions[b][static_cast<int64_t>(r)] = acts[r], learnt[b][static_cast<int64_t>(r)] = true;
+  }
+  const neural::GraphBatch batch = neural::make_batch(graphs);
+  const torch::Tensor logits = policy_logits(actor->forward(batch).logits, batch, config);
+  return {neural::log_prob(logits, actions, batch.robot_mask & learnt), neural::entropy(logits, batch.robot_mask)};
+}
+
+}  // namespace
+
 void add_episode(UpdateRecord& record, int steps, double reward, double coverage_pct, bool terminated) {
   ++record.episodes;
   record.env_steps += steps;
@@ -388,32 +423,26 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
   Rng rng(stream_seed(options_.config.seed, u, Stream::kMinibatches));
   int steps = 0;
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
-    for (const auto& mb : minibatches(n, t.minibatches, rng)) {
-      std::vector<neural::Graph> graphs;
-      std::vector<torch::Tensor> channels;
-      int max_robots = 0;
-      for (const auto i : mb) {
-        graphs.push_back(samples[static_cast<std::size_t>(i)]->graph);
-        channels.push_back(samples[static_cast<std::size_t>(i)]->channels);
-        max_robots = std::max(max_robots, graphs.back().robot_count());
+    for (auto mb : minibatches(n, t.minibatches, rng)) {
+      // The loss is a mean over the minibatch, so its order is free: sorted
+      // by frontier count, chunks of similar graphs pad to little.
+      std::stable_sort(mb.begin(), mb.end(), [&](std::int64_t a, std::int64_t b) {
+        return samples[static_cast<std::size_t>(a)]->graph.frontier_count() <
+               samples[static_cast<std::size_t>(b)]->graph.frontier_count();
+      });
+      std::vector<torch::Tensor> log_probs, entropies, channels;
+      for (std::size_t at = 0; at < mb.size(); at += kActorChunk) {
+        std::vector<const Sample*> chunk;
+        for (std::size_t i = at; i < std::min(mb.size(), at + kActorChunk); ++i)
+          chunk.push_back(samples[static_cast<std::size_t>(mb[i])]);
+        const ActorTerms terms = actor_terms(actor_, chunk, imitation, options_.config);
+        log_probs.push_back(terms.log_prob), entropies.push_back(terms.entropy);
       }
-      const auto B = static_cast<int64_t>(mb.size());
-      // What the actor learns to give: PPO the actions taken, imitation the
-      // teacher's, robots without one (-1) left out.
-      torch::Tensor actions = torch::zeros({B, max_robots}, torch::kInt64);
-      torch::Tensor learnt = torch::zeros({B, max_robots}, torch::kBool);
-      for (int64_t b = 0; b < B; ++b) {
-        const Sample& sample = *samples[static_cast<std::size_t>(mb[static_cast<std::size_t>(b)])];
-        const auto& acts = imitation ? sample.teacher_actions : sample.actions;
-        for (std::size_t r = 0; r < acts.size(); ++r)
-          if (acts[r] >= 0) actions[b][static_cast<int64_t>(r)] = acts[r], learnt[b][static_cast<int64_t>(r)] = true;
-      }
+      for (const auto i : mb) channels.push_back(samples[static_cast<std::size_t>(i)]->channels);
       const torch::Tensor index = torch::tensor(mb);
-      const neural::GraphBatch batch = neural::make_batch(graphs);
-      const torch::Tensor logits = policy_logits(actor_->forward(batch).logits, batch, options_.config);
       Minibatch m;
-      m.log_prob = neural::log_prob(logits, actions, batch.robot_mask & learnt);
-      m.entropy = neural::entropy(logits, batch.robot_mask);
+      m.log_prob = torch::cat(log_probs);
+      m.entropy = torch::cat(entropies);
       m.old_log_prob = targets.old_log_probs.index_select(0, index);
       m.value = critic_->forward(torch::stack(channels).to(torch::kFloat32));
       m.old_value = targets.old_values.index_select(0, index);

@@ -85,6 +85,25 @@ TEST_F(TrainerTest, AResumedRunContinuesBitForBit) {
   expect_same_parameters(*straight->critic(), *resumed->critic());
 }
 
+// The update scores its minibatch in chunks of graphs sorted by size: the
+// first step of a round (one minibatch, larger than a chunk, of graphs of
+// many sizes) must score each sample's own action at the log-probability its
+// rollout gave it, ratio 1, none clipped. A sample scored against another's
+// action or log-probability would leave [0.8, 1.2] (the mean KL alone would
+// not tell: it is the same for any order).
+TEST_F(TrainerTest, TheUpdatesFirstStepScoresEverySampleAtItsRolloutsLogProbability) {
+  auto o = options("chunks");
+  o.config.training.max_steps = 300;
+  o.config.planning.global_period_steps = 10;
+  o.config.training.epochs = 1;
+  o.config.training.minibatches = 1;
+  auto t = Trainer::start(o);
+  const UpdateRecord r = t->update();
+  ASSERT_GT(r.decisions, 40) << "a round too small to span several chunks";
+  EXPECT_EQ(r.clip_fraction, 0.0);
+  EXPECT_NEAR(r.approx_kl, 0.0, 1e-5);
+}
+
 TEST_F(TrainerTest, ARunWritesItsConfigLogsModelAndCheckpoint) {
   auto t = Trainer::start(options("run"));
   t->run();
