@@ -67,6 +67,7 @@ episode:
 training:                   # PPO, the authors' numbers
   gamma: 0.99
   gae_lambda: 0.95
+  time_discount: false      # true: gamma per planning period of time, not per decision
   clip: 0.2                 # of the ratio, and of the value around its old estimate
   epochs: 4
   minibatches: 12

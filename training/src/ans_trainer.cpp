@@ -245,7 +245,7 @@ void AnsTrainer::learn(std::vector<AnsTrace>& traces, int u, UpdateRecord& recor
   std::vector<EpisodeReturns> episodes;
   std::vector<const AnsSample*> samples;
   for (auto& trace : traces) {
-    EpisodeReturns e{&trace.rewards, {}, trace.bootstrap.maps.defined(), trace.terminated};
+    EpisodeReturns e{&trace.rewards, nullptr, {}, trace.bootstrap.maps.defined(), trace.terminated};
     for (const auto& s : trace.samples) e.log_probs.push_back(s.log_prob), samples.push_back(&s);
     episodes.push_back(std::move(e));
   }

@@ -121,6 +121,8 @@ std::vector<std::uint8_t> encode_trace(const Trace& trace) {
   }
   body.put(static_cast<std::uint32_t>(trace.rewards.size()));
   for (const float r : trace.rewards) body.put(r);
+  body.put(static_cast<std::uint32_t>(trace.periods.size()));
+  for (const float p : trace.periods) body.put(p);
   body.put(static_cast<std::uint8_t>(trace.bootstrap_channels.defined()));
   if (trace.bootstrap_channels.defined()) body.put_channels(trace.bootstrap_channels);
 
@@ -204,6 +206,12 @@ Trace decode_trace(const std::vector<std::uint8_t>& payload, const std::string& 
   t.rewards.resize(in.get_count("reward", kMaxSamples));
   if (t.rewards.size() > t.samples.size()) in.fail("more rewards than samples");
   for (float& r : t.rewards) r = in.get_finite("reward");
+  t.periods.resize(in.get_count("period", kMaxSamples));
+  if (t.periods.size() != t.rewards.size()) in.fail("not one period per reward");
+  for (float& p : t.periods) {
+    p = in.get_finite("period");
+    if (p < 0) in.fail("a negative period");
+  }
   if (in.get<std::uint8_t>() != 0) t.bootstrap_channels = in.get_channels();
   if (!in.done()) in.fail("bytes after the end of the episode");
   return t;

@@ -1,6 +1,7 @@
 #include "comap/training/ppo.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "comap/core/result.hpp"
@@ -8,10 +9,13 @@
 namespace comap::training {
 
 Advantages gae(const std::vector<float>& rewards, const std::vector<float>& values, float bootstrap, bool terminated,
-               double gamma, double lambda) {
+               double gamma, double lambda, const std::vector<float>& periods) {
   if (rewards.size() != values.size())
     throw Exception(ErrorCode::kInvalidArgument, "gae: " + std::to_string(rewards.size()) + " rewards for " +
                                                      std::to_string(values.size()) + " values");
+  if (!periods.empty() && periods.size() != rewards.size())
+    throw Exception(ErrorCode::kInvalidArgument, "gae: " + std::to_string(periods.size()) + " periods for " +
+                                                     std::to_string(rewards.size()) + " rewards");
   const std::size_t n = rewards.size();
   Advantages out;
   out.advantages.assign(n, 0.0f);
@@ -19,8 +23,9 @@ Advantages gae(const std::vector<float>& rewards, const std::vector<float>& valu
   double next_value = terminated ? 0.0 : bootstrap;
   double running = 0.0;
   for (std::size_t k = n; k-- > 0;) {
-    const double delta = rewards[k] + gamma * next_value - values[k];
-    running = delta + gamma * lambda * running;
+    const double discount = periods.empty() ? gamma : std::pow(gamma, static_cast<double>(periods[k]));
+    const double delta = rewards[k] + discount * next_value - values[k];
+    running = delta + discount * lambda * running;
     out.advantages[k] = static_cast<float>(running);
     out.returns[k] = static_cast<float>(running + values[k]);
     next_value = values[k];
@@ -51,7 +56,9 @@ RoundTargets round_targets(const std::vector<EpisodeReturns>& episodes, const st
     const float bootstrap = e.bootstrapped ? estimates[next++] : 0.0F;
     if (n == 0) continue;
     e.rewards->resize(n, 0.0F);
-    const Advantages a = gae(*e.rewards, values, bootstrap, e.terminated, t.gamma, t.gae_lambda);
+    if (e.periods) e.periods->resize(n, 1.0F);
+    const Advantages a = gae(*e.rewards, values, bootstrap, e.terminated, t.gamma, t.gae_lambda,
+                             e.periods ? *e.periods : std::vector<float>{});
     advantages.insert(advantages.end(), a.advantages.begin(), a.advantages.end());
     returns.insert(returns.end(), a.returns.begin(), a.returns.end());
     old_values.insert(old_values.end(), values.begin(), values.end());

@@ -137,7 +137,10 @@ Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTas
       if (finished[k]) continue;
       const episode::Decision& d = *decisions[k];
       Trace& trace = rollout.traces[k];
-      if (trace.samples.size() > trace.rewards.size()) trace.rewards.push_back(static_cast<float>(d.reward));
+      if (trace.samples.size() > trace.rewards.size()) {
+        trace.rewards.push_back(static_cast<float>(d.reward));
+        trace.periods.push_back(static_cast<float>(d.steps) / static_cast<float>(c.planning.global_period_steps));
+      }
       if (d.done()) {
         finished[k] = true;
         trace.terminated = d.terminated;

@@ -409,7 +409,8 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
   std::vector<EpisodeReturns> episodes;
   std::vector<const Sample*> samples;
   for (auto& trace : rollout.traces) {
-    EpisodeReturns e{&trace.rewards, {}, trace.bootstrap_channels.defined(), trace.terminated};
+    EpisodeReturns e{&trace.rewards, t.time_discount ? &trace.periods : nullptr, {},
+                     trace.bootstrap_channels.defined(), trace.terminated};
     for (const auto& s : trace.samples) e.log_probs.push_back(s.log_prob), samples.push_back(&s);
     episodes.push_back(std::move(e));
   }

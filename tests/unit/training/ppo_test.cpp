@@ -39,6 +39,27 @@ TEST(Gae, MatchesItsDefinitionTerminatedAndBootstrappedAtTheHorizon) {
   EXPECT_THROW(gae({1.0f}, {}, 0.0f, true, g, l), Exception);
 }
 
+// With periods, gamma is per period of time: a decision whose action lasted
+// k periods discounts what follows by gamma^k, and decisions that each last
+// one period are the per-decision GAE.
+TEST(Gae, DiscountsByTheTimeEachActionLasted) {
+  const std::vector<float> rewards{1.0f, 0.0f, -0.5f, 2.0f}, values{0.5f, 0.4f, 0.3f, 0.2f};
+  const double g = 0.9, l = 0.8;
+  const auto per_decision = gae(rewards, values, 7.0f, false, g, l);
+  const auto one_each = gae(rewards, values, 7.0f, false, g, l, {1.0f, 1.0f, 1.0f, 1.0f});
+  for (std::size_t k = 0; k < rewards.size(); ++k) EXPECT_FLOAT_EQ(one_each.advantages[k], per_decision.advantages[k]);
+
+  // The last action lasted 3 periods: its delta takes gamma^3 of the bootstrap.
+  const auto long_last = gae(rewards, values, 7.0f, false, g, l, {1.0f, 1.0f, 1.0f, 3.0f});
+  EXPECT_NEAR(long_last.advantages[3], 2.0 + std::pow(g, 3.0) * 7.0 - 0.2, 1e-5);
+  // The first lasted a tenth of a period: the second decision's value is
+  // discounted by gamma^0.1, its advantage by gamma^0.1 x lambda.
+  const auto short_first = gae(rewards, values, 7.0f, false, g, l, {0.1f, 1.0f, 1.0f, 1.0f});
+  const double d = std::pow(g, 0.1);
+  EXPECT_NEAR(short_first.advantages[0], 1.0 + d * 0.4 - 0.5 + d * l * per_decision.advantages[1], 1e-5);
+  EXPECT_THROW(gae(rewards, values, 7.0f, false, g, l, {1.0f}), Exception);
+}
+
 TEST(Ppo, AdvantagesAreNormalisedOverTheValidSamplesOnly) {
   const auto a = torch::tensor({1.0f, 2.0f, 3.0f, 100.0f});
   const auto valid = torch::tensor({true, true, true, false});

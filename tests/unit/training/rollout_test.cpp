@@ -57,6 +57,7 @@ void expect_same_trace(const Trace& a, const Trace& b) {
   EXPECT_EQ(a.reward, b.reward);
   EXPECT_EQ(a.coverage_pct, b.coverage_pct);
   EXPECT_EQ(a.rewards, b.rewards);
+  EXPECT_EQ(a.periods, b.periods);
   ASSERT_EQ(a.samples.size(), b.samples.size());
   for (std::size_t k = 0; k < a.samples.size(); ++k) {
     SCOPED_TRACE("sample " + std::to_string(k));
@@ -266,6 +267,10 @@ TEST(Experience, AnEpisodeSurvivesItsPayloadBitForBit) {
   const Trace& t = collected();
   ASSERT_FALSE(t.samples.empty());
   ASSERT_TRUE(t.bootstrap_channels.defined());
+  // Each action lasted at most a planning period (a plan is due every 25
+  // steps, sooner for a robot that is idle) and at least a step.
+  ASSERT_EQ(t.periods.size(), t.rewards.size());
+  for (const float p : t.periods) EXPECT_TRUE(p >= 1.0f / 25 && p <= 1.0f) << p;
   const auto payload = encode_trace(t);
   // Deflated: a sample's critic input alone is 86,400 bytes raw.
   EXPECT_LT(payload.size(), t.samples.size() * 86400 / 4);
@@ -278,7 +283,7 @@ TEST(Experience, ABadPayloadIsRefusedSayingWhatIsWrong) {
 
   auto other_version = good;
   other_version[4] = 9;
-  EXPECT_NE(error_of(other_version).find("format version 9, expected 2"), std::string::npos);
+  EXPECT_NE(error_of(other_version).find("format version 9, expected 3"), std::string::npos);
 
   auto truncated = good;
   truncated.resize(good.size() / 2);
@@ -296,6 +301,12 @@ TEST(Experience, ABadPayloadIsRefusedSayingWhatIsWrong) {
   bad_channel.samples[0].channels = bad_channel.samples[0].channels.clone();
   bad_channel.samples[0].channels[0][0][0] = 2;
   EXPECT_NE(error_of(encode_trace(bad_channel)).find("other than 0 and 1"), std::string::npos);
+
+  Trace bad_period = collected();
+  bad_period.periods.at(0) = -1.0f;
+  EXPECT_NE(error_of(encode_trace(bad_period)).find("a negative period"), std::string::npos);
+  bad_period.periods.pop_back();
+  EXPECT_NE(error_of(encode_trace(bad_period)).find("not one period per reward"), std::string::npos);
 
   Trace bad_reward = collected();
   bad_reward.rewards.at(0) = std::nanf("");

@@ -255,6 +255,12 @@ struct EpisodeConfig {
 struct TrainingConfig {
   double gamma{0.99};
   double gae_lambda{0.95};
+  /// false (the authors'): gamma per decision. true: per planning period of
+  /// the time each action lasted, gamma^(steps / planning.global_period_steps)
+  /// a decision (training::gae): in comap's MDP, where an idle robot is
+  /// replanned at once, a decision that comes sooner no longer discounts
+  /// what follows sooner. The same in the paper's MDP (a decision every period).
+  bool time_discount{false};
   double clip{0.2};               ///< of the ratio, and of the value around its old estimate
   int epochs{4};
   int minibatches{12};
@@ -298,6 +304,7 @@ struct TrainingConfig {
   void visit(V& v) {
     v.field("gamma", gamma, in_range(0.0, 1.0));
     v.field("gae_lambda", gae_lambda, in_range(0.0, 1.0));
+    v.field("time_discount", time_discount);
     v.field("clip", clip, greater_than(0.0));
     v.field("epochs", epochs, in_range(1, 1000));
     v.field("minibatches", minibatches, in_range(1, 100000));

@@ -5,7 +5,7 @@
 //
 // Layout (little-endian): "CMXP", u32 format version, u64 raw size, then the
 // deflated body: slot, the episode's outcome, the samples (graph, actions,
-// teacher actions, log-probability, channels), the rewards, the bootstrap channels if any.
+// teacher actions, log-probability, channels), the rewards, their periods, the bootstrap channels if any.
 
 #include <cstdint>
 #include <string>
@@ -16,7 +16,8 @@
 namespace comap::training {
 
 /// 2: a sample carries the teacher's actions (none without a teacher).
-inline constexpr std::uint32_t kExperienceFormatVersion = 2;
+/// 3: each reward comes with its period (Trace::periods).
+inline constexpr std::uint32_t kExperienceFormatVersion = 3;
 
 std::vector<std::uint8_t> encode_trace(const Trace& trace);
 

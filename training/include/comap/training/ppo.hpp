@@ -27,12 +27,26 @@ struct Advantages {
 /// bootstrapped from `bootstrap`, the estimate after the last action, since
 /// the horizon is not part of the task (the authors: done only when
 /// exploration finishes).
+///
+/// `periods[k]`: how long the action at k lasted, in planning periods (its
+/// steps / planning.global_period_steps); the next decision's value is
+/// discounted by gamma^periods[k], so gamma is per period of time, not per
+/// decision (empty: 1 each, gamma per decision). In comap's MDP a robot that
+/// reaches its goal or gives up is replanned at once, so decisions come at
+/// uneven times: discounted per decision, an action that brings the next
+/// decision sooner (a robot sent to its own cell is idle the next step)
+/// discounts all that follows sooner, and with a time penalty in every step
+/// that alone makes it look good. In the paper's MDP (a decision every 25
+/// steps) the two are the same.
 Advantages gae(const std::vector<float>& rewards, const std::vector<float>& values, float bootstrap, bool terminated,
-               double gamma, double lambda);
+               double gamma, double lambda, const std::vector<float>& periods = {});
 
 /// One collected episode as PPO's targets need it.
 struct EpisodeReturns {
   std::vector<float>* rewards{nullptr};  ///< one per decision once targets are made (a missing last one: 0)
+  /// How long each decision's action lasted, in planning periods (gae()),
+  /// padded like the rewards with 1; none: gamma per decision.
+  std::vector<float>* periods{nullptr};
   std::vector<float> log_probs;          ///< of the actions at collection, one per decision
   bool bootstrapped{false};              ///< cut after a decision: an estimate follows its decisions'
   bool terminated{false};

@@ -65,6 +65,7 @@ struct Trace {
   int slot{0};
   std::vector<Sample> samples;
   std::vector<float> rewards;  ///< rewards[k]: what the action at sample k earned (may be one short)
+  std::vector<float> periods;  ///< periods[k]: how long it lasted, its steps / planning.global_period_steps (as short)
   bool terminated{false};      ///< exploration finished; otherwise the horizon cut it
   /// Cut by the horizon after a decision: the critic's input where it
   /// stopped, whose value the return is bootstrapped from; else undefined.
