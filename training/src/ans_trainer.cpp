@@ -160,7 +160,10 @@ std::vector<AnsTrace> AnsTrainer::collect(int u, double& forward_s, double& obse
       if (finished[k]) continue;
       const episode::Decision& d = *decisions[k];
       AnsTrace& trace = traces[k];
-      if (trace.samples.size() > trace.rewards.size()) trace.rewards.push_back(static_cast<float>(d.reward));
+      if (trace.samples.size() > trace.rewards.size()) {
+        trace.rewards.push_back(static_cast<float>(d.reward));
+        trace.periods.push_back(static_cast<float>(d.steps) / static_cast<float>(c.planning.global_period_steps));
+      }
       if (d.done()) {
         finished[k] = true;
         trace.terminated = d.terminated;
@@ -245,7 +248,8 @@ void AnsTrainer::learn(std::vector<AnsTrace>& traces, int u, UpdateRecord& recor
   std::vector<EpisodeReturns> episodes;
   std::vector<const AnsSample*> samples;
   for (auto& trace : traces) {
-    EpisodeReturns e{&trace.rewards, nullptr, {}, trace.bootstrap.maps.defined(), trace.terminated};
+    EpisodeReturns e{&trace.rewards, t.time_discount ? &trace.periods : nullptr, {}, trace.bootstrap.maps.defined(),
+                     trace.terminated};
     for (const auto& s : trace.samples) e.log_probs.push_back(s.log_prob), samples.push_back(&s);
     episodes.push_back(std::move(e));
   }

@@ -36,6 +36,7 @@ struct AnsSample {
 struct AnsTrace {
   std::vector<AnsSample> samples;
   std::vector<float> rewards;  ///< rewards[k]: what the actions at sample k earned (may be one short)
+  std::vector<float> periods;  ///< periods[k]: how long they lasted, in planning periods (as short; Trace::periods)
   bool terminated{false};
   /// Cut by the horizon after a decision: the input where it stopped (maps
   /// undefined otherwise), whose value the return is bootstrapped from.
