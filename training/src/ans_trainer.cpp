@@ -162,7 +162,7 @@ std::vector<AnsTrace> AnsTrainer::collect(int u, double& forward_s, double& obse
       AnsTrace& trace = traces[k];
       if (trace.samples.size() > trace.rewards.size()) {
         trace.rewards.push_back(static_cast<float>(d.reward));
-        trace.periods.push_back(static_cast<float>(d.steps) / static_cast<float>(c.planning.global_period_steps));
+        trace.periods.push_back(period_of(d, c));
       }
       if (d.done()) {
         finished[k] = true;

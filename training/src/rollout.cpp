@@ -106,6 +106,10 @@ RolloutWorker::RolloutWorker(Config config) : config_(std::move(config)), episod
 }
 RolloutWorker::~RolloutWorker() = default;
 
+float period_of(const episode::Decision& d, const Config& config) {
+  return static_cast<float>(d.steps) / static_cast<float>(config.planning.global_period_steps);
+}
+
 Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTask>& tasks,
                                const std::function<bool()>& cancelled) {
   const Config& c = config_;
@@ -139,7 +143,7 @@ Rollout RolloutWorker::collect(neural::Actor actor, const std::vector<EpisodeTas
       Trace& trace = rollout.traces[k];
       if (trace.samples.size() > trace.rewards.size()) {
         trace.rewards.push_back(static_cast<float>(d.reward));
-        trace.periods.push_back(static_cast<float>(d.steps) / static_cast<float>(c.planning.global_period_steps));
+        trace.periods.push_back(period_of(d, c));
       }
       if (d.done()) {
         finished[k] = true;

@@ -82,6 +82,10 @@ struct Rollout {
   double forward_s{0};        ///< the actor's forward passes and the sampling
 };
 
+/// How long the action before decision `d` lasted, in planning periods: its
+/// steps / planning.global_period_steps (Trace::periods, gae()).
+float period_of(const episode::Decision& d, const Config& config);
+
 /// The logits the training policy samples from and is scored on: the
 /// actor's, without robot cells when planning.neural_sample_robot_cells is
 /// false (neural::without_robot_cells). Rollouts and PPO updates both use
