@@ -68,7 +68,8 @@ training:                   # PPO, the authors' numbers
   gamma: 0.99
   gae_lambda: 0.95
   time_discount: false      # true: gamma per planning period of time, not per decision
-  clip: 0.2                 # of the ratio, and of the value around its old estimate
+  clip: 0.2                 # of the ratio
+  value_clip: 0.2           # of the value around its old estimate, in return units (0: unclipped)
   epochs: 4
   minibatches: 12
   value_coef: 3

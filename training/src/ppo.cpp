@@ -79,6 +79,7 @@ RoundTargets round_targets(const std::vector<EpisodeReturns>& episodes, const st
 
 namespace {
 torch::Tensor value_loss(const Minibatch& b, double clip) {
+  if (clip == 0) return 0.5 * (b.value - b.returns).pow(2).mean();
   const torch::Tensor value_clipped = b.old_value + (b.value - b.old_value).clamp(-clip, clip);
   return 0.5 * torch::max((b.value - b.returns).pow(2), (value_clipped - b.returns).pow(2)).mean();
 }
@@ -91,7 +92,7 @@ PpoLoss ppo_loss(const Minibatch& b, const TrainingConfig& config) {
   const torch::Tensor clipped = ratio.clamp(1.0 - clip, 1.0 + clip) * b.advantages;
   PpoLoss loss;
   loss.policy = -torch::min(unclipped, clipped).mean();
-  loss.value = value_loss(b, clip);
+  loss.value = value_loss(b, config.value_clip);
   loss.entropy = b.entropy.mean();
   loss.total = config.value_coef * loss.value + loss.policy - config.entropy_coef * loss.entropy;
   torch::NoGradGuard no_grad;
@@ -103,7 +104,7 @@ PpoLoss ppo_loss(const Minibatch& b, const TrainingConfig& config) {
 PpoLoss imitation_loss(const Minibatch& b, const TrainingConfig& config) {
   PpoLoss loss;
   loss.policy = -b.log_prob.mean();
-  loss.value = value_loss(b, config.clip);
+  loss.value = value_loss(b, config.value_clip);
   loss.entropy = b.entropy.mean();
   loss.total = config.value_coef * loss.value + loss.policy - config.entropy_coef * loss.entropy;
   return loss;

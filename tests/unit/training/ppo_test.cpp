@@ -95,6 +95,30 @@ TEST(Ppo, TheLossClipsTheRatioAndTheValue) {
   EXPECT_NE(b.log_prob.grad()[1].item<float>(), 0.0f);
 }
 
+TEST(Ppo, TheValueMovesAtMostValueClipTowardsAFarReturnUnlessUnclipped) {
+  Minibatch b;
+  b.log_prob = torch::tensor({0.0f});
+  b.old_log_prob = torch::tensor({0.0f});
+  b.advantages = torch::tensor({1.0f});
+  b.entropy = torch::tensor({1.0f});
+  b.old_value = torch::tensor({0.0f});
+  b.returns = torch::tensor({-22.0f});  // a return of the paper's reward
+  auto value_gradient = [&](double value_clip) {
+    TrainingConfig c;
+    c.value_clip = value_clip;
+    b.value = torch::tensor({-0.5f}).requires_grad_(true);  // already 0.5 on its way
+    const PpoLoss loss = ppo_loss(b, c);
+    loss.value.backward();
+    return std::pair{loss.value.item<float>(), b.value.grad()[0].item<float>()};
+  };
+  const auto [clipped_loss, clipped_grad] = value_gradient(0.2);
+  EXPECT_NEAR(clipped_loss, 0.5f * 21.8f * 21.8f, 1e-3) << "the error of the value held at 0.2 from its old one";
+  EXPECT_EQ(clipped_grad, 0.0f) << "past value_clip the value gets no further this update";
+  const auto [free_loss, free_grad] = value_gradient(0.0);
+  EXPECT_NEAR(free_loss, 0.5f * 21.5f * 21.5f, 1e-3);
+  EXPECT_NEAR(free_grad, 21.5f, 1e-3) << "unclipped, it keeps moving towards the return";
+}
+
 TEST(Ppo, MinibatchesPartitionTheSamplesTheSameWayForTheSameSeed) {
   Rng a(5), b(5), c(6);
   const auto x = minibatches(100, 12, a), y = minibatches(100, 12, b), z = minibatches(100, 12, c);

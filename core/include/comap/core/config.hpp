@@ -261,7 +261,12 @@ struct TrainingConfig {
   /// replanned at once, a decision that comes sooner no longer discounts
   /// what follows sooner. The same in the paper's MDP (a decision every period).
   bool time_discount{false};
-  double clip{0.2};               ///< of the ratio, and of the value around its old estimate
+  double clip{0.2};               ///< of the ratio
+  /// Of the value around its old estimate, in return units (0: unclipped).
+  /// The authors' 0.2 is sized for their code's reward (about -0.02 a
+  /// period); with the paper's text (-0.015 a step, -0.375 a period) returns
+  /// are ~19x larger and the critic moves at most this much an update.
+  double value_clip{0.2};
   int epochs{4};
   int minibatches{12};
   double value_coef{3.0};
@@ -306,6 +311,7 @@ struct TrainingConfig {
     v.field("gae_lambda", gae_lambda, in_range(0.0, 1.0));
     v.field("time_discount", time_discount);
     v.field("clip", clip, greater_than(0.0));
+    v.field("value_clip", value_clip, at_least(0.0));
     v.field("epochs", epochs, in_range(1, 1000));
     v.field("minibatches", minibatches, in_range(1, 100000));
     v.field("value_coef", value_coef, at_least(0.0));

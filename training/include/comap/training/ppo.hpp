@@ -3,7 +3,8 @@
 // episode's decisions, the clipped losses of a minibatch, the minibatches.
 // The numbers are the authors' (NEURAL.md, config `training:`); the loss is
 // the one of the PPO they build on (ikostrikov's pytorch-a2c-ppo-acktr):
-//   value_coef x 0.5 max((v - R)², (v_clipped - R)²) + clipped surrogate - entropy_coef x H.
+//   value_coef x 0.5 max((v - R)², (v_clipped - R)²) + clipped surrogate - entropy_coef x H,
+// v_clipped within training.value_clip of its old estimate (0: unclipped).
 
 #include <torch/torch.h>
 
