@@ -49,6 +49,7 @@ planning:
   neural_model: ""          # the neural planner's model file; "": the shipped models/neuralcomapping.pt
   neural_sample: false      # sample the policy (the authors' evaluation) instead of the linear assignment
   neural_sample_robot_cells: true  # sampled goals (training too) may be robot cells, as the authors'; false: frontier nodes only
+  neural_sample_temperature: 1     # sampled goals (training too): the logits divided by it; 1: the authors'
   ans_model: ""             # ans-cen's model file; "": the shipped models/ans-cen.pt
   ans_decen_model: ""       # ans-decen's model file; "": the shipped models/ans-decen.pt
 episode:

@@ -36,7 +36,8 @@ std::vector<EpisodeTask> round_tasks(const Config& config, int update) {
 }
 
 torch::Tensor policy_logits(const torch::Tensor& logits, const neural::GraphBatch& batch, const Config& config) {
-  return config.planning.neural_sample_robot_cells ? logits : neural::without_robot_cells(logits, batch);
+  return neural::sampling_logits(logits, batch, config.planning.neural_sample_robot_cells,
+                                 config.planning.neural_sample_temperature);
 }
 
 torch::Tensor critic_channels(const planning::Observation& ob) {

@@ -116,6 +116,7 @@ NeuralPlannerOptions NeuralPlannerOptions::from(const Config& c) {
   o.model = c.planning.neural_model;
   o.sample = c.planning.neural_sample;
   o.sample_robot_cells = c.planning.neural_sample_robot_cells;
+  o.sample_temperature = c.planning.neural_sample_temperature;
   o.observation = planning::ObservationOptions::from(c);
   return o;
 }
@@ -177,7 +178,8 @@ std::vector<planning::Assignment> NeuralPlanner::plan_all(const std::vector<cons
   const torch::Tensor logits = actor()->forward(batch).logits;
   std::vector<std::vector<int>> choices;
   if (options_.sample) {
-    const torch::Tensor drawn_from = options_.sample_robot_cells ? logits : without_robot_cells(logits, batch);
+    const torch::Tensor drawn_from =
+        sampling_logits(logits, batch, options_.sample_robot_cells, options_.sample_temperature);
     for (std::size_t k = 0; k < planned.size(); ++k) {
       at::Generator gen = generator_for(*inputs[planned[k]]);
       // Only this graph's rows and columns: the draws must not depend on the

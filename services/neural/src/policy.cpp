@@ -61,6 +61,15 @@ torch::Tensor without_robot_cells(const torch::Tensor& logits, const GraphBatch&
   return logits.masked_fill(blocked, kMaskedScore);
 }
 
+torch::Tensor sampling_logits(const torch::Tensor& logits, const GraphBatch& batch, bool robot_cells,
+                              double temperature) {
+  if (!(temperature > 0))
+    throw Exception(ErrorCode::kInvalidArgument,
+                    "sampling_logits: temperature " + std::to_string(temperature) + ", expected > 0");
+  const torch::Tensor drawn_from = robot_cells ? logits : without_robot_cells(logits, batch);
+  return temperature == 1 ? drawn_from : drawn_from / temperature;
+}
+
 std::vector<std::vector<int>> choose_deterministic(const torch::Tensor& logits, const GraphBatch& batch) {
   expect_logits(logits, batch.robot_mask, "choose_deterministic");
   const auto scores = logits.detach().to(torch::kCPU, torch::kFloat64).contiguous();

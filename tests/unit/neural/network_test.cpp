@@ -406,6 +406,22 @@ TEST_F(NeuralTest, WithoutRobotCellsNoDrawIsARobotCellUnlessARobotHasNothingElse
   EXPECT_NEAR(entropy(masked, batch.robot_mask)[0].item<double>(), 2 * std::log(2.0), 1e-5);  // two equal nodes a robot
 }
 
+TEST_F(NeuralTest, ASamplingTemperatureBelowOneSharpensTheDrawsAndKeepsTheirOrderAndMasks) {
+  const Graph g = random_graph({.robots = 3, .frontiers = 9}, 5);
+  const GraphBatch batch = make_batch({g});
+  torch::NoGradGuard no_grad;
+  const auto logits = Actor(ActorConfig{})->forward(batch).logits;
+  const auto same = sampling_logits(logits, batch, true, 1.0);
+  EXPECT_TRUE(torch::equal(same, logits));
+  const auto sharp = sampling_logits(logits, batch, true, 0.5);
+  EXPECT_LT(entropy(sharp, batch.robot_mask)[0].item<double>(), entropy(logits, batch.robot_mask)[0].item<double>());
+  EXPECT_TRUE(torch::equal(sharp.argmax(2), logits.argmax(2)));
+  const auto cells = without_robot_cells(logits, batch) / 0.5;
+  EXPECT_TRUE(torch::allclose(sampling_logits(logits, batch, false, 0.5), cells));
+  EXPECT_THROW((void)sampling_logits(logits, batch, true, 0.0), Exception);
+  EXPECT_THROW((void)sampling_logits(logits, batch, true, std::nan("")), Exception);
+}
+
 TEST_F(NeuralTest, BadGraphsAreNamedInTheError) {
   Graph g = random_graph({.robots = 2, .frontiers = 5}, 1);
   Graph bad = g;

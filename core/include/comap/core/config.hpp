@@ -192,6 +192,11 @@ struct PlanningConfig {
   /// deterministic mode always chooses, so that training samples the MDP the
   /// deterministic policy is evaluated in.
   bool neural_sample_robot_cells{true};
+  /// The sampling policy's temperature, the logits divided by it (1: the
+  /// authors'), in training rollouts and with neural_sample alike; below 1
+  /// the draws come closer to the deterministic mode's choices. The
+  /// deterministic mode does not read it.
+  double neural_sample_temperature{1.0};
   /// The ANS planners' model files, ans-cen's and ans-decen's; empty: the
   /// shipped one (models/ans-cen.pt, models/ans-decen.pt). They sample their
   /// goal with neural_sample too.
@@ -212,6 +217,7 @@ struct PlanningConfig {
     v.field("neural_model", neural_model);
     v.field("neural_sample", neural_sample);
     v.field("neural_sample_robot_cells", neural_sample_robot_cells);
+    v.field("neural_sample_temperature", neural_sample_temperature, greater_than(0.0));
     v.field("ans_model", ans_model);
     v.field("ans_decen_model", ans_decen_model);
   }

@@ -88,7 +88,8 @@ float period_of(const episode::Decision& d, const Config& config);
 
 /// The logits the training policy samples from and is scored on: the
 /// actor's, without robot cells when planning.neural_sample_robot_cells is
-/// false (neural::without_robot_cells). Rollouts and PPO updates both use
+/// false, divided by planning.neural_sample_temperature
+/// (neural::sampling_logits). Rollouts and PPO updates both use
 /// this, so a sample's log-probability is the one the update recomputes.
 torch::Tensor policy_logits(const torch::Tensor& logits, const neural::GraphBatch& batch, const Config& config);
 

@@ -53,8 +53,10 @@ struct NeuralPlannerOptions {
   std::filesystem::path model;    ///< empty: default_model_file()
   bool sample{false};             ///< draw from the policy instead of the linear assignment
   bool sample_robot_cells{true};  ///< a drawn goal may be a robot cell (without_robot_cells())
+  double sample_temperature{1.0}; ///< the drawn logits divided by it (sampling_logits())
   planning::ObservationOptions observation;
-  /// planning.neural_model, neural_sample, neural_sample_robot_cells, the observation's options.
+  /// planning.neural_model, neural_sample, neural_sample_robot_cells,
+  /// neural_sample_temperature, the observation's options.
   static NeuralPlannerOptions from(const Config& config);
 };
 

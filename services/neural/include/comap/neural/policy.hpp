@@ -41,6 +41,12 @@ torch::Tensor without_robot_cells(const torch::Tensor& logits, const GraphBatch&
 /// get distinct frontiers while there are enough of those. A robot left out
 /// (fewer allowed frontiers than robots) takes the best allowed frontier of
 /// its row, shared if need be, or the best of its row when none is allowed.
+/// What a sampling policy draws from: the logits, without robot cells
+/// unless `robot_cells`, divided by `temperature`
+/// (planning.neural_sample_robot_cells, neural_sample_temperature).
+torch::Tensor sampling_logits(const torch::Tensor& logits, const GraphBatch& batch, bool robot_cells,
+                              double temperature);
+
 std::vector<std::vector<int>> choose_deterministic(const torch::Tensor& logits, const GraphBatch& batch);
 
 }  // namespace comap::neural
