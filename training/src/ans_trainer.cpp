@@ -259,24 +259,33 @@ void AnsTrainer::learn(std::vector<AnsTrace>& traces, int u, UpdateRecord& recor
   if (n == 0) return;
   record.explained_variance = targets.explained_variance;
 
+  const auto loss_of = [&](const std::vector<std::int64_t>& mb) {
+    std::vector<const AnsSample*> chosen;
+    for (const auto i : mb) chosen.push_back(samples[static_cast<std::size_t>(i)]);
+    const RobotBatch b = batch_of(chosen, true);
+    const neural::AnsOutput out = network_->forward(b.maps, b.headings);
+    const torch::Tensor index = torch::tensor(mb);
+    Minibatch m;
+    m.log_prob = per_sample(neural::gaussian_log_prob(out, b.actions), b);
+    m.entropy = per_sample(neural::gaussian_entropy(out), b);
+    m.old_log_prob = targets.old_log_probs.index_select(0, index);
+    m.value = per_sample(out.value, b) / b.robots;
+    m.old_value = targets.old_values.index_select(0, index);
+    m.returns = targets.returns.index_select(0, index);
+    m.advantages = targets.advantages.index_select(0, index);
+    return ppo_loss(m, t);
+  };
+  std::vector<std::size_t> per_episode;
+  for (const auto& trace : traces) per_episode.push_back(trace.samples.size());
+  record.gradient_cosine = gradient_cosine(
+      per_episode, static_cast<std::size_t>(n / t.minibatches),
+      [&](const std::vector<std::int64_t>& part) { return loss_of(part).total; }, network_->actor_parameters());
+
   Rng rng(stream_seed(options_.config.seed, u, Stream::kMinibatches));
   int steps = 0;
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
     for (const auto& mb : minibatches(n, t.minibatches, rng)) {
-      std::vector<const AnsSample*> chosen;
-      for (const auto i : mb) chosen.push_back(samples[static_cast<std::size_t>(i)]);
-      const RobotBatch b = batch_of(chosen, true);
-      const neural::AnsOutput out = network_->forward(b.maps, b.headings);
-      const torch::Tensor index = torch::tensor(mb);
-      Minibatch m;
-      m.log_prob = per_sample(neural::gaussian_log_prob(out, b.actions), b);
-      m.entropy = per_sample(neural::gaussian_entropy(out), b);
-      m.old_log_prob = targets.old_log_probs.index_select(0, index);
-      m.value = per_sample(out.value, b) / b.robots;
-      m.old_value = targets.old_values.index_select(0, index);
-      m.returns = targets.returns.index_select(0, index);
-      m.advantages = targets.advantages.index_select(0, index);
-      const PpoLoss loss = ppo_loss(m, t);
+      const PpoLoss loss = loss_of(mb);
       actor_optimizer_->zero_grad();
       critic_optimizer_->zero_grad();
       loss.total.backward();

@@ -110,6 +110,52 @@ PpoLoss imitation_loss(const Minibatch& b, const TrainingConfig& config) {
   return loss;
 }
 
+torch::Tensor flat_gradient(const std::vector<torch::Tensor>& parameters) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> flat;
+  for (const auto& p : parameters)
+    flat.push_back(p.grad().defined() ? p.grad().reshape(-1).to(torch::kFloat64)
+                                      : torch::zeros({p.numel()}, torch::kFloat64));
+  return flat.empty() ? torch::zeros({0}, torch::kFloat64) : torch::cat(flat);
+}
+
+double cosine(const torch::Tensor& a, const torch::Tensor& b) {
+  if (a.numel() != b.numel())
+    throw Exception(ErrorCode::kInvalidArgument, "cosine: " + std::to_string(a.numel()) + " against " +
+                                                     std::to_string(b.numel()) + " values");
+  const double norms = a.norm().item<double>() * b.norm().item<double>();
+  return norms > 0 ? a.dot(b).item<double>() / norms : 0.0;
+}
+
+double gradient_cosine(const std::vector<std::size_t>& samples_per_episode, std::size_t piece,
+                       const std::function<torch::Tensor(const std::vector<std::int64_t>&)>& loss_of,
+                       const std::vector<torch::Tensor>& parameters) {
+  const std::size_t episodes = samples_per_episode.size();
+  std::vector<std::int64_t> halves[2];
+  std::int64_t next = 0;
+  for (std::size_t k = 0; k < episodes; ++k)
+    for (std::size_t i = 0; i < samples_per_episode[k]; ++i) halves[k < episodes / 2 ? 0 : 1].push_back(next++);
+  if (halves[0].empty() || halves[1].empty()) return 0.0;
+  const auto zero = [&] {
+    for (const auto& p : parameters)
+      if (p.grad().defined()) p.mutable_grad().zero_();
+  };
+  piece = std::max<std::size_t>(1, piece);
+  torch::Tensor gradient[2];
+  for (int h = 0; h < 2; ++h) {
+    zero();
+    const auto& half = halves[h];
+    for (std::size_t at = 0; at < half.size(); at += piece) {
+      const auto begin = half.begin() + static_cast<std::ptrdiff_t>(at);
+      const std::vector<std::int64_t> part(begin, begin + static_cast<std::ptrdiff_t>(std::min(piece, half.size() - at)));
+      (loss_of(part) * (static_cast<double>(part.size()) / static_cast<double>(half.size()))).backward();
+    }
+    gradient[h] = flat_gradient(parameters);
+  }
+  zero();
+  return cosine(gradient[0], gradient[1]);
+}
+
 std::vector<std::vector<std::int64_t>> minibatches(std::int64_t samples, int count, Rng& rng) {
   if (samples < 0 || count < 1)
     throw Exception(ErrorCode::kInvalidArgument, "minibatches: " + std::to_string(samples) + " samples in " +

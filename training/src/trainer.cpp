@@ -44,7 +44,8 @@ void write_text(const std::filesystem::path& file, const std::string& text) {
 
 const char* kCsvHeader =
     "update,episodes,decisions,env_steps,total_env_steps,return,coverage_pct,steps,truncated,policy_loss,value_loss,"
-    "entropy,kl,clip_fraction,explained_variance,rollout_s,observe_s,forward_s,update_s,wall_s";
+    "entropy,kl,clip_fraction,explained_variance,rollout_s,observe_s,forward_s,update_s,wall_s,gradient_cosine";
+// New columns go at the end: cut_log pads an older run's rows there.
 
 std::string csv_row(const UpdateRecord& r) {
   std::ostringstream s;
@@ -52,7 +53,8 @@ std::string csv_row(const UpdateRecord& r) {
   s << r.update << ',' << r.episodes << ',' << r.decisions << ',' << r.env_steps << ',' << r.total_env_steps << ','
     << r.episode_return << ',' << r.coverage_pct << ',' << r.steps << ',' << r.truncated << ',' << r.policy_loss << ','
     << r.value_loss << ',' << r.entropy << ',' << r.approx_kl << ',' << r.clip_fraction << ',' << r.explained_variance
-    << ',' << r.rollout_s << ',' << r.observe_s << ',' << r.forward_s << ',' << r.update_s << ',' << r.wall_s;
+    << ',' << r.rollout_s << ',' << r.observe_s << ',' << r.forward_s << ',' << r.update_s << ',' << r.wall_s << ','
+    << r.gradient_cosine;
   return s.str();
 }
 
@@ -64,13 +66,16 @@ std::string json_row(const UpdateRecord& r) {
     << r.episode_return << ",\"coverage_pct\":" << r.coverage_pct << ",\"steps\":" << r.steps
     << ",\"truncated\":" << r.truncated << ",\"policy_loss\":" << r.policy_loss << ",\"value_loss\":" << r.value_loss
     << ",\"entropy\":" << r.entropy << ",\"kl\":" << r.approx_kl << ",\"clip_fraction\":" << r.clip_fraction
-    << ",\"explained_variance\":" << r.explained_variance << ",\"rollout_s\":" << r.rollout_s
+    << ",\"explained_variance\":" << r.explained_variance << ",\"gradient_cosine\":" << r.gradient_cosine
+    << ",\"rollout_s\":" << r.rollout_s
     << ",\"observe_s\":" << r.observe_s << ",\"forward_s\":" << r.forward_s << ",\"update_s\":" << r.update_s
     << ",\"wall_s\":" << r.wall_s << "}";
   return s.str();
 }
 
-/// Keeps the header and the rows of updates <= `updates` (a resumed run redoes the others).
+/// Keeps the rows of updates <= `updates` (a resumed run redoes the others).
+/// The CSV gets this version's header; a run begun by an older comap gets
+/// its new columns, empty in the rows it wrote.
 void cut_log(const std::filesystem::path& file, int updates, bool csv) {
   std::ifstream in(file);
   if (!in) return;
@@ -78,11 +83,16 @@ void cut_log(const std::filesystem::path& file, int updates, bool csv) {
   int n = 0;
   while (std::getline(in, line)) {
     if (csv && n++ == 0) {
-      kept += line + '\n';
+      kept += std::string(kCsvHeader) + '\n';
       continue;
     }
     const std::size_t at = csv ? 0 : line.find(':') + 1;
-    if (std::atoi(line.c_str() + at) <= updates) kept += line + '\n';
+    if (std::atoi(line.c_str() + at) > updates) continue;
+    if (csv) {
+      const auto columns = [](const std::string& l) { return std::count(l.begin(), l.end(), ',') + 1; };
+      for (auto k = columns(line); k < columns(kCsvHeader); ++k) line += ',';
+    }
+    kept += line + '\n';
   }
   in.close();
   write_text(file, kept);
@@ -124,11 +134,11 @@ std::string progress_line(const UpdateRecord& r, int total) {
   char line[512];
   std::snprintf(line, sizeof line,
                 "update %d/%d | %d episodes, %lld steps, %d decisions | return %+.3f, coverage %.1f %%, %.0f steps%s | "
-                "entropy %.3f, kl %+.4f, explained variance %+.2f | rollout %.1f s%s, update %.1f s | "
+                "entropy %.3f, kl %+.4f, explained variance %+.2f, gradient cosine %+.2f | rollout %.1f s%s, update %.1f s | "
                 "%.0f steps/s | eta %s",
                 r.update, total, r.episodes, static_cast<long long>(r.env_steps), r.decisions, r.episode_return,
                 r.coverage_pct, r.steps, r.truncated ? (" (" + std::to_string(r.truncated) + " cut)").c_str() : "",
-                r.entropy, r.approx_kl, r.explained_variance, r.rollout_s, forward, r.update_s,
+                r.entropy, r.approx_kl, r.explained_variance, r.gradient_cosine, r.rollout_s, forward, r.update_s,
                 r.env_steps / std::max(1e-9, r.rollout_s + r.update_s),
                 duration(per_update * std::max(0, total - r.update)).c_str());
   return line;
@@ -421,35 +431,44 @@ void Trainer::learn(Rollout& rollout, int u, UpdateRecord& record) {
   record.explained_variance = targets.explained_variance;
 
   const bool imitation = !t.teacher.empty();
+  const auto loss_of = [&](std::vector<std::int64_t> mb) {
+    // The loss is a mean over the minibatch, so its order is free: sorted
+    // by frontier count, chunks of similar graphs pad to little.
+    std::stable_sort(mb.begin(), mb.end(), [&](std::int64_t a, std::int64_t b) {
+      return samples[static_cast<std::size_t>(a)]->graph.frontier_count() <
+             samples[static_cast<std::size_t>(b)]->graph.frontier_count();
+    });
+    std::vector<torch::Tensor> log_probs, entropies, channels;
+    for (std::size_t at = 0; at < mb.size(); at += kActorChunk) {
+      std::vector<const Sample*> chunk;
+      for (std::size_t i = at; i < std::min(mb.size(), at + kActorChunk); ++i)
+        chunk.push_back(samples[static_cast<std::size_t>(mb[i])]);
+      const ActorTerms terms = actor_terms(actor_, chunk, imitation, options_.config);
+      log_probs.push_back(terms.log_prob), entropies.push_back(terms.entropy);
+    }
+    for (const auto i : mb) channels.push_back(samples[static_cast<std::size_t>(i)]->channels);
+    const torch::Tensor index = torch::tensor(mb);
+    Minibatch m;
+    m.log_prob = torch::cat(log_probs);
+    m.entropy = torch::cat(entropies);
+    m.old_log_prob = targets.old_log_probs.index_select(0, index);
+    m.value = critic_->forward(torch::stack(channels).to(torch::kFloat32));
+    m.old_value = targets.old_values.index_select(0, index);
+    m.returns = targets.returns.index_select(0, index);
+    m.advantages = targets.advantages.index_select(0, index);
+    return imitation ? imitation_loss(m, t) : ppo_loss(m, t);
+  };
+  std::vector<std::size_t> per_episode;
+  for (const auto& trace : rollout.traces) per_episode.push_back(trace.samples.size());
+  record.gradient_cosine = gradient_cosine(
+      per_episode, static_cast<std::size_t>(n / t.minibatches),
+      [&](const std::vector<std::int64_t>& part) { return loss_of(part).total; }, actor_->parameters());
+
   Rng rng(stream_seed(options_.config.seed, u, Stream::kMinibatches));
   int steps = 0;
   for (int epoch = 0; epoch < t.epochs; ++epoch) {
     for (auto mb : minibatches(n, t.minibatches, rng)) {
-      // The loss is a mean over the minibatch, so its order is free: sorted
-      // by frontier count, chunks of similar graphs pad to little.
-      std::stable_sort(mb.begin(), mb.end(), [&](std::int64_t a, std::int64_t b) {
-        return samples[static_cast<std::size_t>(a)]->graph.frontier_count() <
-               samples[static_cast<std::size_t>(b)]->graph.frontier_count();
-      });
-      std::vector<torch::Tensor> log_probs, entropies, channels;
-      for (std::size_t at = 0; at < mb.size(); at += kActorChunk) {
-        std::vector<const Sample*> chunk;
-        for (std::size_t i = at; i < std::min(mb.size(), at + kActorChunk); ++i)
-          chunk.push_back(samples[static_cast<std::size_t>(mb[i])]);
-        const ActorTerms terms = actor_terms(actor_, chunk, imitation, options_.config);
-        log_probs.push_back(terms.log_prob), entropies.push_back(terms.entropy);
-      }
-      for (const auto i : mb) channels.push_back(samples[static_cast<std::size_t>(i)]->channels);
-      const torch::Tensor index = torch::tensor(mb);
-      Minibatch m;
-      m.log_prob = torch::cat(log_probs);
-      m.entropy = torch::cat(entropies);
-      m.old_log_prob = targets.old_log_probs.index_select(0, index);
-      m.value = critic_->forward(torch::stack(channels).to(torch::kFloat32));
-      m.old_value = targets.old_values.index_select(0, index);
-      m.returns = targets.returns.index_select(0, index);
-      m.advantages = targets.advantages.index_select(0, index);
-      const PpoLoss loss = imitation ? imitation_loss(m, t) : ppo_loss(m, t);
+      const PpoLoss loss = loss_of(std::move(mb));
       actor_optimizer_->zero_grad();
       critic_optimizer_->zero_grad();
       loss.total.backward();

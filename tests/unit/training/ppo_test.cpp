@@ -119,6 +119,42 @@ TEST(Ppo, TheValueMovesAtMostValueClipTowardsAFarReturnUnlessUnclipped) {
   EXPECT_NEAR(free_grad, 21.5f, 1e-3) << "unclipped, it keeps moving towards the return";
 }
 
+TEST(Ppo, TheGradientsCosineComparesTheirDirectionsOnly) {
+  auto w = torch::zeros({2}, torch::requires_grad());
+  auto unused = torch::zeros({3}, torch::requires_grad());  // never given a gradient: zeros
+  const auto pull = [&](float x, float y) {
+    w.mutable_grad() = torch::tensor({x, y});
+    return flat_gradient({w, unused});
+  };
+  const torch::Tensor east = pull(1, 0);
+  ASSERT_EQ(east.numel(), 5);
+  EXPECT_NEAR(cosine(east, pull(2, 0)), 1.0, 1e-12);
+  EXPECT_NEAR(cosine(east, pull(0, 3)), 0.0, 1e-12);
+  EXPECT_NEAR(cosine(east, pull(-1, 0)), -1.0, 1e-12);
+  EXPECT_NEAR(cosine(east, pull(1, 1)), std::sqrt(0.5), 1e-12);
+  EXPECT_EQ(cosine(east, pull(0, 0)), 0.0) << "a zero gradient agrees with nothing";
+  EXPECT_THROW((void)cosine(east, torch::zeros({2}, torch::kFloat64)), Exception);
+}
+
+TEST(Ppo, TheHalvesGradientCosineTakesEachHalfsMeanLossInPieces) {
+  // Sample i pulls w towards its target: loss (w - t_i)², gradient -2 t_i at w = 0.
+  const auto w = torch::zeros({2}, torch::dtype(torch::kFloat64).requires_grad(true));
+  const torch::Tensor targets = torch::tensor({1.0, 0.0, 1.0, 0.0, 1.0, 0.0,               // episode 0
+                                               0.0, 1.0, 0.0, 1.0,                         // episode 1
+                                               0.0, 1.0, 0.0, 1.0, 5.0, 1.0}, torch::kFloat64)  // episode 2
+                                    .view({8, 2});
+  const auto loss_of = [&](const std::vector<std::int64_t>& part) {
+    return (w - targets.index_select(0, torch::tensor(part))).pow(2).sum(1).mean();
+  };
+  // Episode 0 against episodes 1 and 2: mean targets (1, 0) and (1, 1). In
+  // pieces of 2 the second half's are 2, 2 and 1 samples: weighted by their
+  // size they make its mean (unweighted they would give 5 / sqrt(34)).
+  EXPECT_NEAR(gradient_cosine({3, 2, 3}, 2, loss_of, {w}), std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(gradient_cosine({3, 2, 3}, 100, loss_of, {w}), std::sqrt(0.5), 1e-12);
+  EXPECT_EQ(w.grad().abs().sum().item<double>(), 0.0) << "the gradients are left zero";
+  EXPECT_EQ(gradient_cosine({8}, 2, loss_of, {w}), 0.0) << "one episode has no halves";
+}
+
 TEST(Ppo, MinibatchesPartitionTheSamplesTheSameWayForTheSameSeed) {
   Rng a(5), b(5), c(6);
   const auto x = minibatches(100, 12, a), y = minibatches(100, 12, b), z = minibatches(100, 12, c);

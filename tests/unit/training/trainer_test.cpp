@@ -284,6 +284,37 @@ TEST_F(TrainerTest, AResumedRunCutsItsLogBackToTheCheckpoint) {
   EXPECT_EQ(log.rows[1].update, 2);
 }
 
+TEST_F(TrainerTest, AResumedRunFromAnOlderLogGetsTheNewColumnsEmpty) {
+  auto o = options("older");
+  {
+    auto t = Trainer::start(o);
+    t->update();
+    t->save_checkpoint();
+  }
+  // The log as a comap without the gradient_cosine column wrote it.
+  const auto csv = dir_ / "older" / "log.csv";
+  std::string header, row;
+  {
+    std::ifstream in(csv);
+    std::getline(in, header), std::getline(in, row);
+  }
+  const auto drop_last = [](std::string line) { return line.erase(line.rfind(',')); };
+  ASSERT_EQ(drop_last(header).find("gradient_cosine"), std::string::npos);
+  std::ofstream(csv) << drop_last(header) << '\n' << drop_last(row) << '\n';
+  auto t = Trainer::resume(o);
+  t->update();
+  std::ifstream in(csv);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0], header);
+  const auto commas = [](const std::string& l) { return std::count(l.begin(), l.end(), ','); };
+  EXPECT_EQ(commas(lines[1]), commas(header)) << lines[1];
+  EXPECT_EQ(lines[1].back(), ',') << "the older row gets the new column empty, at the end";
+  EXPECT_EQ(commas(lines[2]), commas(header));
+  EXPECT_EQ(plot::read_learning_log(csv.string()).rows.size(), 2u);
+}
+
 TEST_F(TrainerTest, AMissingOrTruncatedCheckpointIsNamed) {
   auto o = options("bad");
   try {

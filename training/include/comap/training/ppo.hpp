@@ -9,6 +9,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "comap/core/config.hpp"
@@ -98,6 +99,26 @@ PpoLoss ppo_loss(const Minibatch& batch, const TrainingConfig& config);
 /// theirs (summed over the robots that have one); the value and entropy terms
 /// are ppo_loss's. approx_kl and clip_fraction stay 0: no ratio is taken.
 PpoLoss imitation_loss(const Minibatch& batch, const TrainingConfig& config);
+
+/// The gradients now in `parameters`, one flat float64 vector; a parameter
+/// without a gradient counts as zeros.
+torch::Tensor flat_gradient(const std::vector<torch::Tensor>& parameters);
+
+/// The cosine of two flat gradients; 0 when either is zero. Of the actor's
+/// gradients from two halves of a round's episodes, at the same weights
+/// (UpdateRecord::gradient_cosine): near 1 both halves pull the actor the
+/// same way; near 0 each pulls its own, and the update follows noise, which
+/// normalised advantages and Adam still turn into full steps.
+double cosine(const torch::Tensor& a, const torch::Tensor& b);
+
+/// cosine() of the gradients of `parameters` from the first and the second
+/// half of a round's episodes (`samples_per_episode`, their samples in that
+/// order), at the same weights: each half's mean loss backpropagated in
+/// pieces of at most `piece` samples by `loss_of(indices)` (a piece's mean
+/// loss). 0 with fewer than 2 episodes. Leaves `parameters`' gradients zero.
+double gradient_cosine(const std::vector<std::size_t>& samples_per_episode, std::size_t piece,
+                       const std::function<torch::Tensor(const std::vector<std::int64_t>&)>& loss_of,
+                       const std::vector<torch::Tensor>& parameters);
 
 /// A seeded permutation of [0, samples) cut into `count` minibatches of
 /// nearly equal size (never an empty one: fewer when there are fewer samples).

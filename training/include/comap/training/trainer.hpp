@@ -43,6 +43,9 @@ struct UpdateRecord {
   int truncated{0};                ///< episodes cut by training.max_steps
   double policy_loss{0}, value_loss{0}, entropy{0}, approx_kl{0}, clip_fraction{0};
   double explained_variance{0};    ///< of the returns by the critic's estimates at collection
+  /// cosine() of the actor's gradients from the round's first and second
+  /// half of episodes, before the update; 0 with fewer than 2 episodes
+  double gradient_cosine{0};
   double rollout_s{0};             ///< stepping the episodes and choosing their actions
   double observe_s{0};             ///< of which building observations and graphs
   double forward_s{0};             ///< of which the actor's and the critic's forward passes
