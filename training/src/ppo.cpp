@@ -147,7 +147,8 @@ double gradient_cosine(const std::vector<std::size_t>& samples_per_episode, std:
     const auto& half = halves[h];
     for (std::size_t at = 0; at < half.size(); at += piece) {
       const auto begin = half.begin() + static_cast<std::ptrdiff_t>(at);
-      const std::vector<std::int64_t> part(begin, begin + static_cast<std::ptrdiff_t>(std::min(piece, half.size() - at)));
+      const auto end = begin + static_cast<std::ptrdiff_t>(std::min(piece, half.size() - at));
+      const std::vector<std::int64_t> part(begin, end);
       (loss_of(part) * (static_cast<double>(part.size()) / static_cast<double>(half.size()))).backward();
     }
     gradient[h] = flat_gradient(parameters);

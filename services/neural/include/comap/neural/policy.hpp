@@ -35,18 +35,18 @@ torch::Tensor sample(const torch::Tensor& logits, const torch::Tensor& robot_mas
 /// mode chooses among.
 torch::Tensor without_robot_cells(const torch::Tensor& logits, const GraphBatch& batch);
 
-/// Per graph, each robot's frontier index: a minimum-cost assignment
-/// (comap::planning::min_cost_assignment, LEMON) maximising the summed logits
-/// over the pairs that are reachable and inside the robot's window, so robots
-/// get distinct frontiers while there are enough of those. A robot left out
-/// (fewer allowed frontiers than robots) takes the best allowed frontier of
-/// its row, shared if need be, or the best of its row when none is allowed.
 /// What a sampling policy draws from: the logits, without robot cells
 /// unless `robot_cells`, divided by `temperature`
 /// (planning.neural_sample_robot_cells, neural_sample_temperature).
 torch::Tensor sampling_logits(const torch::Tensor& logits, const GraphBatch& batch, bool robot_cells,
                               double temperature);
 
+/// Per graph, each robot's frontier index: a minimum-cost assignment
+/// (comap::planning::min_cost_assignment, LEMON) maximising the summed logits
+/// over the pairs that are reachable and inside the robot's window, so robots
+/// get distinct frontiers while there are enough of those. A robot left out
+/// (fewer allowed frontiers than robots) takes the best allowed frontier of
+/// its row, shared if need be, or the best of its row when none is allowed.
 std::vector<std::vector<int>> choose_deterministic(const torch::Tensor& logits, const GraphBatch& batch);
 
 }  // namespace comap::neural
