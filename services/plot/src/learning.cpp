@@ -1,5 +1,6 @@
 #include "comap/plot/learning.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -35,6 +36,8 @@ std::vector<std::string> split_csv(const std::string& line) {
 struct Column {
   const char* name;
   double LearningRow::*field;
+  bool LearningLog::*present{nullptr};  ///< an optional column's flag
+  bool may_be_empty{false};             ///< an empty cell reads as NaN
 };
 constexpr Column kColumns[] = {{"update", &LearningRow::update},
                                {"return", &LearningRow::episode_return},
@@ -45,7 +48,9 @@ constexpr Column kColumns[] = {{"update", &LearningRow::update},
                                {"entropy", &LearningRow::entropy},
                                {"kl", &LearningRow::kl}};
 /// Columns a log may have: comap train writes them, older logs lack them.
-constexpr Column kOptionalColumns[] = {{"explained_variance", &LearningRow::explained_variance}};
+constexpr Column kOptionalColumns[] = {
+    {"explained_variance", &LearningRow::explained_variance, &LearningLog::has_explained_variance},
+    {"gradient_cosine", &LearningRow::gradient_cosine, &LearningLog::has_gradient_cosine, true}};
 
 }  // namespace
 
@@ -69,7 +74,7 @@ LearningLog read_learning_log(const std::string& path) {
   for (const auto& c : kOptionalColumns)
     if (index.count(c.name)) {
       columns.emplace_back(c, index[c.name]);
-      log.has_explained_variance = true;
+      log.*c.present = true;
     }
   for (int n = 2; std::getline(f, line); ++n) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
@@ -81,6 +86,7 @@ LearningLog read_learning_log(const std::string& path) {
     LearningRow row;
     for (const auto& [column, at] : columns) {
       const std::string& text = fields[at];
+      if (text.empty() && column.may_be_empty) continue;  // the row's NaN
       char* end = nullptr;
       const double v = std::strtod(text.c_str(), &end);
       if (text.empty() || *end != '\0' || !std::isfinite(v))
@@ -103,7 +109,8 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
   for (const auto& r : log.rows)
     data << detail::num(r.update) << " " << detail::num(r.episode_return) << " " << detail::num(r.coverage_pct) << " "
          << detail::num(r.steps) << " " << detail::num(r.policy_loss) << " " << detail::num(r.value_loss) << " "
-         << detail::num(r.entropy) << " " << detail::num(r.kl) << " " << detail::num(r.explained_variance) << "\n";
+         << detail::num(r.entropy) << " " << detail::num(r.kl) << " " << detail::num(r.explained_variance) << " "
+         << (std::isfinite(r.gradient_cosine) ? detail::num(r.gradient_cosine) : "NaN") << "\n";
   data << "EOD\n";
   struct Panel {
     const char* title;
@@ -114,6 +121,10 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
                                {"episode length", "steps", 4},          {"losses", "", 0},
                                {"policy entropy", "entropy (nats)", 7}, {"KL to the old policy", "KL", 8}};
   if (log.has_explained_variance) panels.push_back({"critic: explained variance", "explained variance", 9});
+  // A column of empty cells only (an older run's) has nothing to draw.
+  const bool any_cosine = std::any_of(log.rows.begin(), log.rows.end(),
+                                      [](const LearningRow& r) { return std::isfinite(r.gradient_cosine); });
+  if (log.has_gradient_cosine && any_cosine) panels.push_back({"actor: gradient cosine, halves", "cosine", 10});
   // gnuplot's own x ticks crowd a third of the width: four or five round ones.
   const double last_update = log.rows.back().update, first_update = log.rows.front().update;
   body << detail::kAxesStyle << "set multiplot layout 2," << (panels.size() > 6 ? 4 : 3) << " title " << quoted(title)
@@ -136,8 +147,9 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
     }
     body << "set ylabel " << quoted(panel.y_label) << "\n";
     if (panel.column == 3) body << "set yrange [*:100]\n";
+    if (panel.column == 10) body << "set yrange [-1:1]\n";
     body << "plot $log using 1:" << panel.column << " with lines lw 2 lc rgb '" << detail::colour(0) << "' notitle\n";
-    if (panel.column == 3) body << "set yrange [*:*]\n";
+    if (panel.column == 3 || panel.column == 10) body << "set yrange [*:*]\n";
   }
   body << "unset multiplot\n";
   return detail::render(detail::two_outputs(data.str(), body.str(), stem, size, 15), stem, what);

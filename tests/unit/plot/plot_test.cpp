@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -132,6 +133,29 @@ TEST_F(PlotTest, LearningCurvesWithTheCriticsExplainedVariance) {
   EXPECT_THAT([&] { read_learning_log(write("ev_bad.csv", "update,return,coverage_pct,steps,policy_loss,value_loss,"
                                                           "entropy,kl,explained_variance\n1,1,1,1,1,1,1,1,nan\n")); },
               ThrowsMessage<Exception>(HasSubstr("column 'explained_variance' = 'nan'")));
+}
+
+TEST_F(PlotTest, LearningCurvesWithTheGradientCosineEmptyInAnOlderRunsRows) {
+  std::string csv = "update,return,coverage_pct,steps,policy_loss,value_loss,entropy,kl,explained_variance,gradient_cosine\n";
+  for (int u = 1; u <= 12; ++u)
+    csv += std::to_string(u) + ",-8,95,600,-0.01,0.5,7.5,0.003,0.4," + (u <= 4 ? "" : std::to_string(0.1 * (u % 3) - 0.1)) + "\n";
+  const LearningLog log = read_learning_log(write("gc.csv", csv));
+  ASSERT_TRUE(log.has_gradient_cosine);
+  EXPECT_TRUE(std::isnan(log.rows[0].gradient_cosine)) << "an empty cell";
+  EXPECT_NEAR(log.rows[6].gradient_cosine, 0.0, 1e-12);  // update 7
+  EXPECT_NEAR(log.rows[7].gradient_cosine, 0.1, 1e-12);
+  expect_figure(write_learning_curves(log, "with the gradient cosine", stem("learning_gc")), 1500, 840);
+  std::string empty_only = "update,return,coverage_pct,steps,policy_loss,value_loss,entropy,kl,gradient_cosine\n";
+  for (int u = 1; u <= 3; ++u) empty_only += std::to_string(u) + ",-8,95,600,-0.01,0.5,7.5,0.003,\n";
+  expect_figure(write_learning_curves(read_learning_log(write("gc_empty.csv", empty_only)), "empty cosines",
+                                      stem("learning_gc_empty")),
+                1500, 840);
+  EXPECT_THAT([&] { read_learning_log(write("gc_bad.csv", "update,return,coverage_pct,steps,policy_loss,value_loss,"
+                                                          "entropy,kl,gradient_cosine\n1,1,1,1,1,1,1,1,x\n")); },
+              ThrowsMessage<Exception>(HasSubstr("column 'gradient_cosine' = 'x'")));
+  EXPECT_THAT([&] { read_learning_log(write("ev_empty.csv", "update,return,coverage_pct,steps,policy_loss,value_loss,"
+                                                            "entropy,kl,explained_variance\n1,1,1,1,1,1,1,1,\n")); },
+              ThrowsMessage<Exception>(HasSubstr("column 'explained_variance' = ''")));
 }
 
 TEST_F(PlotTest, LearningLogBadInputNamesFileLineAndColumn) {
