@@ -134,8 +134,8 @@ std::string progress_line(const UpdateRecord& r, int total) {
   char line[512];
   std::snprintf(line, sizeof line,
                 "update %d/%d | %d episodes, %lld steps, %d decisions | return %+.3f, coverage %.1f %%, %.0f steps%s | "
-                "entropy %.3f, kl %+.4f, explained variance %+.2f, gradient cosine %+.2f | rollout %.1f s%s, update %.1f s | "
-                "%.0f steps/s | eta %s",
+                "entropy %.3f, kl %+.4f, explained variance %+.2f, gradient cosine %+.2f | "
+                "rollout %.1f s%s, update %.1f s | %.0f steps/s | eta %s",
                 r.update, total, r.episodes, static_cast<long long>(r.env_steps), r.decisions, r.episode_return,
                 r.coverage_pct, r.steps, r.truncated ? (" (" + std::to_string(r.truncated) + " cut)").c_str() : "",
                 r.entropy, r.approx_kl, r.explained_variance, r.gradient_cosine, r.rollout_s, forward, r.update_s,
