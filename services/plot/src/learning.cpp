@@ -116,15 +116,16 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
     const char* title;
     const char* y_label;
     int column;
+    const char* y_range{nullptr};  ///< gnuplot's [min:max]; none: fitted to the data
   };
-  std::vector<Panel> panels = {{"return", "return per episode", 2},     {"coverage", "coverage (%)", 3},
+  std::vector<Panel> panels = {{"return", "return per episode", 2},     {"coverage", "coverage (%)", 3, "[*:100]"},
                                {"episode length", "steps", 4},          {"losses", "", 0},
                                {"policy entropy", "entropy (nats)", 7}, {"KL to the old policy", "KL", 8}};
   if (log.has_explained_variance) panels.push_back({"critic: explained variance", "explained variance", 9});
-  // A column of empty cells only (an older run's) has nothing to draw.
-  const bool any_cosine = std::any_of(log.rows.begin(), log.rows.end(),
-                                      [](const LearningRow& r) { return std::isfinite(r.gradient_cosine); });
-  if (log.has_gradient_cosine && any_cosine) panels.push_back({"actor: gradient cosine, halves", "cosine", 10});
+  // NaN where the log has no such column or an empty cell (an older run's rows): nothing to draw.
+  const auto measured = [](const LearningRow& r) { return std::isfinite(r.gradient_cosine); };
+  if (std::any_of(log.rows.begin(), log.rows.end(), measured))
+    panels.push_back({"actor: gradient cosine, halves", "cosine", 10, "[-1:1]"});
   // gnuplot's own x ticks crowd a third of the width: four or five round ones.
   const double last_update = log.rows.back().update, first_update = log.rows.front().update;
   body << detail::kAxesStyle << "set multiplot layout 2," << (panels.size() > 6 ? 4 : 3) << " title " << quoted(title)
@@ -146,10 +147,9 @@ Written write_learning_curves(const LearningLog& log, const std::string& title, 
       continue;
     }
     body << "set ylabel " << quoted(panel.y_label) << "\n";
-    if (panel.column == 3) body << "set yrange [*:100]\n";
-    if (panel.column == 10) body << "set yrange [-1:1]\n";
+    if (panel.y_range) body << "set yrange " << panel.y_range << "\n";
     body << "plot $log using 1:" << panel.column << " with lines lw 2 lc rgb '" << detail::colour(0) << "' notitle\n";
-    if (panel.column == 3 || panel.column == 10) body << "set yrange [*:*]\n";
+    if (panel.y_range) body << "set yrange [*:*]\n";
   }
   body << "unset multiplot\n";
   return detail::render(detail::two_outputs(data.str(), body.str(), stem, size, 15), stem, what);
